@@ -1,0 +1,4 @@
+//! Helpers shared by the example binaries in `examples/` (output folders, JSON, plots), so no
+//! example copies another's code. The libraries proper live in `crates/`.
+
+pub mod plot;
