@@ -1,3 +1,49 @@
-//! The locomotion control policy: a GRU network that maps Cassie's proprioceptive state, a
-//! periodic clock and a velocity command (x, y, turn-rate) to 10 PD setpoints at 50 Hz, and its
-//! recurrent-PPO training. Filled by the locomotion-policy issue.
+//! The locomotion control policy of the paper: a GRU network that maps Cassie's proprioceptive
+//! state, a periodic gait clock and a velocity command (x, y, turn-rate) to 10 PD setpoints at
+//! 50 Hz, and its recurrent-PPO training.
+//!
+//! - [`LocomotionPolicy`]: the narrow trait other crates depend on.
+//! - [`GruPolicy`]: the trained network in candle, loaded from `policy.safetensors` +
+//!   `policy.json` (see [`PolicyConfig`]), with shape checks that name what does not match.
+//! - [`observation`]: the input vector, part by part with dimensions.
+//! - [`env`], [`reward`], [`ppo`], [`storage`], [`train`]: the training environment, reward
+//!   terms, PPO maths, rollout storage and the runner.
+
+pub mod command;
+mod config;
+pub mod env;
+mod error;
+pub mod network;
+pub mod observation;
+pub mod ppo;
+pub mod reward;
+pub mod storage;
+pub mod train;
+
+pub use command::VelocityCommand;
+pub use config::PolicyConfig;
+pub use error::PolicyError;
+pub use network::GruPolicy;
+
+use ilc_sim::CassieState;
+use ilc_sim::constants::NUM_MOTORS;
+
+/// What every controller of Cassie's legs offers: a recurrent map from (state, gait clock,
+/// command) to PD setpoints.
+pub trait LocomotionPolicy {
+    /// Clears the recurrent state (start of an episode).
+    fn reset(&mut self);
+    /// PD setpoints (rad, motor order of [`ilc_sim::constants::MOTOR_JOINTS`]) for the next
+    /// control tick, from the measured `state`, the gait `phase` in [0, 1) and the `command`.
+    ///
+    /// # Errors
+    /// [`PolicyError`] on non-finite inputs or a candle failure.
+    fn act(
+        &mut self,
+        state: &CassieState,
+        phase: f64,
+        command: &VelocityCommand,
+    ) -> Result<[f64; NUM_MOTORS], PolicyError>;
+    /// Duration of one gait cycle (s); `phase = (time / period) mod 1`.
+    fn clock_period(&self) -> f64;
+}

@@ -401,6 +401,8 @@ impl CassieSim {
         let passive_positions = ids.passive_qpos.map(|a| qpos[a]);
         let passive_velocities = ids.passive_dof.map(|a| qvel[a]);
         let (foot_force, non_foot) = self.read_contacts();
+        let geom_xpos = self.data.geom_xpos();
+        let foot_position_world = ids.foot_geoms.map(|g| geom_xpos[g]);
 
         let threshold = self.config.contact.force_threshold;
         let foot_contact = foot_force.map(|f| f > threshold);
@@ -464,6 +466,7 @@ impl CassieSim {
             passive_velocities,
             foot_contact,
             foot_force,
+            foot_position_world,
             touchdown,
             footsteps_since_mark: footsteps,
             motor_torques: torques,
@@ -539,6 +542,7 @@ fn empty_state() -> CassieState {
         passive_velocities: [0.0; NUM_PASSIVE],
         foot_contact: [false; 2],
         foot_force: [0.0; 2],
+        foot_position_world: [[0.0; 3]; 2],
         touchdown: [false; 2],
         footsteps_since_mark: 0,
         motor_torques: [0.0; NUM_MOTORS],

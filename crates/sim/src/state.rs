@@ -34,7 +34,7 @@ impl std::fmt::Display for FallReason {
 /// `pelvis_orientation*`, `pelvis_angular_velocity_body` and, through a state estimator,
 /// `pelvis_linear_velocity_*` (Cassie's onboard EKF fuses IMU and leg kinematics; the velocity
 /// is an estimate there). Simulation-only (for rewards and evaluation): `pelvis_position_world`,
-/// `foot_force` and exact contacts.
+/// `foot_force`, `foot_position_world` and exact contacts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CassieState {
     /// Simulated time since reset (s).
@@ -69,6 +69,8 @@ pub struct CassieState {
     pub foot_contact: [bool; 2],
     /// Normal force of the ground on each foot (N).
     pub foot_force: [f64; 2],
+    /// Centre of each foot's collision capsule in the world frame (m), left then right.
+    pub foot_position_world: [[f64; 3]; 2],
     /// Whether each foot touched down during this tick (a footstep event).
     pub touchdown: [bool; 2],
     /// Footsteps (touchdowns of either foot) since the last [`crate::CassieSim::mark_footsteps`].

@@ -1,0 +1,254 @@
+//! Reward terms of the locomotion task, each a small named function with values in [0, 1],
+//! weighted by [`RewardConfig`] and logged one by one during training.
+//!
+//! The periodic terms follow Siekmann et al. 2021 ("Sim-to-real learning of all common bipedal
+//! gaits via periodic reward composition"): a gait clock splits each cycle into a swing and a
+//! stance phase per foot (the right foot half a cycle behind the left); in swing the foot should
+//! carry no force, in stance it should not move.
+
+use ilc_sim::CassieState;
+use ilc_sim::constants::NUM_MOTORS;
+use serde::{Deserialize, Serialize};
+
+use crate::VelocityCommand;
+
+/// Weights and scales of the reward terms.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RewardConfig {
+    /// Weight of [`velocity_tracking`].
+    pub velocity_tracking: f64,
+    /// Weight of [`turn_rate_tracking`].
+    pub turn_rate_tracking: f64,
+    /// Weight of [`stance_foot_speed`].
+    pub stance_foot_speed: f64,
+    /// Weight of [`swing_foot_force`].
+    pub swing_foot_force: f64,
+    /// Weight of [`orientation`].
+    pub orientation: f64,
+    /// Weight of [`pelvis_height`].
+    pub pelvis_height: f64,
+    /// Weight of [`action_smoothness`].
+    pub action_smoothness: f64,
+    /// Weight of [`torque`].
+    pub torque: f64,
+    /// Fraction of the gait cycle each foot swings (the rest is stance). Default 0.4.
+    pub swing_ratio: f64,
+    /// Pelvis height the gait should keep (m). Default 0.95.
+    pub target_height: f64,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self {
+            velocity_tracking: 0.25,
+            turn_rate_tracking: 0.15,
+            stance_foot_speed: 0.15,
+            swing_foot_force: 0.15,
+            orientation: 0.1,
+            pelvis_height: 0.05,
+            action_smoothness: 0.1,
+            torque: 0.05,
+            swing_ratio: 0.4,
+            target_height: 0.95,
+        }
+    }
+}
+
+/// Names of the terms, in [`RewardTerms::values`] order.
+pub const TERM_NAMES: [&str; 8] = [
+    "velocity_tracking",
+    "turn_rate_tracking",
+    "stance_foot_speed",
+    "swing_foot_force",
+    "orientation",
+    "pelvis_height",
+    "action_smoothness",
+    "torque",
+];
+
+/// The value of every term at one tick, each in [0, 1].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RewardTerms {
+    /// See [`velocity_tracking`].
+    pub velocity_tracking: f64,
+    /// See [`turn_rate_tracking`].
+    pub turn_rate_tracking: f64,
+    /// See [`stance_foot_speed`].
+    pub stance_foot_speed: f64,
+    /// See [`swing_foot_force`].
+    pub swing_foot_force: f64,
+    /// See [`orientation`].
+    pub orientation: f64,
+    /// See [`pelvis_height`].
+    pub pelvis_height: f64,
+    /// See [`action_smoothness`].
+    pub action_smoothness: f64,
+    /// See [`torque`].
+    pub torque: f64,
+}
+
+impl RewardTerms {
+    /// Term values in [`TERM_NAMES`] order.
+    pub fn values(&self) -> [f64; 8] {
+        [
+            self.velocity_tracking,
+            self.turn_rate_tracking,
+            self.stance_foot_speed,
+            self.swing_foot_force,
+            self.orientation,
+            self.pelvis_height,
+            self.action_smoothness,
+            self.torque,
+        ]
+    }
+
+    /// The weighted sum.
+    pub fn total(&self, c: &RewardConfig) -> f64 {
+        let w = [
+            c.velocity_tracking,
+            c.turn_rate_tracking,
+            c.stance_foot_speed,
+            c.swing_foot_force,
+            c.orientation,
+            c.pelvis_height,
+            c.action_smoothness,
+            c.torque,
+        ];
+        self.values().iter().zip(w).map(|(v, w)| v * w).sum()
+    }
+}
+
+/// Everything the reward reads at one tick.
+pub struct RewardInput<'a> {
+    /// True state after the tick.
+    pub state: &'a CassieState,
+    /// The command being tracked.
+    pub command: &'a VelocityCommand,
+    /// Gait phase in [0, 1) at the tick.
+    pub phase: f64,
+    /// Foot speeds over the tick (m/s), left then right.
+    pub foot_speed: [f64; 2],
+    /// This tick's and the previous tick's policy outputs.
+    pub action: &'a [f64; NUM_MOTORS],
+    /// The previous tick's policy output.
+    pub previous_action: &'a [f64; NUM_MOTORS],
+}
+
+/// Smooth indicator of `phase` lying in the swing window `[0, ratio)` (1 inside, 0 outside).
+pub fn swing_indicator(phase: f64, ratio: f64) -> f64 {
+    let width = 0.03;
+    let rise = 1.0 / (1.0 + (-(phase - width) / (0.3 * width)).exp());
+    let fall = 1.0 / (1.0 + (-(ratio - width - phase) / (0.3 * width)).exp());
+    rise * fall
+}
+
+/// Swing indicators of the left and right foot (the right foot half a cycle later).
+pub fn swing_indicators(phase: f64, ratio: f64) -> [f64; 2] {
+    [
+        swing_indicator(phase, ratio),
+        swing_indicator((phase + 0.5).rem_euclid(1.0), ratio),
+    ]
+}
+
+/// `exp(-|v_xy - command_xy|^2 / 0.3^2)`: heading-frame planar velocity tracking.
+pub fn velocity_tracking(i: &RewardInput) -> f64 {
+    let v = i.state.pelvis_linear_velocity_heading_frame;
+    let error = (v[0] - i.command.x_velocity).powi(2) + (v[1] - i.command.y_velocity).powi(2);
+    (-error / 0.09).exp()
+}
+
+/// `exp(-(yaw_rate - command)^2 / 0.25^2)`.
+pub fn turn_rate_tracking(i: &RewardInput) -> f64 {
+    let error = i.state.yaw_rate() - i.command.turn_rate;
+    (-error * error / 0.0625).exp()
+}
+
+/// `exp(-sum_feet stance(phase) * speed / 0.3 m/s)`: feet in stance stay put.
+pub fn stance_foot_speed(i: &RewardInput, c: &RewardConfig) -> f64 {
+    let swing = swing_indicators(i.phase, c.swing_ratio);
+    let cost: f64 = (0..2).map(|f| (1.0 - swing[f]) * i.foot_speed[f]).sum();
+    (-cost / 0.3).exp()
+}
+
+/// `exp(-sum_feet swing(phase) * force / 100 N)`: feet in swing carry no load.
+pub fn swing_foot_force(i: &RewardInput, c: &RewardConfig) -> f64 {
+    let swing = swing_indicators(i.phase, c.swing_ratio);
+    let cost: f64 = (0..2).map(|f| swing[f] * i.state.foot_force[f]).sum();
+    (-cost / 100.0).exp()
+}
+
+/// `exp(-tilt^2 / 0.15^2)`, tilt = rotation angle of the heading-free pelvis orientation.
+pub fn orientation(i: &RewardInput) -> f64 {
+    let w = i.state.pelvis_orientation_heading_frame[0].abs().min(1.0);
+    let tilt = 2.0 * w.acos();
+    (-tilt * tilt / 0.0225).exp()
+}
+
+/// `exp(-(height - target)^2 / 0.1^2)`.
+pub fn pelvis_height(i: &RewardInput, c: &RewardConfig) -> f64 {
+    let error = i.state.pelvis_height - c.target_height;
+    (-error * error / 0.01).exp()
+}
+
+/// `exp(-|a_t - a_{t-1}|^2 / 0.05)`: no jerky setpoints.
+pub fn action_smoothness(i: &RewardInput) -> f64 {
+    let change: f64 = i
+        .action
+        .iter()
+        .zip(i.previous_action)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum();
+    (-change / 0.05).exp()
+}
+
+/// `exp(-mean |tau| / 30 N m)`: economy.
+pub fn torque(i: &RewardInput) -> f64 {
+    let mean = i.state.motor_torques.iter().map(|t| t.abs()).sum::<f64>() / NUM_MOTORS as f64;
+    (-mean / 30.0).exp()
+}
+
+/// Every term at once.
+pub fn terms(i: &RewardInput, c: &RewardConfig) -> RewardTerms {
+    RewardTerms {
+        velocity_tracking: velocity_tracking(i),
+        turn_rate_tracking: turn_rate_tracking(i),
+        stance_foot_speed: stance_foot_speed(i, c),
+        swing_foot_force: swing_foot_force(i, c),
+        orientation: orientation(i),
+        pelvis_height: pelvis_height(i, c),
+        action_smoothness: action_smoothness(i),
+        torque: torque(i),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn swing_windows_alternate_between_feet() {
+        let [l, r] = swing_indicators(0.2, 0.4);
+        assert!(l > 0.99 && r < 0.01);
+        let [l, r] = swing_indicators(0.7, 0.4);
+        assert!(l < 0.01 && r > 0.99);
+        let [l, r] = swing_indicators(0.47, 0.4);
+        assert!(l < 0.01 && r < 0.01, "double support");
+    }
+
+    #[test]
+    fn default_weights_sum_to_one() {
+        let c = RewardConfig::default();
+        let ones = RewardTerms {
+            velocity_tracking: 1.0,
+            turn_rate_tracking: 1.0,
+            stance_foot_speed: 1.0,
+            swing_foot_force: 1.0,
+            orientation: 1.0,
+            pelvis_height: 1.0,
+            action_smoothness: 1.0,
+            torque: 1.0,
+        };
+        assert!((ones.total(&c) - 1.0).abs() < 1e-12);
+    }
+}

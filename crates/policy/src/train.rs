@@ -1,0 +1,842 @@
+//! The recurrent-PPO runner: rollouts over parallel environments (physics on every core, the
+//! networks batched over all environments), GAE, clipped-objective updates with BPTT over
+//! fixed-length chunks, adaptive learning rate from the KL, checkpoints and policy export.
+//!
+//! Life cycle per iteration: `act -> step -> store` for `rollout_steps`, then
+//! `compute_returns -> update`.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::time::Instant;
+
+use candle_core::{DType, Device, Tensor, Var};
+use candle_nn::{AdamW, Optimizer, ParamsAdamW, VarBuilder, VarMap};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use crate::PolicyError;
+use crate::env::StepOutcome;
+use crate::network::{Actor, Critic};
+use crate::observation::ObsNormalizer;
+use crate::ppo::{
+    approx_kl, clip_fraction, clipped_surrogate_loss, explained_variance, gae, gaussian_entropy,
+    gaussian_log_prob,
+};
+use crate::reward::TERM_NAMES;
+use crate::storage::{RolloutStorage, StorageShape};
+
+/// An environment the runner can train on.
+pub trait TrainEnv: Send {
+    /// Appends the actor and critic observations (unnormalised).
+    ///
+    /// # Errors
+    /// Non-finite observations.
+    fn observe(&self, actor: &mut Vec<f32>, critic: &mut Vec<f32>) -> Result<(), PolicyError>;
+    /// Applies one action; resets itself when the episode ends.
+    ///
+    /// # Errors
+    /// Environment failures.
+    fn step(&mut self, action: &[f32]) -> Result<StepOutcome, PolicyError>;
+}
+
+impl TrainEnv for crate::env::LocomotionEnv {
+    fn observe(&self, actor: &mut Vec<f32>, critic: &mut Vec<f32>) -> Result<(), PolicyError> {
+        crate::env::LocomotionEnv::observe(self, actor, critic)
+    }
+    fn step(&mut self, action: &[f32]) -> Result<StepOutcome, PolicyError> {
+        crate::env::LocomotionEnv::step(self, action)
+    }
+}
+
+/// PPO hyper-parameters (one documented struct, cleanrl style).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PpoConfig {
+    /// Seed of everything random in training (environments, action noise, mini-batches).
+    pub seed: u64,
+    /// Parallel environments. Default 64.
+    pub num_envs: usize,
+    /// Steps per environment per iteration. Default 64 (so 4096 samples per iteration).
+    pub rollout_steps: usize,
+    /// BPTT chunk length (ticks); must divide `rollout_steps`. Default 32.
+    pub chunk_len: usize,
+    /// Passes over each rollout. Default 5.
+    pub epochs: usize,
+    /// Mini-batches per epoch. Default 2.
+    pub mini_batches: usize,
+    /// Discount. Default 0.99.
+    pub gamma: f32,
+    /// GAE lambda. Default 0.95.
+    pub lambda: f32,
+    /// Ratio clip. Default 0.2.
+    pub clip: f64,
+    /// Initial Adam learning rate, then adapted to keep the KL near `desired_kl`. Default 3e-4.
+    pub learning_rate: f64,
+    /// Target approx-KL per update. Default 0.01.
+    pub desired_kl: f32,
+    /// Value loss weight. Default 1.0.
+    pub value_coef: f64,
+    /// Entropy bonus weight. Default 0.001.
+    pub entropy_coef: f64,
+    /// Global gradient-norm clip. Default 1.0.
+    pub max_grad_norm: f64,
+    /// Initial log standard deviation of the action noise. Default -1.5 (0.22 rad).
+    pub init_log_std: f64,
+    /// GRU hidden size. Default 128.
+    pub hidden_dim: usize,
+    /// GRU layers. Default 2.
+    pub gru_layers: usize,
+    /// Critic MLP hidden sizes. Default [256, 256].
+    pub critic_hidden: Vec<usize>,
+    /// Threads stepping environments. Default 0 = every core.
+    pub threads: usize,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            num_envs: 64,
+            rollout_steps: 64,
+            chunk_len: 32,
+            epochs: 5,
+            mini_batches: 2,
+            gamma: 0.99,
+            lambda: 0.95,
+            clip: 0.2,
+            learning_rate: 3e-4,
+            desired_kl: 0.01,
+            value_coef: 1.0,
+            entropy_coef: 0.001,
+            max_grad_norm: 1.0,
+            init_log_std: -1.5,
+            hidden_dim: 128,
+            gru_layers: 2,
+            critic_hidden: vec![256, 256],
+            threads: 0,
+        }
+    }
+}
+
+/// Sizes of an environment's vectors.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EnvDims {
+    /// Actor observation size.
+    pub actor: usize,
+    /// Critic observation size.
+    pub critic: usize,
+    /// Action size.
+    pub action: usize,
+}
+
+/// Where training stands; saved in checkpoints.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// Iterations done.
+    pub iteration: u64,
+    /// Environment samples (ticks) collected.
+    pub samples: u64,
+    /// Wall time spent training, over all runs (s).
+    pub wall_seconds: f64,
+    /// Current learning rate.
+    pub learning_rate: f64,
+}
+
+/// What one iteration measured.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct IterationStats {
+    /// Samples this iteration.
+    pub samples: u64,
+    /// Rollout wall time (s).
+    pub rollout_seconds: f64,
+    /// Of which stepping environments (s).
+    pub env_seconds: f64,
+    /// Update wall time (s).
+    pub update_seconds: f64,
+    /// Mean reward per tick.
+    pub mean_reward: f64,
+    /// Episodes that ended.
+    pub episodes: u64,
+    /// Of which not by time-out.
+    pub failures: u64,
+    /// Mean return of ended episodes.
+    pub mean_episode_return: f64,
+    /// Mean length of ended episodes (ticks).
+    pub mean_episode_length: f64,
+    /// Mean of each reward term, [`TERM_NAMES`] order.
+    pub term_means: [f64; 8],
+    /// Mean approx-KL over updates.
+    pub approx_kl: f64,
+    /// Mean clip fraction.
+    pub clip_fraction: f64,
+    /// Explained variance of the value function on this rollout.
+    pub explained_variance: f64,
+    /// Policy entropy.
+    pub entropy: f64,
+    /// Mean value loss.
+    pub value_loss: f64,
+    /// Mean surrogate loss.
+    pub policy_loss: f64,
+    /// Learning rate after adaptation.
+    pub learning_rate: f64,
+}
+
+impl IterationStats {
+    /// CSV header matching [`IterationStats::csv_row`], after `iteration,samples,wall_seconds`.
+    pub fn csv_header() -> String {
+        let mut h = String::from(
+            "iteration,total_samples,wall_seconds,samples_per_second,env_seconds,update_seconds,mean_reward,episodes,failures,mean_episode_return,mean_episode_length",
+        );
+        for name in TERM_NAMES {
+            h.push(',');
+            h.push_str(name);
+        }
+        h.push_str(",approx_kl,clip_fraction,explained_variance,entropy,value_loss,policy_loss,learning_rate");
+        h
+    }
+
+    /// One CSV row.
+    pub fn csv_row(&self, progress: &Progress) -> String {
+        let total = self.rollout_seconds + self.update_seconds;
+        let mut r = format!(
+            "{},{},{:.1},{:.1},{:.3},{:.3},{:.5},{},{},{:.4},{:.1}",
+            progress.iteration,
+            progress.samples,
+            progress.wall_seconds,
+            self.samples as f64 / total.max(1e-9),
+            self.env_seconds,
+            self.update_seconds,
+            self.mean_reward,
+            self.episodes,
+            self.failures,
+            self.mean_episode_return,
+            self.mean_episode_length
+        );
+        for v in self.term_means {
+            r.push_str(&format!(",{v:.5}"));
+        }
+        r.push_str(&format!(
+            ",{:.5},{:.4},{:.4},{:.4},{:.5},{:.5},{:.2e}",
+            self.approx_kl,
+            self.clip_fraction,
+            self.explained_variance,
+            self.entropy,
+            self.value_loss,
+            self.policy_loss,
+            self.learning_rate
+        ));
+        r
+    }
+}
+
+/// The PPO runner over environments of type `E`.
+pub struct Trainer<E: TrainEnv> {
+    config: PpoConfig,
+    dims: EnvDims,
+    envs: Vec<E>,
+    device: Device,
+    varmap: VarMap,
+    actor: Actor,
+    critic: Critic,
+    log_std: Var,
+    optimizer: AdamW,
+    actor_normalizer: ObsNormalizer,
+    critic_normalizer: ObsNormalizer,
+    hidden: Vec<Tensor>,
+    next_masks: Vec<f32>,
+    rng: ChaCha8Rng,
+    storage: RolloutStorage,
+    progress: Progress,
+}
+
+/// Checkpoint metadata stored beside the weights.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct CheckpointMeta {
+    progress: Progress,
+    actor_normalizer: ObsNormalizer,
+    critic_normalizer: ObsNormalizer,
+    dims: EnvDims,
+    config: PpoConfig,
+}
+
+fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PolicyError> {
+    let tmp = path.with_extension("tmp");
+    let io = |source| PolicyError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    std::fs::write(&tmp, bytes).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+fn save_tensors_atomically(
+    path: &Path,
+    tensors: &HashMap<String, Tensor>,
+) -> Result<(), PolicyError> {
+    let tmp = path.with_extension("tmp");
+    candle_core::safetensors::save(tensors, &tmp)?;
+    std::fs::rename(&tmp, path).map_err(|source| PolicyError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+impl<E: TrainEnv> Trainer<E> {
+    /// A runner over `envs` (one per parallel environment) with fresh networks.
+    ///
+    /// # Errors
+    /// [`PolicyError::InvalidTrainConfig`] or candle errors.
+    pub fn new(config: PpoConfig, dims: EnvDims, envs: Vec<E>) -> Result<Self, PolicyError> {
+        if envs.len() != config.num_envs || config.num_envs == 0 {
+            return Err(PolicyError::InvalidTrainConfig(format!(
+                "{} environments for num_envs = {}",
+                envs.len(),
+                config.num_envs
+            )));
+        }
+        if config.chunk_len == 0 || config.rollout_steps % config.chunk_len != 0 {
+            return Err(PolicyError::InvalidTrainConfig(format!(
+                "chunk_len {} must divide rollout_steps {}",
+                config.chunk_len, config.rollout_steps
+            )));
+        }
+        if config.mini_batches == 0 || config.epochs == 0 {
+            return Err(PolicyError::InvalidTrainConfig(
+                "epochs and mini_batches must be positive".into(),
+            ));
+        }
+        let device = Device::Cpu;
+        let varmap = VarMap::new();
+        let vb = VarBuilder::from_varmap(&varmap, DType::F32, &device);
+        let actor = Actor::new(
+            dims.actor,
+            config.hidden_dim,
+            config.gru_layers,
+            dims.action,
+            vb.pp("actor"),
+        )?;
+        let critic = Critic::new(dims.critic, &config.critic_hidden, vb.pp("critic"))?;
+        let log_std_tensor = vb.get_with_hints(
+            dims.action,
+            "log_std",
+            candle_nn::Init::Const(config.init_log_std),
+        )?;
+        let log_std = varmap
+            .data()
+            .lock()
+            .map_err(|_| PolicyError::InvalidTrainConfig("variable map poisoned".into()))?
+            .get("log_std")
+            .cloned()
+            .ok_or_else(|| PolicyError::InvalidTrainConfig("log_std was not registered".into()))?;
+        drop(log_std_tensor);
+        let optimizer = AdamW::new(
+            varmap.all_vars(),
+            ParamsAdamW {
+                lr: config.learning_rate,
+                weight_decay: 0.0,
+                ..ParamsAdamW::default()
+            },
+        )?;
+        let hidden = actor.zero_hidden(config.num_envs, &device)?;
+        let storage = RolloutStorage::new(StorageShape {
+            envs: config.num_envs,
+            steps: config.rollout_steps,
+            actor_dim: dims.actor,
+            critic_dim: dims.critic,
+            action_dim: dims.action,
+            hidden_dim: config.hidden_dim,
+            layers: config.gru_layers,
+        });
+        Ok(Self {
+            progress: Progress {
+                learning_rate: config.learning_rate,
+                ..Progress::default()
+            },
+            rng: ChaCha8Rng::seed_from_u64(config.seed ^ 0x9e37_79b9_7f4a_7c15),
+            next_masks: vec![0.0; config.num_envs],
+            actor_normalizer: ObsNormalizer::new(dims.actor),
+            critic_normalizer: ObsNormalizer::new(dims.critic),
+            config,
+            dims,
+            envs,
+            device,
+            varmap,
+            actor,
+            critic,
+            log_std,
+            optimizer,
+            hidden,
+            storage,
+        })
+    }
+
+    /// Where training stands.
+    pub fn progress(&self) -> &Progress {
+        &self.progress
+    }
+
+    /// The actor's observation normaliser.
+    pub fn actor_normalizer(&self) -> &ObsNormalizer {
+        &self.actor_normalizer
+    }
+
+    /// One iteration: a rollout of `num_envs * rollout_steps` samples and the PPO update.
+    ///
+    /// # Errors
+    /// Environment or candle errors.
+    pub fn iterate(&mut self) -> Result<IterationStats, PolicyError> {
+        let started = Instant::now();
+        let mut stats = self.rollout()?;
+        stats.rollout_seconds = started.elapsed().as_secs_f64();
+        let update_start = Instant::now();
+        self.update(&mut stats)?;
+        stats.update_seconds = update_start.elapsed().as_secs_f64();
+        self.progress.iteration += 1;
+        self.progress.samples += stats.samples;
+        self.progress.wall_seconds += started.elapsed().as_secs_f64();
+        stats.learning_rate = self.progress.learning_rate;
+        Ok(stats)
+    }
+
+    fn observe_all(&mut self) -> Result<(Vec<f32>, Vec<f32>), PolicyError> {
+        let n = self.config.num_envs;
+        let mut actor = Vec::with_capacity(n * self.dims.actor);
+        let mut critic = Vec::with_capacity(n * self.dims.critic);
+        for env in &self.envs {
+            env.observe(&mut actor, &mut critic)?;
+        }
+        Ok((actor, critic))
+    }
+
+    fn values_of(&self, critic_obs: &[f32]) -> Result<Vec<f32>, PolicyError> {
+        let n = critic_obs.len() / self.dims.critic;
+        let t = Tensor::from_slice(critic_obs, (n, self.dims.critic), &self.device)?;
+        Ok(self.critic.forward(&t)?.to_vec1::<f32>()?)
+    }
+
+    fn rollout(&mut self) -> Result<IterationStats, PolicyError> {
+        let n = self.config.num_envs;
+        let a = self.dims.action;
+        let threads = match self.config.threads {
+            0 => std::thread::available_parallelism()
+                .map(|t| t.get())
+                .unwrap_or(1),
+            t => t,
+        }
+        .min(n);
+        self.storage.clear();
+        let mut stats = IterationStats::default();
+        let mut returns_sum = 0.0;
+        let mut lengths_sum = 0.0;
+        let log_std: Vec<f32> = self.log_std.as_tensor().to_vec1::<f32>()?;
+        let std: Vec<f32> = log_std.iter().map(|l| l.exp()).collect();
+        let log_norm: f32 =
+            log_std.iter().sum::<f32>() + 0.5 * a as f32 * (std::f32::consts::TAU).ln();
+        for _ in 0..self.config.rollout_steps {
+            let (mut actor_obs, mut critic_obs) = self.observe_all()?;
+            self.actor_normalizer.update(&actor_obs);
+            self.critic_normalizer.update(&critic_obs);
+            self.actor_normalizer.normalize(&mut actor_obs);
+            self.critic_normalizer.normalize(&mut critic_obs);
+
+            let masks = Tensor::from_slice(&self.next_masks, (n, 1), &self.device)?;
+            for layer in &self.hidden {
+                self.storage
+                    .hidden
+                    .extend(layer.flatten_all()?.to_vec1::<f32>()?);
+            }
+            let masked: Vec<Tensor> = self
+                .hidden
+                .iter()
+                .map(|h| h.broadcast_mul(&masks))
+                .collect::<candle_core::Result<_>>()?;
+            let obs = Tensor::from_slice(&actor_obs, (n, self.dims.actor), &self.device)?;
+            let (mean, next_hidden) = self.actor.step(&obs, &masked)?;
+            self.hidden = next_hidden;
+            let mean = mean.flatten_all()?.to_vec1::<f32>()?;
+            let mut actions = Vec::with_capacity(n * a);
+            let mut log_probs = Vec::with_capacity(n);
+            for e in 0..n {
+                let mut quadratic = 0.0;
+                for j in 0..a {
+                    let z: f32 = StandardNormal.sample(&mut self.rng);
+                    actions.push(mean[e * a + j] + std[j] * z);
+                    quadratic += z * z;
+                }
+                log_probs.push(-0.5 * quadratic - log_norm);
+            }
+            let values = self.values_of(&critic_obs)?;
+
+            let env_start = Instant::now();
+            let outcomes = step_parallel(&mut self.envs, &actions, a, threads)?;
+            stats.env_seconds += env_start.elapsed().as_secs_f64();
+
+            self.storage.actor_obs.extend_from_slice(&actor_obs);
+            self.storage.critic_obs.extend_from_slice(&critic_obs);
+            self.storage.masks.extend_from_slice(&self.next_masks);
+            self.storage.actions.extend_from_slice(&actions);
+            self.storage.log_probs.extend_from_slice(&log_probs);
+            self.storage.values.extend_from_slice(&values);
+            for (e, outcome) in outcomes.iter().enumerate() {
+                let bootstrap = if outcome.timeout {
+                    self.config.gamma * values[e]
+                } else {
+                    0.0
+                };
+                self.storage.rewards.push(outcome.reward as f32 + bootstrap);
+                self.storage.dones.push(outcome.done);
+                self.next_masks[e] = if outcome.done { 0.0 } else { 1.0 };
+                stats.mean_reward += outcome.reward;
+                for (m, v) in stats.term_means.iter_mut().zip(outcome.terms.values()) {
+                    *m += v;
+                }
+                if let Some((length, ret)) = outcome.episode {
+                    stats.episodes += 1;
+                    stats.failures += u64::from(!outcome.timeout);
+                    returns_sum += ret;
+                    lengths_sum += length as f64;
+                }
+            }
+        }
+        let (_, mut last_critic) = self.observe_all()?;
+        self.critic_normalizer.normalize(&mut last_critic);
+        let last_values = self.values_of(&last_critic)?;
+        let (advantages, returns) = gae(
+            &self.storage.rewards,
+            &self.storage.values,
+            &self.storage.dones,
+            &last_values,
+            n,
+            self.config.gamma,
+            self.config.lambda,
+        );
+        stats.explained_variance = explained_variance(&self.storage.values, &returns) as f64;
+        self.storage.set_advantages(advantages, returns);
+        let samples = (n * self.config.rollout_steps) as f64;
+        stats.samples = samples as u64;
+        stats.mean_reward /= samples;
+        for m in &mut stats.term_means {
+            *m /= samples;
+        }
+        if stats.episodes > 0 {
+            stats.mean_episode_return = returns_sum / stats.episodes as f64;
+            stats.mean_episode_length = lengths_sum / stats.episodes as f64;
+        }
+        Ok(stats)
+    }
+
+    fn update(&mut self, stats: &mut IterationStats) -> Result<(), PolicyError> {
+        let vars = self.varmap.all_vars();
+        let mut updates = 0.0;
+        let (mut kl_sum, mut clip_sum, mut value_sum, mut policy_sum) = (0.0, 0.0, 0.0, 0.0);
+        for _ in 0..self.config.epochs {
+            let batches = self.storage.mini_batches(
+                self.config.chunk_len,
+                self.config.mini_batches,
+                &mut self.rng,
+                &self.device,
+            )?;
+            for batch in batches {
+                let means =
+                    self.actor
+                        .sequence(&batch.actor_obs, &batch.initial_hidden, &batch.masks)?;
+                let log_std = self.log_std.as_tensor();
+                let log_probs = gaussian_log_prob(&means, log_std, &batch.actions)?;
+                let (policy_loss, ratio) = clipped_surrogate_loss(
+                    &log_probs,
+                    &batch.old_log_probs,
+                    &batch.advantages,
+                    self.config.clip,
+                )?;
+                let values = self.critic.forward(&batch.critic_obs)?;
+                let value_loss = values.sub(&batch.returns)?.sqr()?.mean_all()?;
+                let entropy = gaussian_entropy(log_std)?;
+                let loss = policy_loss
+                    .add(&value_loss.affine(self.config.value_coef, 0.0)?)?
+                    .sub(&entropy.affine(self.config.entropy_coef, 0.0)?)?;
+                let mut grads = loss.backward()?;
+                let mut norm_sq = 0.0f64;
+                for var in &vars {
+                    if let Some(g) = grads.get(var.as_tensor()) {
+                        norm_sq += g.sqr()?.sum_all()?.to_scalar::<f32>()? as f64;
+                    }
+                }
+                let norm = norm_sq.sqrt();
+                if norm > self.config.max_grad_norm {
+                    let scale = self.config.max_grad_norm / (norm + 1e-6);
+                    for var in &vars {
+                        if let Some(g) = grads.get(var.as_tensor()) {
+                            let scaled = g.affine(scale, 0.0)?;
+                            grads.insert(var.as_tensor(), scaled);
+                        }
+                    }
+                }
+                self.optimizer.step(&grads)?;
+
+                let ratios = ratio.flatten_all()?.to_vec1::<f32>()?;
+                let kl = approx_kl(&ratios);
+                kl_sum += kl as f64;
+                clip_sum += clip_fraction(&ratios, self.config.clip as f32) as f64;
+                value_sum += value_loss.to_scalar::<f32>()? as f64;
+                policy_sum += policy_loss.to_scalar::<f32>()? as f64;
+                updates += 1.0;
+                // Adaptive learning rate (rsl_rl): keep the KL near its target.
+                let lr = &mut self.progress.learning_rate;
+                if kl > 2.0 * self.config.desired_kl {
+                    *lr = (*lr / 1.5).max(1e-5);
+                } else if kl < 0.5 * self.config.desired_kl && kl > 0.0 {
+                    *lr = (*lr * 1.5).min(1e-2);
+                }
+                self.optimizer.set_learning_rate(*lr);
+            }
+        }
+        stats.approx_kl = kl_sum / updates;
+        stats.clip_fraction = clip_sum / updates;
+        stats.value_loss = value_sum / updates;
+        stats.policy_loss = policy_sum / updates;
+        stats.entropy = gaussian_entropy(self.log_std.as_tensor())?.to_scalar::<f32>()? as f64;
+        Ok(())
+    }
+
+    /// Writes `checkpoint.safetensors` and `checkpoint.json` into `dir`, each atomically.
+    /// (Adam's moment estimates are not saved: a resumed run re-estimates them.)
+    ///
+    /// # Errors
+    /// I/O or candle errors.
+    pub fn save_checkpoint(&self, dir: &Path) -> Result<(), PolicyError> {
+        std::fs::create_dir_all(dir).map_err(|source| PolicyError::Io {
+            path: dir.display().to_string(),
+            source,
+        })?;
+        let tensors = self.named_tensors(|_| true)?;
+        save_tensors_atomically(&dir.join("checkpoint.safetensors"), &tensors)?;
+        let meta = CheckpointMeta {
+            progress: self.progress.clone(),
+            actor_normalizer: self.actor_normalizer.clone(),
+            critic_normalizer: self.critic_normalizer.clone(),
+            dims: self.dims,
+            config: self.config.clone(),
+        };
+        let json = serde_json::to_vec_pretty(&meta).map_err(|e| PolicyError::Config {
+            path: dir.display().to_string(),
+            message: e.to_string(),
+        })?;
+        write_atomically(&dir.join("checkpoint.json"), &json)
+    }
+
+    /// Restores weights, normalisers and progress from a checkpoint written by
+    /// [`Trainer::save_checkpoint`] with the same network sizes.
+    ///
+    /// # Errors
+    /// [`PolicyError::Io`], [`PolicyError::Config`], [`PolicyError::Shape`].
+    pub fn load_checkpoint(&mut self, dir: &Path) -> Result<(), PolicyError> {
+        let meta_path = dir.join("checkpoint.json");
+        let text = std::fs::read_to_string(&meta_path).map_err(|source| PolicyError::Io {
+            path: meta_path.display().to_string(),
+            source,
+        })?;
+        let meta: CheckpointMeta =
+            serde_json::from_str(&text).map_err(|e| PolicyError::Config {
+                path: meta_path.display().to_string(),
+                message: e.to_string(),
+            })?;
+        if meta.dims != self.dims {
+            return Err(PolicyError::Config {
+                path: meta_path.display().to_string(),
+                message: format!(
+                    "checkpoint dims {:?} differ from {:?}",
+                    meta.dims, self.dims
+                ),
+            });
+        }
+        let weights = dir.join("checkpoint.safetensors");
+        let tensors = candle_core::safetensors::load(&weights, &self.device).map_err(|e| {
+            PolicyError::Weights {
+                path: weights.display().to_string(),
+                message: e.to_string(),
+            }
+        })?;
+        let data = self
+            .varmap
+            .data()
+            .lock()
+            .map_err(|_| PolicyError::InvalidTrainConfig("variable map poisoned".into()))?;
+        for (name, var) in data.iter() {
+            let found = tensors.get(name);
+            match found {
+                Some(t) if t.dims() == var.dims() => var.set(t)?,
+                other => {
+                    return Err(PolicyError::Shape {
+                        path: weights.display().to_string(),
+                        name: name.clone(),
+                        expected: var.dims().to_vec(),
+                        found: other
+                            .map_or("nothing (missing)".into(), |t| format!("{:?}", t.dims())),
+                    });
+                }
+            }
+        }
+        drop(data);
+        self.actor_normalizer = meta.actor_normalizer;
+        self.critic_normalizer = meta.critic_normalizer;
+        self.progress = meta.progress;
+        self.optimizer
+            .set_learning_rate(self.progress.learning_rate);
+        Ok(())
+    }
+
+    fn named_tensors(
+        &self,
+        keep: impl Fn(&str) -> bool,
+    ) -> Result<HashMap<String, Tensor>, PolicyError> {
+        let data = self
+            .varmap
+            .data()
+            .lock()
+            .map_err(|_| PolicyError::InvalidTrainConfig("variable map poisoned".into()))?;
+        Ok(data
+            .iter()
+            .filter(|(k, _)| keep(k))
+            .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
+            .collect())
+    }
+
+    /// The actor's tensors (`actor.*`), for export as a deployable policy.
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn actor_tensors(&self) -> Result<HashMap<String, Tensor>, PolicyError> {
+        self.named_tensors(|k| k.starts_with("actor."))
+    }
+
+    /// Writes a deployable policy (`policy.safetensors` + `policy.json`) into `dir`, atomically.
+    ///
+    /// # Errors
+    /// I/O or candle errors.
+    pub fn export_policy(
+        &self,
+        dir: &Path,
+        config: &crate::PolicyConfig,
+    ) -> Result<(), PolicyError> {
+        std::fs::create_dir_all(dir).map_err(|source| PolicyError::Io {
+            path: dir.display().to_string(),
+            source,
+        })?;
+        save_tensors_atomically(&dir.join("policy.safetensors"), &self.actor_tensors()?)?;
+        let json = serde_json::to_vec_pretty(config).map_err(|e| PolicyError::Config {
+            path: dir.display().to_string(),
+            message: e.to_string(),
+        })?;
+        write_atomically(&dir.join("policy.json"), &json)
+    }
+}
+
+/// Steps every environment with its slice of `actions`, the environments split over `threads`.
+fn step_parallel<E: TrainEnv>(
+    envs: &mut [E],
+    actions: &[f32],
+    action_dim: usize,
+    threads: usize,
+) -> Result<Vec<StepOutcome>, PolicyError> {
+    let per_thread = envs.len().div_ceil(threads.max(1));
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = envs
+            .chunks_mut(per_thread)
+            .zip(actions.chunks(per_thread * action_dim))
+            .map(|(chunk, acts)| {
+                scope.spawn(move || {
+                    chunk
+                        .iter_mut()
+                        .zip(acts.chunks(action_dim))
+                        .map(|(env, a)| env.step(a))
+                        .collect::<Result<Vec<_>, _>>()
+                })
+            })
+            .collect();
+        let mut out = Vec::new();
+        for h in handles {
+            let part = h.join().map_err(|_| {
+                PolicyError::InvalidTrainConfig("an environment thread panicked".into())
+            })??;
+            out.extend(part);
+        }
+        Ok(out)
+    })
+}
+
+/// The whole configuration of a locomotion training run (the `train_policy` config file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LocomotionTrainConfig {
+    /// PPO hyper-parameters.
+    pub ppo: PpoConfig,
+    /// The environment (simulator rates, randomisation, commands, rewards).
+    pub env: crate::env::EnvConfig,
+    /// Stop after this many samples. Default 60 million.
+    pub total_samples: u64,
+    /// Minutes between checkpoints. Default 5.
+    pub checkpoint_minutes: f64,
+}
+
+impl Default for LocomotionTrainConfig {
+    fn default() -> Self {
+        Self {
+            ppo: PpoConfig::default(),
+            env: crate::env::EnvConfig::default(),
+            total_samples: 60_000_000,
+            checkpoint_minutes: 5.0,
+        }
+    }
+}
+
+/// Builds the locomotion trainer: `num_envs` environments seeded from `ppo.seed`.
+///
+/// # Errors
+/// Simulator or configuration errors.
+pub fn locomotion_trainer(
+    model: &ilc_sim::CassieModel,
+    config: &LocomotionTrainConfig,
+) -> Result<Trainer<crate::env::LocomotionEnv>, PolicyError> {
+    let envs = (0..config.ppo.num_envs)
+        .map(|k| {
+            crate::env::LocomotionEnv::new(
+                model,
+                config.env.clone(),
+                config
+                    .ppo
+                    .seed
+                    .wrapping_mul(1_000_003)
+                    .wrapping_add(k as u64),
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let dims = EnvDims {
+        actor: crate::observation::ACTOR_OBS_DIM,
+        critic: crate::observation::CRITIC_OBS_DIM,
+        action: ilc_sim::constants::NUM_MOTORS,
+    };
+    Trainer::new(config.ppo.clone(), dims, envs)
+}
+
+/// The [`crate::PolicyConfig`] for exporting a locomotion trainer's actor.
+pub fn locomotion_policy_config(
+    model: &ilc_sim::CassieModel,
+    config: &LocomotionTrainConfig,
+    normalizer: &ObsNormalizer,
+    provenance: String,
+) -> crate::PolicyConfig {
+    crate::PolicyConfig {
+        obs_dim: crate::observation::ACTOR_OBS_DIM,
+        hidden_dim: config.ppo.hidden_dim,
+        gru_layers: config.ppo.gru_layers,
+        action_dim: ilc_sim::constants::NUM_MOTORS,
+        clock_period: config.env.clock_period,
+        action_scale: config.env.action_scale,
+        neutral_motor_positions: model.neutral_motor_positions(),
+        normalizer: normalizer.clone(),
+        sim: config.env.sim.clone(),
+        provenance,
+    }
+}

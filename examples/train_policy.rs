@@ -1,0 +1,163 @@
+//! Trains the GRU locomotion policy with recurrent PPO.
+//!
+//! `cargo run --release --example train_policy -- --config configs/policy.json --out runs/policy [--resume]`
+//!
+//! Writes into `--out`: `learning_curve.csv` (one row per iteration, every reward term and the
+//! PPO health numbers), `learning_curve.png`, `checkpoint.{safetensors,json}` (atomic, every
+//! `checkpoint_minutes`), and the deployable `policy/` (policy.safetensors + policy.json).
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Parser;
+use ilc::plot::{Panel, Series, stacked_panels};
+use ilc_policy::train::{
+    IterationStats, LocomotionTrainConfig, locomotion_policy_config, locomotion_trainer,
+};
+use ilc_sim::CassieModel;
+use indicatif::{ProgressBar, ProgressStyle};
+
+#[derive(Parser)]
+struct Args {
+    /// Training configuration (JSON, `LocomotionTrainConfig`); defaults when absent.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, default_value = "runs/policy")]
+    out: PathBuf,
+    /// Continue from `--out`'s checkpoint.
+    #[arg(long)]
+    resume: bool,
+    /// Stop after this many iterations of this run (for short experiments).
+    #[arg(long)]
+    max_iterations: Option<u64>,
+}
+
+fn plot_curve(csv: &std::path::Path, png: &std::path::Path) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(csv)?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let series = |name: &'static str| Series {
+        label: name,
+        points: col(name).map_or_else(Vec::new, |c| {
+            rows.iter().map(|r| (r[1] / 1e6, r[c])).collect()
+        }),
+    };
+    stacked_panels(
+        png,
+        "GRU locomotion policy: PPO learning curve",
+        "samples (millions)",
+        &[
+            Panel {
+                y_label: "reward per tick",
+                series: vec![series("mean_reward")],
+            },
+            Panel {
+                y_label: "episode length (ticks)",
+                series: vec![series("mean_episode_length")],
+            },
+            Panel {
+                y_label: "reward terms",
+                series: vec![
+                    series("velocity_tracking"),
+                    series("turn_rate_tracking"),
+                    series("orientation"),
+                    series("swing_foot_force"),
+                    series("stance_foot_speed"),
+                ],
+            },
+        ],
+    )
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let config: LocomotionTrainConfig = match &args.config {
+        Some(path) => serde_json::from_str(
+            &std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?,
+        )
+        .with_context(|| format!("parsing {}", path.display()))?,
+        None => LocomotionTrainConfig::default(),
+    };
+    std::fs::create_dir_all(&args.out)?;
+    let model = CassieModel::embedded()?;
+    let mut trainer = locomotion_trainer(&model, &config)?;
+    let csv_path = args.out.join("learning_curve.csv");
+    if args.resume {
+        trainer
+            .load_checkpoint(&args.out)
+            .context("resuming: no usable checkpoint in --out")?;
+    } else {
+        std::fs::write(&csv_path, format!("{}\n", IterationStats::csv_header()))?;
+        std::fs::write(
+            args.out.join("config.json"),
+            serde_json::to_string_pretty(&config)?,
+        )?;
+    }
+    let mut csv = std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(&csv_path)?;
+    let bar = ProgressBar::new(config.total_samples);
+    bar.set_style(ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:30}] {human_pos}/{human_len} samples ({eta}) {msg}",
+    )?);
+    bar.set_position(trainer.progress().samples);
+    let mut last_checkpoint = std::time::Instant::now();
+    let mut iterations = 0;
+    while trainer.progress().samples < config.total_samples
+        && args.max_iterations.is_none_or(|m| iterations < m)
+    {
+        let stats = trainer.iterate()?;
+        iterations += 1;
+        writeln!(csv, "{}", stats.csv_row(trainer.progress()))?;
+        csv.flush()?;
+        bar.set_position(trainer.progress().samples);
+        bar.set_message(format!(
+            "{:.0} samples/s reward {:.3} ep_len {:.0} kl {:.4} ev {:.2}",
+            stats.samples as f64 / (stats.rollout_seconds + stats.update_seconds),
+            stats.mean_reward,
+            stats.mean_episode_length,
+            stats.approx_kl,
+            stats.explained_variance
+        ));
+        let done = trainer.progress().samples >= config.total_samples
+            || args.max_iterations.is_some_and(|m| iterations >= m);
+        if done || last_checkpoint.elapsed().as_secs_f64() > 60.0 * config.checkpoint_minutes {
+            trainer.save_checkpoint(&args.out)?;
+            let p = trainer.progress();
+            let provenance = format!(
+                "train_policy, config {}, iteration {}, {} samples, {:.0} s wall, seed {}",
+                args.config
+                    .as_ref()
+                    .map_or("default".into(), |c| c.display().to_string()),
+                p.iteration,
+                p.samples,
+                p.wall_seconds,
+                config.ppo.seed
+            );
+            let policy_config =
+                locomotion_policy_config(&model, &config, trainer.actor_normalizer(), provenance);
+            trainer.export_policy(&args.out.join("policy"), &policy_config)?;
+            plot_curve(&csv_path, &args.out.join("learning_curve.png"))?;
+            bar.println(format!(
+                "checkpoint at {} samples -> {}",
+                p.samples,
+                args.out.display()
+            ));
+            last_checkpoint = std::time::Instant::now();
+        }
+    }
+    bar.finish();
+    Ok(())
+}
