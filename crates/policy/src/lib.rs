@@ -12,6 +12,7 @@
 pub mod command;
 mod config;
 pub mod env;
+pub mod evaluation;
 mod error;
 pub mod network;
 pub mod observation;

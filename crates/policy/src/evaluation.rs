@@ -1,0 +1,254 @@
+//! Acceptance evaluation of a trained policy: per primitive, survival and drift-free tracking
+//! error over randomised starts and dynamics; and survival under abrupt command switching.
+//! Episodes run in parallel (one simulation and one policy per thread) and are reproducible:
+//! episode `k` of a kind draws everything from `(seed, kind, k)`.
+
+use std::path::Path;
+
+use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::command::PRIMITIVES;
+use crate::env::sample_command;
+use crate::{GruPolicy, LocomotionPolicy, PolicyError, VelocityCommand};
+
+/// What an evaluation episode does.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EpisodeKind {
+    /// Hold primitive `PRIMITIVES[i]` for the whole episode.
+    Primitive(usize),
+    /// A new random primitive (or translation + turn) every 1 to 3 s.
+    Switching,
+}
+
+/// One evaluation episode.
+#[derive(Debug, Clone, Copy)]
+pub struct EpisodeSpec {
+    /// What it does.
+    pub kind: EpisodeKind,
+    /// Its seed (start, dynamics, noise, command schedule).
+    pub seed: u64,
+    /// Duration (s).
+    pub seconds: f64,
+}
+
+/// One row of a trajectory CSV (one 50 Hz tick).
+#[derive(Debug, Clone, Serialize)]
+pub struct TrajectoryRow {
+    /// Time since the start (s).
+    pub t: f64,
+    /// Commanded x-velocity (m/s).
+    pub cmd_vx: f64,
+    /// Commanded y-velocity (m/s).
+    pub cmd_vy: f64,
+    /// Commanded turn-rate (rad/s).
+    pub cmd_yaw: f64,
+    /// Pelvis world x (m).
+    pub x: f64,
+    /// Pelvis world y (m).
+    pub y: f64,
+    /// Pelvis world z (m).
+    pub z: f64,
+    /// Heading (rad).
+    pub heading: f64,
+    /// Heading-frame x-velocity (m/s).
+    pub vx: f64,
+    /// Heading-frame y-velocity (m/s).
+    pub vy: f64,
+    /// Turn-rate (rad/s).
+    pub yaw_rate: f64,
+    /// 1 once fallen.
+    pub fell: u8,
+}
+
+/// The outcome of one episode.
+#[derive(Debug, Clone)]
+pub struct EpisodeResult {
+    /// The spec it ran.
+    pub spec: EpisodeSpec,
+    /// Time of the fall (s), if any.
+    pub fall_time: Option<f64>,
+    /// Mean measured (vx, vy, turn-rate) from 2 s to the end (or the fall).
+    pub mean_velocity: [f64; 3],
+    /// Per-tick trajectory when recorded.
+    pub trajectory: Vec<TrajectoryRow>,
+}
+
+/// Start of the window over which tracking is averaged (s): the first 2 s are the transient.
+pub const TRACKING_WINDOW_START: f64 = 2.0;
+
+/// The command schedule of `spec`: `(start time in s, command)`, sorted by time.
+pub fn schedule_for(spec: &EpisodeSpec) -> Vec<(f64, VelocityCommand)> {
+    match spec.kind {
+        EpisodeKind::Primitive(i) => vec![(0.0, PRIMITIVES[i].1)],
+        EpisodeKind::Switching => {
+            let mut rng = ChaCha8Rng::seed_from_u64(spec.seed ^ 0xc0ffee);
+            let mut schedule = vec![(0.0, sample_command(&mut rng, 0.6))];
+            let mut time = rng.random_range(1.0..3.0);
+            while time < spec.seconds {
+                schedule.push((time, sample_command(&mut rng, 0.6)));
+                time += rng.random_range(1.0..3.0);
+            }
+            schedule
+        }
+    }
+}
+
+/// Runs one episode with `policy` in `sim`.
+///
+/// # Errors
+/// Simulator or policy errors (an unstable simulation ends the episode as a fall instead).
+pub fn run_episode(sim: &mut CassieSim, policy: &mut GruPolicy, spec: EpisodeSpec, record: bool) -> Result<EpisodeResult, PolicyError> {
+    let (fall_time, mean_velocity, trajectory) = run_schedule(sim, policy, spec.seed, &schedule_for(&spec), spec.seconds, record)?;
+    Ok(EpisodeResult { spec, fall_time, mean_velocity, trajectory })
+}
+
+/// Resets `sim` with `seed`, then drives it with `policy` through `schedule` (`(start s,
+/// command)`) for `seconds`. Returns the fall time, the mean measured (vx, vy, turn-rate) from
+/// [`TRACKING_WINDOW_START`] on, and the trajectory when `record`.
+///
+/// # Errors
+/// Simulator or policy errors (an unstable simulation ends the run as a fall instead).
+pub fn run_schedule(
+    sim: &mut CassieSim,
+    policy: &mut GruPolicy,
+    seed: u64,
+    schedule: &[(f64, VelocityCommand)],
+    seconds: f64,
+    record: bool,
+) -> Result<(Option<f64>, [f64; 3], Vec<TrajectoryRow>), PolicyError> {
+    sim.reset(seed)?;
+    policy.reset();
+    let dt = sim.control_dt();
+    let ticks = (seconds / dt).round() as u64;
+    let mut sum = [0.0; 3];
+    let mut count = 0.0;
+    let mut fall_time = None;
+    let mut trajectory = Vec::new();
+    for tick in 0..ticks {
+        let time = tick as f64 * dt;
+        let command = schedule.iter().rev().find(|(start, _)| *start <= time + 1e-9).map_or(VelocityCommand::STOP, |(_, c)| *c);
+        let phase = policy.config().phase_at(sim.state().time);
+        let targets = policy.act(sim.measured_state(), phase, &command)?;
+        let fell = match sim.step(&targets) {
+            Ok(state) => state.fallen(),
+            Err(ilc_sim::SimError::Unstable { .. }) => true,
+            Err(e) => return Err(e.into()),
+        };
+        let s = sim.state();
+        let v = [s.pelvis_linear_velocity_heading_frame[0], s.pelvis_linear_velocity_heading_frame[1], s.yaw_rate()];
+        if record {
+            trajectory.push(row(time + dt, &command, s, v, fell));
+        }
+        if fell {
+            fall_time = Some(time + dt);
+            break;
+        }
+        if time + dt >= TRACKING_WINDOW_START {
+            for k in 0..3 {
+                sum[k] += v[k];
+            }
+            count += 1.0;
+        }
+    }
+    let mean_velocity = if count > 0.0 { sum.map(|s| s / count) } else { [f64::NAN; 3] };
+    Ok((fall_time, mean_velocity, trajectory))
+}
+
+fn row(t: f64, c: &VelocityCommand, s: &ilc_sim::CassieState, v: [f64; 3], fell: bool) -> TrajectoryRow {
+    TrajectoryRow {
+        t,
+        cmd_vx: c.x_velocity,
+        cmd_vy: c.y_velocity,
+        cmd_yaw: c.turn_rate,
+        x: s.pelvis_position_world[0],
+        y: s.pelvis_position_world[1],
+        z: s.pelvis_position_world[2],
+        heading: s.heading,
+        vx: v[0],
+        vy: v[1],
+        yaw_rate: v[2],
+        fell: u8::from(fell),
+    }
+}
+
+/// Runs `specs` on `threads` threads, each with its own simulation (under `sim_config`) and a
+/// policy loaded from `policy_dir`. Results come back in `specs` order.
+///
+/// # Errors
+/// Loading, simulator or policy errors.
+pub fn run_episodes(
+    model: &CassieModel,
+    sim_config: &SimConfig,
+    policy_dir: &Path,
+    specs: &[EpisodeSpec],
+    threads: usize,
+    record: bool,
+    on_done: &(dyn Fn() + Sync),
+) -> Result<Vec<EpisodeResult>, PolicyError> {
+    let threads = threads.clamp(1, specs.len().max(1));
+    let results: Vec<Result<Vec<(usize, EpisodeResult)>, PolicyError>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                scope.spawn(move || {
+                    let mut sim = CassieSim::new(model, sim_config.clone())?;
+                    let mut policy = GruPolicy::load(policy_dir)?;
+                    let mut out = Vec::new();
+                    for (k, spec) in specs.iter().enumerate().filter(|(k, _)| k % threads == t) {
+                        out.push((k, run_episode(&mut sim, &mut policy, *spec, record)?));
+                        on_done();
+                    }
+                    Ok(out)
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|_| Err(PolicyError::InvalidTrainConfig("an evaluation thread panicked".into()))))
+            .collect()
+    });
+    let mut all = Vec::with_capacity(specs.len());
+    for part in results {
+        all.extend(part?);
+    }
+    all.sort_by_key(|(k, _)| *k);
+    Ok(all.into_iter().map(|(_, r)| r).collect())
+}
+
+/// The figures of one primitive.
+#[derive(Debug, Clone, Serialize)]
+pub struct PrimitiveSummary {
+    /// Primitive id.
+    pub primitive: String,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Share that did not fall (0 to 1).
+    pub survival_rate: f64,
+    /// Mean over surviving episodes of |mean measured x-velocity - command| (m/s).
+    pub x_velocity_error: f64,
+    /// Same for y-velocity (m/s).
+    pub y_velocity_error: f64,
+    /// Same for turn-rate (rad/s).
+    pub turn_rate_error: f64,
+}
+
+/// Summarises the results of one primitive's episodes.
+pub fn summarize_primitive(index: usize, results: &[&EpisodeResult]) -> PrimitiveSummary {
+    let (id, command) = PRIMITIVES[index];
+    let survivors: Vec<_> = results.iter().filter(|r| r.fall_time.is_none()).collect();
+    let n = survivors.len().max(1) as f64;
+    let target = [command.x_velocity, command.y_velocity, command.turn_rate];
+    let error = |k: usize| {
+        if survivors.is_empty() { f64::NAN } else { survivors.iter().map(|r| (r.mean_velocity[k] - target[k]).abs()).sum::<f64>() / n }
+    };
+    PrimitiveSummary {
+        primitive: id.to_string(),
+        episodes: results.len(),
+        survival_rate: survivors.len() as f64 / results.len().max(1) as f64,
+        x_velocity_error: error(0),
+        y_velocity_error: error(1),
+        turn_rate_error: error(2),
+    }
+}

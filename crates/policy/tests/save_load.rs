@@ -1,0 +1,80 @@
+//! Checkpoint and policy round trips, and clear errors for corrupt or misshapen weights.
+
+use ilc_policy::env::EnvConfig;
+use ilc_policy::train::{LocomotionTrainConfig, PpoConfig, locomotion_policy_config, locomotion_trainer};
+use ilc_policy::{GruPolicy, LocomotionPolicy, PolicyError, VelocityCommand};
+use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
+
+fn small_config() -> LocomotionTrainConfig {
+    LocomotionTrainConfig {
+        ppo: PpoConfig { num_envs: 2, rollout_steps: 8, chunk_len: 4, epochs: 1, mini_batches: 1, hidden_dim: 8, gru_layers: 2, critic_hidden: vec![16], ..PpoConfig::default() },
+        env: EnvConfig { sim: SimConfig { physics_rate_hz: 1000.0, ..SimConfig::default() }, ..EnvConfig::default() },
+        ..LocomotionTrainConfig::default()
+    }
+}
+
+#[test]
+fn exported_policy_reloads_and_acts_identically() -> anyhow::Result<()> {
+    let model = CassieModel::embedded()?;
+    let config = small_config();
+    let mut trainer = locomotion_trainer(&model, &config)?;
+    trainer.iterate()?;
+    let dir = tempdir("policy_roundtrip");
+    let policy_config = locomotion_policy_config(&model, &config, trainer.actor_normalizer(), "test".into());
+    trainer.export_policy(&dir, &policy_config)?;
+    trainer.save_checkpoint(&dir)?;
+
+    let mut a = GruPolicy::load(&dir)?;
+    let mut b = GruPolicy::load(&dir)?;
+    let mut sim = CassieSim::new(&model, SimConfig::nominal())?;
+    let command = VelocityCommand::new(0.8, 0.0, 0.0);
+    for _ in 0..5 {
+        let phase = a.config().phase_at(sim.state().time);
+        let ta = a.act(sim.measured_state(), phase, &command)?;
+        let tb = b.act(sim.measured_state(), phase, &command)?;
+        assert_eq!(ta, tb);
+        sim.step(&ta)?;
+    }
+    // A resumed trainer restores progress and weights.
+    let mut resumed = locomotion_trainer(&model, &config)?;
+    resumed.load_checkpoint(&dir)?;
+    assert_eq!(resumed.progress(), trainer.progress());
+    assert_eq!(resumed.actor_tensors()?.len(), trainer.actor_tensors()?.len());
+    Ok(())
+}
+
+#[test]
+fn corrupt_missing_and_misshapen_weights_are_typed_errors() -> anyhow::Result<()> {
+    let model = CassieModel::embedded()?;
+    let config = small_config();
+    let trainer = locomotion_trainer(&model, &config)?;
+    let dir = tempdir("policy_errors");
+    let policy_config = locomotion_policy_config(&model, &config, trainer.actor_normalizer(), "test".into());
+    trainer.export_policy(&dir, &policy_config)?;
+
+    assert!(matches!(GruPolicy::load(&dir.join("nowhere")), Err(PolicyError::Io { .. })));
+
+    let mut wrong = policy_config.clone();
+    wrong.hidden_dim = 9;
+    std::fs::write(dir.join("policy.json"), serde_json::to_string(&wrong)?)?;
+    match GruPolicy::load(&dir) {
+        Err(PolicyError::Shape { name, expected, .. }) => {
+            assert_eq!(name, "actor.gru0.weight_ih_l0");
+            assert_eq!(expected, vec![27, 43]);
+        }
+        other => panic!("expected a shape error, got {:?}", other.err()),
+    }
+    std::fs::write(dir.join("policy.json"), serde_json::to_string(&policy_config)?)?;
+    std::fs::write(dir.join("policy.safetensors"), b"not safetensors")?;
+    assert!(matches!(GruPolicy::load(&dir), Err(PolicyError::Weights { .. })));
+    std::fs::write(dir.join("policy.json"), b"{ not json")?;
+    assert!(matches!(GruPolicy::load(&dir), Err(PolicyError::Config { .. })));
+    Ok(())
+}
+
+fn tempdir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("ilc-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
