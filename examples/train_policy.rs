@@ -97,6 +97,24 @@ fn main() -> anyhow::Result<()> {
         trainer
             .load_checkpoint(&args.out)
             .context("resuming: no usable checkpoint in --out")?;
+        // Rows written after the checkpoint by the interrupted run are redone: drop them.
+        let done = trainer.progress().iteration;
+        let text = std::fs::read_to_string(&csv_path)
+            .unwrap_or_else(|_| format!("{}\n", IterationStats::csv_header()));
+        let kept: Vec<&str> = text
+            .lines()
+            .enumerate()
+            .filter(|(k, line)| {
+                *k == 0
+                    || line
+                        .split(',')
+                        .next()
+                        .and_then(|i| i.parse::<u64>().ok())
+                        .is_some_and(|i| i <= done)
+            })
+            .map(|(_, line)| line)
+            .collect();
+        std::fs::write(&csv_path, kept.join("\n") + "\n")?;
     } else {
         std::fs::write(&csv_path, format!("{}\n", IterationStats::csv_header()))?;
         std::fs::write(

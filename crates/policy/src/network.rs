@@ -327,7 +327,7 @@ impl GruPolicy {
         self.config.normalizer.normalize(&mut self.scratch);
         let obs = Tensor::from_slice(&self.scratch, (self.batch, ACTOR_OBS_DIM), &self.device)?;
         let (mean, next) = self.actor.step(&obs, &self.hidden)?;
-        self.hidden = next;
+        self.hidden = next.iter().map(Tensor::detach).collect();
         let rows = mean.to_vec2::<f32>()?;
         let neutral = self.config.neutral_motor_positions;
         let scale = self.config.action_scale;

@@ -454,7 +454,9 @@ impl<E: TrainEnv> Trainer<E> {
                 .collect::<candle_core::Result<_>>()?;
             let obs = Tensor::from_slice(&actor_obs, (n, self.dims.actor), &self.device)?;
             let (mean, next_hidden) = self.actor.step(&obs, &masked)?;
-            self.hidden = next_hidden;
+            // Detached: the rollout needs no gradients, and a hidden state that kept its graph
+            // would chain every tick's graph to the next, growing memory without bound.
+            self.hidden = next_hidden.iter().map(Tensor::detach).collect();
             let mean = mean.flatten_all()?.to_vec1::<f32>()?;
             let mut actions = Vec::with_capacity(n * a);
             let mut log_probs = Vec::with_capacity(n);
