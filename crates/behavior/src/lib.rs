@@ -1,3 +1,18 @@
-//! The command language (primitives, constrained primitives, compositions), its parser and oracle,
-//! annotated demonstrations, and the behavior transformer that turns a language embedding and the
-//! state history since the command into the velocity command at 50 Hz. Filled by the behavior issue.
+//! The command language of the paper and its meaning: primitives, constrained primitives and
+//! compositions ([`grammar`]); the parser from an instruction to a [`Program`]; the generator
+//! that enumerates and samples the grammar per category; and the [`Oracle`] that, tick by tick
+//! on a live rollout, says what the velocity command and the stop flag should be.
+//!
+//! The behavior transformer, demonstrations and 50 Hz inference are the rest of the behavior
+//! issue and are not here yet.
+
+mod error;
+pub mod generator;
+pub mod grammar;
+mod oracle;
+mod parser;
+
+pub use error::ParseError;
+pub use grammar::{Category, Primitive, Program, Segment, Until};
+pub use oracle::{Oracle, Target};
+pub use parser::parse;

@@ -1,0 +1,53 @@
+//! Every generated instruction parses to its own category and fits the context; sampling is
+//! reproducible from a seed.
+
+use ilc_behavior::generator::{instructions, sample};
+use ilc_behavior::grammar::{Category, Primitive};
+use ilc_behavior::parse;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+#[test]
+fn every_instruction_of_every_category_parses_to_that_category() {
+    for category in Category::ALL {
+        let all = instructions(category);
+        assert!(!all.is_empty());
+        for text in all {
+            let program = parse(text).unwrap_or_else(|e| panic!("'{text}': {e}"));
+            assert_eq!(program.category, category, "'{text}'");
+            assert!(program.finite_seconds() <= 6.0 + 1e-9, "'{text}'");
+        }
+    }
+    assert_eq!(instructions(Category::Primitive).len(), 40);
+    assert_eq!(instructions(Category::Constrained).len(), 480);
+}
+
+#[test]
+fn at_least_four_phrasings_including_the_canonical_ones() {
+    let canonical = [
+        "stop",
+        "walk forward",
+        "walk backward",
+        "step left",
+        "step right",
+        "turn left",
+        "turn right",
+        "run forward",
+    ];
+    for (p, c) in Primitive::ALL.iter().zip(canonical) {
+        assert!(p.phrasings().len() >= 4);
+        assert_eq!(p.phrasings()[0], c);
+    }
+}
+
+#[test]
+fn sampling_is_reproducible() {
+    let draw = |seed| {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        (0..20)
+            .map(|_| sample(Category::Composition, &mut rng).to_string())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(draw(3), draw(3));
+    assert_ne!(draw(3), draw(4));
+}
