@@ -11,6 +11,7 @@ pub mod generator;
 pub mod grammar;
 mod oracle;
 mod parser;
+pub mod transformer;
 
 pub use error::ParseError;
 pub use grammar::{Category, Primitive, Program, Segment, Until};

@@ -1,0 +1,453 @@
+//! The behavior transformer of the paper.
+//!
+//! Token `i` (one per 50 Hz tick since the command) is the concatenation
+//! `[128-d sinusoidal position of i | E_emb(language embedding) | E_state(robot state at i)]`
+//! (384-d), the encoders being MLPs `[in, 256, 128]` with ReLU. Three pre-norm transformer layers
+//! (8 heads of 48, feed-forward 1024, causal attention) read the tokens; four linear heads give,
+//! per tick, logits for the x-velocity (4 classes), y-velocity (3), turn-rate (3) and the stop
+//! flag (2). Context 300 ticks.
+//!
+//! [`BehaviorSession`] runs it incrementally at 50 Hz with a key/value cache: one new token per
+//! tick. Beyond the context it slides: the oldest cached token is dropped and new tokens keep the
+//! last position index (299), so a tick never costs more than 300 cached positions.
+
+use candle_core::{D, DType, Device, IndexOp, Module, Tensor};
+use candle_nn::{LayerNorm, Linear, VarBuilder};
+use serde::{Deserialize, Serialize};
+
+use crate::grammar::CONTEXT_TICKS;
+
+/// Sizes of a behavior transformer; saved beside its weights.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BehaviorConfig {
+    /// Size of the language embedding (384 for all-MiniLM-L6-v2, 4096 for e5-mistral).
+    pub embedding_dim: usize,
+    /// The embedder the weights were trained with (model id).
+    pub embedder_id: String,
+    /// Size of the robot-state vector per tick.
+    pub state_dim: usize,
+    /// Size of each of the three token parts (position, language, state). Default 128.
+    pub part_dim: usize,
+    /// Hidden size of both encoder MLPs. Default 256.
+    pub encoder_hidden: usize,
+    /// Transformer layers. Default 3.
+    pub layers: usize,
+    /// Attention heads. Default 8.
+    pub heads: usize,
+    /// Feed-forward size. Default 1024.
+    pub feed_forward: usize,
+    /// Context in ticks. Default 300.
+    pub context: usize,
+}
+
+impl BehaviorConfig {
+    /// The paper's sizes for an embedder of `embedding_dim` and a state of `state_dim`.
+    pub fn paper(embedding_dim: usize, embedder_id: &str, state_dim: usize) -> Self {
+        Self {
+            embedding_dim,
+            embedder_id: embedder_id.to_string(),
+            state_dim,
+            part_dim: 128,
+            encoder_hidden: 256,
+            layers: 3,
+            heads: 8,
+            feed_forward: 1024,
+            context: CONTEXT_TICKS as usize,
+        }
+    }
+
+    /// Token size: three parts.
+    pub fn model_dim(&self) -> usize {
+        3 * self.part_dim
+    }
+}
+
+/// Per-tick logits of the four heads, each `[batch, ticks, classes]`.
+pub struct HeadLogits {
+    /// x-velocity, 4 classes.
+    pub x: Tensor,
+    /// y-velocity, 3 classes.
+    pub y: Tensor,
+    /// turn-rate, 3 classes.
+    pub turn: Tensor,
+    /// stop flag, 2 classes (index 1 = finished).
+    pub stop: Tensor,
+}
+
+/// Number of classes of each head, in [`HeadLogits`] order.
+pub const HEAD_CLASSES: [usize; 4] = [4, 3, 3, 2];
+
+struct Mlp {
+    first: Linear,
+    second: Linear,
+}
+
+impl Mlp {
+    fn new(
+        input: usize,
+        hidden: usize,
+        output: usize,
+        vb: VarBuilder,
+    ) -> candle_core::Result<Self> {
+        Ok(Self {
+            first: candle_nn::linear(input, hidden, vb.pp("0"))?,
+            second: candle_nn::linear(hidden, output, vb.pp("1"))?,
+        })
+    }
+    fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        self.second.forward(&self.first.forward(x)?.relu()?)
+    }
+}
+
+struct Block {
+    norm1: LayerNorm,
+    qkv: Linear,
+    out: Linear,
+    norm2: LayerNorm,
+    ff1: Linear,
+    ff2: Linear,
+    heads: usize,
+}
+
+impl Block {
+    fn new(cfg: &BehaviorConfig, vb: VarBuilder) -> candle_core::Result<Self> {
+        let d = cfg.model_dim();
+        Ok(Self {
+            norm1: candle_nn::layer_norm(d, 1e-5, vb.pp("norm1"))?,
+            qkv: candle_nn::linear(d, 3 * d, vb.pp("qkv"))?,
+            out: candle_nn::linear(d, d, vb.pp("out"))?,
+            norm2: candle_nn::layer_norm(d, 1e-5, vb.pp("norm2"))?,
+            ff1: candle_nn::linear(d, cfg.feed_forward, vb.pp("ff1"))?,
+            ff2: candle_nn::linear(cfg.feed_forward, d, vb.pp("ff2"))?,
+            heads: cfg.heads,
+        })
+    }
+
+    /// Splits `[B, T, 3d]` into q, k, v of `[B, heads, T, d/heads]`.
+    fn project(&self, x: &Tensor) -> candle_core::Result<(Tensor, Tensor, Tensor)> {
+        let (b, t, _) = x.dims3()?;
+        let qkv = self.qkv.forward(&self.norm1.forward(x)?)?;
+        let d = qkv.dim(2)? / 3;
+        let split = |k: usize| {
+            qkv.narrow(2, k * d, d)?
+                .reshape((b, t, self.heads, d / self.heads))?
+                .transpose(1, 2)?
+                .contiguous()
+        };
+        Ok((split(0)?, split(1)?, split(2)?))
+    }
+
+    /// Attention of queries over keys/values, `mask` added to the scores when given.
+    fn attend(
+        &self,
+        x: &Tensor,
+        q: &Tensor,
+        k: &Tensor,
+        v: &Tensor,
+        mask: Option<&Tensor>,
+    ) -> candle_core::Result<Tensor> {
+        let (b, t, d) = x.dims3()?;
+        let scale = 1.0 / ((d / self.heads) as f64).sqrt();
+        let mut scores = q.matmul(&k.t()?)?.affine(scale, 0.0)?;
+        if let Some(m) = mask {
+            scores = scores.broadcast_add(m)?;
+        }
+        let weights = candle_nn::ops::softmax_last_dim(&scores)?;
+        let mixed = weights.matmul(v)?.transpose(1, 2)?.reshape((b, t, d))?;
+        let x = (x + self.out.forward(&mixed)?)?;
+        let ff = self
+            .ff2
+            .forward(&self.ff1.forward(&self.norm2.forward(&x)?)?.relu()?)?;
+        x + ff
+    }
+}
+
+/// The behavior transformer.
+pub struct BehaviorTransformer {
+    config: BehaviorConfig,
+    embedding_encoder: Mlp,
+    state_encoder: Mlp,
+    blocks: Vec<Block>,
+    final_norm: LayerNorm,
+    heads: [Linear; 4],
+    positions: Tensor,
+    device: Device,
+}
+
+/// The `[len, dim]` sinusoidal position table (Vaswani et al.).
+pub fn sinusoidal_positions(
+    len: usize,
+    dim: usize,
+    device: &Device,
+) -> candle_core::Result<Tensor> {
+    let mut table = vec![0f32; len * dim];
+    for pos in 0..len {
+        for i in 0..dim / 2 {
+            let angle = pos as f64 / 10000f64.powf(2.0 * i as f64 / dim as f64);
+            table[pos * dim + 2 * i] = angle.sin() as f32;
+            table[pos * dim + 2 * i + 1] = angle.cos() as f32;
+        }
+    }
+    Tensor::from_vec(table, (len, dim), device)
+}
+
+fn causal_mask(t: usize, device: &Device) -> candle_core::Result<Tensor> {
+    let mask: Vec<f32> = (0..t)
+        .flat_map(|i| (0..t).map(move |j| if j > i { f32::NEG_INFINITY } else { 0.0 }))
+        .collect();
+    Tensor::from_vec(mask, (t, t), device)
+}
+
+impl BehaviorTransformer {
+    /// Builds (or loads through `vb`) a transformer of `config`'s sizes.
+    ///
+    /// # Errors
+    /// candle errors (shape mismatches when loading).
+    pub fn new(config: BehaviorConfig, vb: VarBuilder) -> candle_core::Result<Self> {
+        let p = config.part_dim;
+        let d = config.model_dim();
+        let blocks = (0..config.layers)
+            .map(|k| Block::new(&config, vb.pp(format!("block{k}"))))
+            .collect::<candle_core::Result<_>>()?;
+        let head = |name: &str, n: usize| candle_nn::linear(d, n, vb.pp(name));
+        Ok(Self {
+            embedding_encoder: Mlp::new(
+                config.embedding_dim,
+                config.encoder_hidden,
+                p,
+                vb.pp("embedding_encoder"),
+            )?,
+            state_encoder: Mlp::new(
+                config.state_dim,
+                config.encoder_hidden,
+                p,
+                vb.pp("state_encoder"),
+            )?,
+            blocks,
+            final_norm: candle_nn::layer_norm(d, 1e-5, vb.pp("final_norm"))?,
+            heads: [
+                head("head_x", 4)?,
+                head("head_y", 3)?,
+                head("head_turn", 3)?,
+                head("head_stop", 2)?,
+            ],
+            positions: sinusoidal_positions(config.context, p, vb.device())?,
+            device: vb.device().clone(),
+            config,
+        })
+    }
+
+    /// Its sizes.
+    pub fn config(&self) -> &BehaviorConfig {
+        &self.config
+    }
+
+    fn tokens(
+        &self,
+        encoded_embedding: &Tensor,
+        states: &Tensor,
+        first_position: usize,
+    ) -> candle_core::Result<Tensor> {
+        let (b, t, _) = states.dims3()?;
+        let positions = self
+            .positions
+            .narrow(0, first_position, t)?
+            .unsqueeze(0)?
+            .broadcast_as((b, t, self.config.part_dim))?;
+        let language =
+            encoded_embedding
+                .unsqueeze(1)?
+                .broadcast_as((b, t, self.config.part_dim))?;
+        let state = self.state_encoder.forward(states)?;
+        Tensor::cat(&[&positions, &language, &state], D::Minus1)
+    }
+
+    fn output(&self, x: &Tensor) -> candle_core::Result<HeadLogits> {
+        let x = self.final_norm.forward(x)?;
+        Ok(HeadLogits {
+            x: self.heads[0].forward(&x)?,
+            y: self.heads[1].forward(&x)?,
+            turn: self.heads[2].forward(&x)?,
+            stop: self.heads[3].forward(&x)?,
+        })
+    }
+
+    /// Full causal forward for training: `embedding` `[B, embedding_dim]`, `states`
+    /// `[B, T, state_dim]` (T <= context, normalised). Returns per-tick logits.
+    ///
+    /// # Errors
+    /// candle shape errors.
+    pub fn forward(&self, embedding: &Tensor, states: &Tensor) -> candle_core::Result<HeadLogits> {
+        let t = states.dim(1)?;
+        let encoded = self.embedding_encoder.forward(embedding)?;
+        let mut x = self.tokens(&encoded, states, 0)?;
+        let mask = causal_mask(t, &self.device)?;
+        for block in &self.blocks {
+            let (q, k, v) = block.project(&x)?;
+            x = block.attend(&x, &q, &k, &v, Some(&mask))?;
+        }
+        self.output(&x)
+    }
+
+    /// Starts an incremental session for one command whose embedding is `embedding`
+    /// (`embedding_dim` values).
+    ///
+    /// # Errors
+    /// candle errors, or a wrong embedding size.
+    pub fn session(&self, embedding: &[f32]) -> candle_core::Result<BehaviorSession<'_>> {
+        if embedding.len() != self.config.embedding_dim {
+            return Err(candle_core::Error::Msg(format!(
+                "embedding of {} values for a transformer trained on {}-d embeddings ({})",
+                embedding.len(),
+                self.config.embedding_dim,
+                self.config.embedder_id
+            )));
+        }
+        let e = Tensor::from_slice(embedding, (1, embedding.len()), &self.device)?;
+        Ok(BehaviorSession {
+            model: self,
+            encoded: self.embedding_encoder.forward(&e)?,
+            cache: vec![None; self.blocks.len()],
+            ticks: 0,
+        })
+    }
+}
+
+/// Incremental 50 Hz inference for one command: one token per tick through a key/value cache.
+pub struct BehaviorSession<'a> {
+    model: &'a BehaviorTransformer,
+    encoded: Tensor,
+    cache: Vec<Option<(Tensor, Tensor)>>,
+    ticks: usize,
+}
+
+/// The argmax of each head for one tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Prediction {
+    /// Class indices `(x, y, turn)`.
+    pub classes: [u8; 3],
+    /// Whether the stop flag is predicted.
+    pub stop: bool,
+}
+
+fn argmax(logits: &Tensor) -> candle_core::Result<u8> {
+    Ok(logits.flatten_all()?.argmax(0)?.to_scalar::<u32>()? as u8)
+}
+
+impl BehaviorSession<'_> {
+    /// Ticks seen since the command.
+    pub fn ticks(&self) -> usize {
+        self.ticks
+    }
+
+    /// Feeds the state of this tick (`state_dim` normalised values); returns the logits of
+    /// this tick, each `[1, 1, classes]`.
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn step_logits(&mut self, state: &[f32]) -> candle_core::Result<HeadLogits> {
+        let model = self.model;
+        let context = model.config.context;
+        let position = self.ticks.min(context - 1);
+        let s = Tensor::from_slice(state, (1, 1, state.len()), &model.device)?;
+        let mut x = model.tokens(&self.encoded, &s, position)?;
+        for (block, cache) in model.blocks.iter().zip(self.cache.iter_mut()) {
+            let (q, k, v) = block.project(&x)?;
+            let (k, v) = match cache.take() {
+                None => (k, v),
+                Some((ck, cv)) => {
+                    let (mut ck, mut cv) = (ck, cv);
+                    if ck.dim(2)? >= context {
+                        let keep = context - 1;
+                        ck = ck.narrow(2, ck.dim(2)? - keep, keep)?;
+                        cv = cv.narrow(2, cv.dim(2)? - keep, keep)?;
+                    }
+                    (
+                        Tensor::cat(&[&ck, &k], 2)?.contiguous()?,
+                        Tensor::cat(&[&cv, &v], 2)?.contiguous()?,
+                    )
+                }
+            };
+            x = block.attend(&x, &q, &k, &v, None)?;
+            *cache = Some((k, v));
+        }
+        self.ticks += 1;
+        model.output(&x)
+    }
+
+    /// Feeds this tick's state and returns the predicted command classes and stop flag.
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn step(&mut self, state: &[f32]) -> candle_core::Result<Prediction> {
+        let l = self.step_logits(state)?;
+        Ok(Prediction {
+            classes: [argmax(&l.x)?, argmax(&l.y)?, argmax(&l.turn)?],
+            stop: argmax(&l.stop)? == 1,
+        })
+    }
+}
+
+/// Per-tick cross-entropy of the four heads against targets `[B, T]` (u32 class indices, one
+/// tensor per head), averaged over ticks where `weights` `[B, T]` is 1 (padding is 0).
+///
+/// # Errors
+/// candle shape errors.
+pub fn loss(
+    logits: &HeadLogits,
+    targets: &[Tensor; 4],
+    weights: &Tensor,
+) -> candle_core::Result<Tensor> {
+    let mut total: Option<Tensor> = None;
+    let count = weights.sum_all()?.affine(1.0, 1e-6)?;
+    for (l, t) in [&logits.x, &logits.y, &logits.turn, &logits.stop]
+        .into_iter()
+        .zip(targets)
+    {
+        let log_probs = candle_nn::ops::log_softmax(l, D::Minus1)?;
+        let picked = log_probs
+            .gather(&t.unsqueeze(D::Minus1)?, D::Minus1)?
+            .squeeze(D::Minus1)?;
+        let head = picked.mul(weights)?.sum_all()?.div(&count)?.neg()?;
+        total = Some(match total {
+            None => head,
+            Some(sum) => sum.add(&head)?,
+        });
+    }
+    total.ok_or_else(|| candle_core::Error::Msg("no heads".into()))
+}
+
+/// Whether all four heads' argmax equal the targets, per tick: `[B, T]` of 0/1 (f32).
+///
+/// # Errors
+/// candle shape errors.
+pub fn all_heads_correct(
+    logits: &HeadLogits,
+    targets: &[Tensor; 4],
+) -> candle_core::Result<Tensor> {
+    let mut all: Option<Tensor> = None;
+    for (l, t) in [&logits.x, &logits.y, &logits.turn, &logits.stop]
+        .into_iter()
+        .zip(targets)
+    {
+        let correct = l.argmax(D::Minus1)?.eq(t)?.to_dtype(DType::F32)?;
+        all = Some(match all {
+            None => correct,
+            Some(a) => a.mul(&correct)?,
+        });
+    }
+    all.ok_or_else(|| candle_core::Error::Msg("no heads".into()))
+}
+
+/// Index helper for tests and tools: the logits of tick `t` of batch row 0.
+///
+/// # Errors
+/// candle errors.
+pub fn tick_logits(l: &HeadLogits, t: usize) -> candle_core::Result<[Tensor; 4]> {
+    Ok([
+        l.x.i((0, t))?,
+        l.y.i((0, t))?,
+        l.turn.i((0, t))?,
+        l.stop.i((0, t))?,
+    ])
+}

@@ -1,0 +1,112 @@
+//! The behavior transformer: incremental inference with the key/value cache equals the full
+//! causal forward, shapes follow the paper, and the loss falls on a learnable toy problem.
+
+use candle_core::{DType, Device, Tensor};
+use candle_nn::{Optimizer, VarBuilder, VarMap};
+use ilc_behavior::transformer::{
+    BehaviorConfig, BehaviorTransformer, all_heads_correct, loss, tick_logits,
+};
+
+fn small() -> BehaviorConfig {
+    BehaviorConfig {
+        part_dim: 16,
+        encoder_hidden: 32,
+        layers: 2,
+        heads: 4,
+        feed_forward: 64,
+        context: 12,
+        ..BehaviorConfig::paper(8, "test", 5)
+    }
+}
+
+#[test]
+fn kv_cache_session_equals_full_causal_forward() -> anyhow::Result<()> {
+    let device = Device::Cpu;
+    let varmap = VarMap::new();
+    let model = BehaviorTransformer::new(
+        small(),
+        VarBuilder::from_varmap(&varmap, DType::F32, &device),
+    )?;
+    let embedding: Vec<f32> = (0..8).map(|i| (i as f32 * 0.3).sin()).collect();
+    let t = 10;
+    let states: Vec<f32> = (0..t * 5).map(|i| (i as f32 * 0.17).cos()).collect();
+    let full = model.forward(
+        &Tensor::from_slice(&embedding, (1, 8), &device)?,
+        &Tensor::from_slice(&states, (1, t, 5), &device)?,
+    )?;
+    let mut session = model.session(&embedding)?;
+    for tick in 0..t {
+        let step = session.step_logits(&states[tick * 5..tick * 5 + 5])?;
+        let expected = tick_logits(&full, tick)?;
+        let got = tick_logits(&step, 0)?;
+        for (e, g) in expected.iter().zip(&got) {
+            let diff = e.sub(g)?.abs()?.max_all()?.to_scalar::<f32>()?;
+            assert!(diff < 1e-4, "tick {tick}: {diff}");
+        }
+    }
+    // Past the context the session slides instead of growing.
+    for tick in 0..20 {
+        session.step(&states[(tick % t) * 5..(tick % t) * 5 + 5])?;
+    }
+    assert_eq!(session.ticks(), 30);
+    assert!(
+        model.session(&[0.0; 3]).is_err(),
+        "a wrong embedding size is refused"
+    );
+    Ok(())
+}
+
+#[test]
+fn the_paper_sizes_build_and_the_loss_falls_on_a_toy_task() -> anyhow::Result<()> {
+    let device = Device::Cpu;
+    let paper = BehaviorConfig::paper(384, "sentence-transformers/all-MiniLM-L6-v2", 42);
+    assert_eq!(paper.model_dim(), 384);
+    let varmap = VarMap::new();
+    let model = BehaviorTransformer::new(
+        small(),
+        VarBuilder::from_varmap(&varmap, DType::F32, &device),
+    )?;
+    // Toy: the x-class is the sign of embedding[0]; the stop flag turns on at tick 5.
+    let (b, t) = (8, 10);
+    let embedding: Vec<f32> = (0..b * 8)
+        .map(|i| if (i / 8) % 2 == 0 { 1.0 } else { -1.0 })
+        .collect();
+    let states: Vec<f32> = (0..b * t * 5)
+        .map(|i| ((i % (t * 5)) / 5) as f32 / t as f32)
+        .collect();
+    let x: Vec<u32> = (0..b * t)
+        .map(|i| if (i / t) % 2 == 0 { 2 } else { 0 })
+        .collect();
+    let ones: Vec<u32> = vec![1; b * t];
+    let stop: Vec<u32> = (0..b * t).map(|i| u32::from(i % t >= 5)).collect();
+    let targets = [
+        Tensor::from_vec(x, (b, t), &device)?,
+        Tensor::from_vec(ones.clone(), (b, t), &device)?,
+        Tensor::from_vec(ones, (b, t), &device)?,
+        Tensor::from_vec(stop, (b, t), &device)?,
+    ];
+    let weights = Tensor::ones((b, t), DType::F32, &device)?;
+    let e = Tensor::from_vec(embedding, (b, 8), &device)?;
+    let s = Tensor::from_vec(states, (b, t, 5), &device)?;
+    let mut opt = candle_nn::AdamW::new(
+        varmap.all_vars(),
+        candle_nn::ParamsAdamW {
+            lr: 3e-3,
+            weight_decay: 0.0,
+            ..Default::default()
+        },
+    )?;
+    let first = loss(&model.forward(&e, &s)?, &targets, &weights)?.to_scalar::<f32>()?;
+    for _ in 0..150 {
+        let l = loss(&model.forward(&e, &s)?, &targets, &weights)?;
+        opt.backward_step(&l)?;
+    }
+    let logits = model.forward(&e, &s)?;
+    let last = loss(&logits, &targets, &weights)?.to_scalar::<f32>()?;
+    let accuracy = all_heads_correct(&logits, &targets)?
+        .mean_all()?
+        .to_scalar::<f32>()?;
+    assert!(last < first * 0.2, "loss {first} -> {last}");
+    assert!(accuracy > 0.95, "accuracy {accuracy}");
+    Ok(())
+}
