@@ -10,7 +10,9 @@
 //! - "A while B" (a translation while turning): one segment with both targets, lasting as A's
 //!   constraint says;
 //! - the parser rejects a program whose finite part is estimated longer than 6 s (steps counted
-//!   at [`NOMINAL_SECONDS_PER_STEP`]), so every finite program ends inside the context.
+//!   at [`NOMINAL_SECONDS_PER_STEP`]);
+//! - and whatever the rollout does (a robot that steps slowly), the oracle ends a finite program
+//!   after [`FINITE_PROGRAM_MAX_TICKS`], so its finish and 0.5 s of the stop flag fit the context.
 
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +20,8 @@ use serde::{Deserialize, Serialize};
 pub const TICKS_PER_SECOND: u32 = 50;
 /// The transformer's context in ticks (6 s).
 pub const CONTEXT_TICKS: u32 = 300;
+/// Hard limit on a finite program's duration (ticks): the context less 0.5 s of stop flag.
+pub const FINITE_PROGRAM_MAX_TICKS: u32 = 275;
 /// Duration of an unconstrained part that is followed by another (ticks, 3 s).
 pub const SEQUENCE_PART_TICKS: u32 = 150;
 /// Upper bound on the ticks one footstep may take before a steps constraint gives up.

@@ -1,7 +1,7 @@
 //! The oracle: given a program and the live rollout (ticks and footstep events since the
 //! command), what the command should be at each tick and when the program has finished.
 
-use crate::grammar::{Program, Until};
+use crate::grammar::{FINITE_PROGRAM_MAX_TICKS, Program, Until};
 
 /// The transformer's four targets at one tick.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,6 +25,7 @@ pub struct Oracle {
     segment: usize,
     ticks_in_segment: u32,
     footsteps_in_segment: u32,
+    ticks: u32,
 }
 
 impl Oracle {
@@ -35,6 +36,7 @@ impl Oracle {
             segment: 0,
             ticks_in_segment: 0,
             footsteps_in_segment: 0,
+            ticks: 0,
         };
         oracle.skip_finished_segments();
         oracle
@@ -61,8 +63,13 @@ impl Oracle {
         if self.finished() {
             return;
         }
+        self.ticks += 1;
         self.ticks_in_segment += 1;
         self.footsteps_in_segment += footsteps;
+        if self.program.is_finite() && self.ticks >= FINITE_PROGRAM_MAX_TICKS {
+            self.segment = self.program.segments.len();
+            return;
+        }
         self.skip_finished_segments();
     }
 

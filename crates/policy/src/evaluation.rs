@@ -100,9 +100,26 @@ pub fn schedule_for(spec: &EpisodeSpec) -> Vec<(f64, VelocityCommand)> {
 ///
 /// # Errors
 /// Simulator or policy errors (an unstable simulation ends the episode as a fall instead).
-pub fn run_episode(sim: &mut CassieSim, policy: &mut GruPolicy, spec: EpisodeSpec, record: bool) -> Result<EpisodeResult, PolicyError> {
-    let (fall_time, mean_velocity, trajectory) = run_schedule(sim, policy, spec.seed, &schedule_for(&spec), spec.seconds, record)?;
-    Ok(EpisodeResult { spec, fall_time, mean_velocity, trajectory })
+pub fn run_episode(
+    sim: &mut CassieSim,
+    policy: &mut GruPolicy,
+    spec: EpisodeSpec,
+    record: bool,
+) -> Result<EpisodeResult, PolicyError> {
+    let (fall_time, mean_velocity, trajectory) = run_schedule(
+        sim,
+        policy,
+        spec.seed,
+        &schedule_for(&spec),
+        spec.seconds,
+        record,
+    )?;
+    Ok(EpisodeResult {
+        spec,
+        fall_time,
+        mean_velocity,
+        trajectory,
+    })
 }
 
 /// Resets `sim` with `seed`, then drives it with `policy` through `schedule` (`(start s,
@@ -129,7 +146,11 @@ pub fn run_schedule(
     let mut trajectory = Vec::new();
     for tick in 0..ticks {
         let time = tick as f64 * dt;
-        let command = schedule.iter().rev().find(|(start, _)| *start <= time + 1e-9).map_or(VelocityCommand::STOP, |(_, c)| *c);
+        let command = schedule
+            .iter()
+            .rev()
+            .find(|(start, _)| *start <= time + 1e-9)
+            .map_or(VelocityCommand::STOP, |(_, c)| *c);
         let phase = policy.config().phase_at(sim.state().time);
         let targets = policy.act(sim.measured_state(), phase, &command)?;
         let fell = match sim.step(&targets) {
@@ -138,7 +159,11 @@ pub fn run_schedule(
             Err(e) => return Err(e.into()),
         };
         let s = sim.state();
-        let v = [s.pelvis_linear_velocity_heading_frame[0], s.pelvis_linear_velocity_heading_frame[1], s.yaw_rate()];
+        let v = [
+            s.pelvis_linear_velocity_heading_frame[0],
+            s.pelvis_linear_velocity_heading_frame[1],
+            s.yaw_rate(),
+        ];
         if record {
             trajectory.push(row(time + dt, &command, s, v, fell));
         }
@@ -153,11 +178,21 @@ pub fn run_schedule(
             count += 1.0;
         }
     }
-    let mean_velocity = if count > 0.0 { sum.map(|s| s / count) } else { [f64::NAN; 3] };
+    let mean_velocity = if count > 0.0 {
+        sum.map(|s| s / count)
+    } else {
+        [f64::NAN; 3]
+    };
     Ok((fall_time, mean_velocity, trajectory))
 }
 
-fn row(t: f64, c: &VelocityCommand, s: &ilc_sim::CassieState, v: [f64; 3], fell: bool) -> TrajectoryRow {
+fn row(
+    t: f64,
+    c: &VelocityCommand,
+    s: &ilc_sim::CassieState,
+    v: [f64; 3],
+    fell: bool,
+) -> TrajectoryRow {
     TrajectoryRow {
         t,
         cmd_vx: c.x_velocity,
@@ -189,26 +224,34 @@ pub fn run_episodes(
     on_done: &(dyn Fn() + Sync),
 ) -> Result<Vec<EpisodeResult>, PolicyError> {
     let threads = threads.clamp(1, specs.len().max(1));
-    let results: Vec<Result<Vec<(usize, EpisodeResult)>, PolicyError>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads)
-            .map(|t| {
-                scope.spawn(move || {
-                    let mut sim = CassieSim::new(model, sim_config.clone())?;
-                    let mut policy = GruPolicy::load(policy_dir)?;
-                    let mut out = Vec::new();
-                    for (k, spec) in specs.iter().enumerate().filter(|(k, _)| k % threads == t) {
-                        out.push((k, run_episode(&mut sim, &mut policy, *spec, record)?));
-                        on_done();
-                    }
-                    Ok(out)
+    let results: Vec<Result<Vec<(usize, EpisodeResult)>, PolicyError>> =
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..threads)
+                .map(|t| {
+                    scope.spawn(move || {
+                        let mut sim = CassieSim::new(model, sim_config.clone())?;
+                        let mut policy = GruPolicy::load(policy_dir)?;
+                        let mut out = Vec::new();
+                        for (k, spec) in specs.iter().enumerate().filter(|(k, _)| k % threads == t)
+                        {
+                            out.push((k, run_episode(&mut sim, &mut policy, *spec, record)?));
+                            on_done();
+                        }
+                        Ok(out)
+                    })
                 })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|_| Err(PolicyError::InvalidTrainConfig("an evaluation thread panicked".into()))))
-            .collect()
-    });
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join().unwrap_or_else(|_| {
+                        Err(PolicyError::InvalidTrainConfig(
+                            "an evaluation thread panicked".into(),
+                        ))
+                    })
+                })
+                .collect()
+        });
     let mut all = Vec::with_capacity(specs.len());
     for part in results {
         all.extend(part?);
@@ -241,7 +284,15 @@ pub fn summarize_primitive(index: usize, results: &[&EpisodeResult]) -> Primitiv
     let n = survivors.len().max(1) as f64;
     let target = [command.x_velocity, command.y_velocity, command.turn_rate];
     let error = |k: usize| {
-        if survivors.is_empty() { f64::NAN } else { survivors.iter().map(|r| (r.mean_velocity[k] - target[k]).abs()).sum::<f64>() / n }
+        if survivors.is_empty() {
+            f64::NAN
+        } else {
+            survivors
+                .iter()
+                .map(|r| (r.mean_velocity[k] - target[k]).abs())
+                .sum::<f64>()
+                / n
+        }
     };
     PrimitiveSummary {
         primitive: id.to_string(),

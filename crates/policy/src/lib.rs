@@ -12,8 +12,8 @@
 pub mod command;
 mod config;
 pub mod env;
-pub mod evaluation;
 mod error;
+pub mod evaluation;
 pub mod network;
 pub mod observation;
 pub mod ppo;

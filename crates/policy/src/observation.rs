@@ -32,7 +32,9 @@ pub const STATE_DIM: usize = 38;
 /// Body weight used to scale foot forces (N): 33.3 kg times g.
 const BODY_WEIGHT: f64 = 33.3 * 9.81;
 
-fn push_state(out: &mut Vec<f32>, s: &CassieState) {
+/// Appends the 38 proprioceptive values of `s` (the first [`STATE_DIM`] entries of the actor
+/// observation, in its order).
+pub fn push_state(out: &mut Vec<f32>, s: &CassieState) {
     let parts: [&[f64]; 7] = [
         &s.pelvis_orientation_heading_frame,
         &s.pelvis_angular_velocity_body,

@@ -16,14 +16,23 @@ struct RememberTheSign {
 
 impl RememberTheSign {
     fn new(index: u64) -> Self {
-        let mut env = Self { sign: 1.0, tick: 0, episode: index * 7919, episode_return: 0.0 };
+        let mut env = Self {
+            sign: 1.0,
+            tick: 0,
+            episode: index * 7919,
+            episode_return: 0.0,
+        };
         env.restart();
         env
     }
     fn restart(&mut self) {
         self.episode += 1;
         // A fixed pseudo-random sign per episode.
-        self.sign = if (self.episode.wrapping_mul(2_654_435_761) >> 7) % 2 == 0 { 1.0 } else { -1.0 };
+        self.sign = if (self.episode.wrapping_mul(2_654_435_761) >> 7) % 2 == 0 {
+            1.0
+        } else {
+            -1.0
+        };
         self.tick = 0;
         self.episode_return = 0.0;
     }
@@ -47,7 +56,13 @@ impl TrainEnv for RememberTheSign {
         if done {
             self.restart();
         }
-        Ok(StepOutcome { reward, terms: RewardTerms::default(), done, timeout: done, episode })
+        Ok(StepOutcome {
+            reward,
+            terms: RewardTerms::default(),
+            done,
+            timeout: done,
+            episode,
+        })
     }
 }
 
@@ -68,7 +83,15 @@ fn ppo_learns_to_remember_the_sign() -> anyhow::Result<()> {
         ..PpoConfig::default()
     };
     let envs = (0..16).map(RememberTheSign::new).collect();
-    let mut trainer = Trainer::new(config, EnvDims { actor: 2, critic: 2, action: 1 }, envs)?;
+    let mut trainer = Trainer::new(
+        config,
+        EnvDims {
+            actor: 2,
+            critic: 2,
+            action: 1,
+        },
+        envs,
+    )?;
     let first = trainer.iterate()?.mean_reward;
     let mut last = 0.0;
     for _ in 0..40 {

@@ -1,14 +1,32 @@
 //! Checkpoint and policy round trips, and clear errors for corrupt or misshapen weights.
 
 use ilc_policy::env::EnvConfig;
-use ilc_policy::train::{LocomotionTrainConfig, PpoConfig, locomotion_policy_config, locomotion_trainer};
+use ilc_policy::train::{
+    LocomotionTrainConfig, PpoConfig, locomotion_policy_config, locomotion_trainer,
+};
 use ilc_policy::{GruPolicy, LocomotionPolicy, PolicyError, VelocityCommand};
 use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
 
 fn small_config() -> LocomotionTrainConfig {
     LocomotionTrainConfig {
-        ppo: PpoConfig { num_envs: 2, rollout_steps: 8, chunk_len: 4, epochs: 1, mini_batches: 1, hidden_dim: 8, gru_layers: 2, critic_hidden: vec![16], ..PpoConfig::default() },
-        env: EnvConfig { sim: SimConfig { physics_rate_hz: 1000.0, ..SimConfig::default() }, ..EnvConfig::default() },
+        ppo: PpoConfig {
+            num_envs: 2,
+            rollout_steps: 8,
+            chunk_len: 4,
+            epochs: 1,
+            mini_batches: 1,
+            hidden_dim: 8,
+            gru_layers: 2,
+            critic_hidden: vec![16],
+            ..PpoConfig::default()
+        },
+        env: EnvConfig {
+            sim: SimConfig {
+                physics_rate_hz: 1000.0,
+                ..SimConfig::default()
+            },
+            ..EnvConfig::default()
+        },
         ..LocomotionTrainConfig::default()
     }
 }
@@ -20,7 +38,8 @@ fn exported_policy_reloads_and_acts_identically() -> anyhow::Result<()> {
     let mut trainer = locomotion_trainer(&model, &config)?;
     trainer.iterate()?;
     let dir = tempdir("policy_roundtrip");
-    let policy_config = locomotion_policy_config(&model, &config, trainer.actor_normalizer(), "test".into());
+    let policy_config =
+        locomotion_policy_config(&model, &config, trainer.actor_normalizer(), "test".into());
     trainer.export_policy(&dir, &policy_config)?;
     trainer.save_checkpoint(&dir)?;
 
@@ -39,7 +58,10 @@ fn exported_policy_reloads_and_acts_identically() -> anyhow::Result<()> {
     let mut resumed = locomotion_trainer(&model, &config)?;
     resumed.load_checkpoint(&dir)?;
     assert_eq!(resumed.progress(), trainer.progress());
-    assert_eq!(resumed.actor_tensors()?.len(), trainer.actor_tensors()?.len());
+    assert_eq!(
+        resumed.actor_tensors()?.len(),
+        trainer.actor_tensors()?.len()
+    );
     Ok(())
 }
 
@@ -49,10 +71,14 @@ fn corrupt_missing_and_misshapen_weights_are_typed_errors() -> anyhow::Result<()
     let config = small_config();
     let trainer = locomotion_trainer(&model, &config)?;
     let dir = tempdir("policy_errors");
-    let policy_config = locomotion_policy_config(&model, &config, trainer.actor_normalizer(), "test".into());
+    let policy_config =
+        locomotion_policy_config(&model, &config, trainer.actor_normalizer(), "test".into());
     trainer.export_policy(&dir, &policy_config)?;
 
-    assert!(matches!(GruPolicy::load(&dir.join("nowhere")), Err(PolicyError::Io { .. })));
+    assert!(matches!(
+        GruPolicy::load(&dir.join("nowhere")),
+        Err(PolicyError::Io { .. })
+    ));
 
     let mut wrong = policy_config.clone();
     wrong.hidden_dim = 9;
@@ -64,11 +90,20 @@ fn corrupt_missing_and_misshapen_weights_are_typed_errors() -> anyhow::Result<()
         }
         other => panic!("expected a shape error, got {:?}", other.err()),
     }
-    std::fs::write(dir.join("policy.json"), serde_json::to_string(&policy_config)?)?;
+    std::fs::write(
+        dir.join("policy.json"),
+        serde_json::to_string(&policy_config)?,
+    )?;
     std::fs::write(dir.join("policy.safetensors"), b"not safetensors")?;
-    assert!(matches!(GruPolicy::load(&dir), Err(PolicyError::Weights { .. })));
+    assert!(matches!(
+        GruPolicy::load(&dir),
+        Err(PolicyError::Weights { .. })
+    ));
     std::fs::write(dir.join("policy.json"), b"{ not json")?;
-    assert!(matches!(GruPolicy::load(&dir), Err(PolicyError::Config { .. })));
+    assert!(matches!(
+        GruPolicy::load(&dir),
+        Err(PolicyError::Config { .. })
+    ));
     Ok(())
 }
 

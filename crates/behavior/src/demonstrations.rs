@@ -1,0 +1,300 @@
+//! Annotated demonstrations, as in the paper: a randomised start (with dynamics
+//! randomisation), 2 s of random primitive velocity commands to randomise the initial
+//! condition, then the instruction's program executed by the [`Oracle`] through the trained
+//! locomotion policy; recorded per tick from the instruction on: the robot state, the target
+//! command classes and the stop flag. Equal numbers per category; parallel over threads;
+//! reproducible (demonstration `k` depends only on `(seed, k)`).
+//!
+//! On disk (a folder): `states.bin` (little-endian f32, [`STATE_DIM`] per tick), `targets.bin`
+//! (4 bytes per tick: x, y, turn class, stop), and `index.json` ([`DatasetIndex`]).
+
+use std::path::Path;
+
+use ilc_policy::command::PRIMITIVES;
+use ilc_policy::observation::push_state;
+use ilc_policy::{GruPolicy, LocomotionPolicy, PolicyError, VelocityCommand};
+use ilc_sim::{CassieModel, CassieSim, CassieState, RobotSim, SimConfig};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::grammar::{CONTEXT_TICKS, Category};
+use crate::{Oracle, generator, parse};
+
+/// Values per tick of the transformer's robot state: the policy's 38 proprioceptive values,
+/// the two foot-contact flags (for counting steps) and the gait clock (sin, cos).
+pub const STATE_DIM: usize = 42;
+/// Ticks of random primitive commands before the instruction (2 s).
+pub const WARMUP_TICKS: u32 = 100;
+/// Ticks recorded after a finite program has finished (the stop flag on), 0.5 s.
+pub const TAIL_TICKS: u32 = 25;
+
+/// Appends the transformer's state of one tick.
+pub fn push_behavior_state(out: &mut Vec<f32>, state: &CassieState, phase: f64) {
+    push_state(out, state);
+    out.extend(
+        state
+            .foot_contact
+            .iter()
+            .map(|&c| if c { 1.0 } else { 0.0 }),
+    );
+    let angle = std::f64::consts::TAU * phase;
+    out.extend([angle.sin() as f32, angle.cos() as f32]);
+}
+
+/// One recorded demonstration.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DemoEntry {
+    /// The instruction.
+    pub instruction: String,
+    /// Its category.
+    pub category: Category,
+    /// First tick in the dataset's arrays.
+    pub offset: usize,
+    /// Recorded ticks.
+    pub length: usize,
+    /// The robot fell (the recording stops there).
+    pub fell: bool,
+    /// The seed it was generated from.
+    pub seed: u64,
+}
+
+/// `index.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DatasetIndex {
+    /// Values per tick in `states.bin`.
+    pub state_dim: usize,
+    /// Every demonstration.
+    pub demos: Vec<DemoEntry>,
+    /// The policy that executed them (its provenance).
+    pub policy: String,
+    /// Generation wall time (s).
+    pub wall_seconds: f64,
+}
+
+/// A dataset in memory.
+pub struct Dataset {
+    /// The index.
+    pub index: DatasetIndex,
+    /// `[ticks * STATE_DIM]`.
+    pub states: Vec<f32>,
+    /// `[ticks * 4]`: x, y, turn class, stop.
+    pub targets: Vec<u8>,
+}
+
+struct Recording {
+    entry: DemoEntry,
+    states: Vec<f32>,
+    targets: Vec<u8>,
+}
+
+fn record_one(
+    sim: &mut CassieSim,
+    policy: &mut GruPolicy,
+    k: usize,
+    seed: u64,
+) -> Result<Recording, PolicyError> {
+    let demo_seed = seed
+        .wrapping_mul(0x2545_f491_4f6c_dd1d)
+        .wrapping_add(k as u64);
+    let mut rng = ChaCha8Rng::seed_from_u64(demo_seed);
+    let category = Category::ALL[k % 3];
+    let instruction = generator::sample(category, &mut rng).to_string();
+    let program =
+        parse(&instruction).map_err(|e| PolicyError::InvalidTrainConfig(e.to_string()))?;
+    sim.reset(demo_seed)?;
+    policy.reset();
+    let mut fell = false;
+    let mut warmup_command = PRIMITIVES[rng.random_range(0..PRIMITIVES.len())].1;
+    for tick in 0..WARMUP_TICKS {
+        if tick == WARMUP_TICKS / 2 {
+            warmup_command = PRIMITIVES[rng.random_range(0..PRIMITIVES.len())].1;
+        }
+        let phase = policy.config().phase_at(sim.state().time);
+        let targets = policy.act(sim.measured_state(), phase, &warmup_command)?;
+        if step_fell(sim, &targets)? {
+            fell = true;
+            break;
+        }
+    }
+    let mut oracle = Oracle::new(program);
+    let mut states = Vec::new();
+    let mut targets_out = Vec::new();
+    let mut finished_for = 0;
+    let mut ticks = 0;
+    while !fell && ticks < CONTEXT_TICKS && finished_for < TAIL_TICKS {
+        let target = oracle.target();
+        let phase = policy.config().phase_at(sim.state().time);
+        push_behavior_state(&mut states, sim.measured_state(), phase);
+        targets_out.extend([
+            target.classes[0],
+            target.classes[1],
+            target.classes[2],
+            u8::from(target.stop),
+        ]);
+        let [x, y, turn] = crate::grammar::Segment {
+            classes: target.classes,
+            until: crate::grammar::Until::Forever,
+        }
+        .velocities();
+        let setpoints = policy.act(
+            sim.measured_state(),
+            phase,
+            &VelocityCommand::new(x, y, turn),
+        )?;
+        fell = step_fell(sim, &setpoints)?;
+        let footsteps = sim.state().touchdown.iter().filter(|&&t| t).count() as u32;
+        oracle.advance(footsteps);
+        if target.stop {
+            finished_for += 1;
+        }
+        ticks += 1;
+    }
+    let length = targets_out.len() / 4;
+    Ok(Recording {
+        entry: DemoEntry {
+            instruction,
+            category,
+            offset: 0,
+            length,
+            fell,
+            seed: demo_seed,
+        },
+        states,
+        targets: targets_out,
+    })
+}
+
+fn step_fell(sim: &mut CassieSim, setpoints: &[f64; 10]) -> Result<bool, PolicyError> {
+    match sim.step(setpoints) {
+        Ok(state) => Ok(state.fallen()),
+        Err(ilc_sim::SimError::Unstable { .. }) => Ok(true),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// Generates `count` demonstrations (a third per category) with the policy in `policy_dir`.
+///
+/// # Errors
+/// Loading, simulator or policy errors.
+pub fn generate(
+    model: &CassieModel,
+    sim_config: &SimConfig,
+    policy_dir: &Path,
+    count: usize,
+    seed: u64,
+    threads: usize,
+    on_done: &(dyn Fn() + Sync),
+) -> Result<Dataset, PolicyError> {
+    let started = std::time::Instant::now();
+    let threads = threads.clamp(1, count.max(1));
+    let parts: Vec<Result<Vec<(usize, Recording)>, PolicyError>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                scope.spawn(move || {
+                    let mut sim = CassieSim::new(model, sim_config.clone())?;
+                    let mut policy = GruPolicy::load(policy_dir)?;
+                    let mut out = Vec::new();
+                    for k in (t..count).step_by(threads) {
+                        out.push((k, record_one(&mut sim, &mut policy, k, seed)?));
+                        on_done();
+                    }
+                    Ok(out)
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(PolicyError::InvalidTrainConfig(
+                        "a generation thread panicked".into(),
+                    ))
+                })
+            })
+            .collect()
+    });
+    let mut recordings = Vec::with_capacity(count);
+    for part in parts {
+        recordings.extend(part?);
+    }
+    recordings.sort_by_key(|(k, _)| *k);
+    let policy = ilc_policy::PolicyConfig::load(&policy_dir.join("policy.json"))?.provenance;
+    let mut dataset = Dataset {
+        index: DatasetIndex {
+            state_dim: STATE_DIM,
+            demos: Vec::with_capacity(count),
+            policy,
+            wall_seconds: 0.0,
+        },
+        states: Vec::new(),
+        targets: Vec::new(),
+    };
+    for (_, mut r) in recordings {
+        r.entry.offset = dataset.targets.len() / 4;
+        dataset.states.extend(r.states);
+        dataset.targets.extend(r.targets);
+        dataset.index.demos.push(r.entry);
+    }
+    dataset.index.wall_seconds = started.elapsed().as_secs_f64();
+    Ok(dataset)
+}
+
+impl Dataset {
+    /// Writes the dataset into `dir` (each file atomically).
+    ///
+    /// # Errors
+    /// I/O errors.
+    pub fn save(&self, dir: &Path) -> std::io::Result<()> {
+        std::fs::create_dir_all(dir)?;
+        let write = |name: &str, bytes: &[u8]| {
+            let path = dir.join(name);
+            let tmp = path.with_extension("tmp");
+            std::fs::write(&tmp, bytes)?;
+            std::fs::rename(&tmp, &path)
+        };
+        let states: Vec<u8> = self.states.iter().flat_map(|v| v.to_le_bytes()).collect();
+        write("states.bin", &states)?;
+        write("targets.bin", &self.targets)?;
+        write(
+            "index.json",
+            serde_json::to_string_pretty(&self.index)
+                .map_err(std::io::Error::other)?
+                .as_bytes(),
+        )
+    }
+
+    /// Reads a dataset written by [`Dataset::save`], checking that the files agree.
+    ///
+    /// # Errors
+    /// I/O errors, or `InvalidData` when the files are inconsistent.
+    pub fn load(dir: &Path) -> std::io::Result<Self> {
+        let index: DatasetIndex =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("index.json"))?)
+                .map_err(std::io::Error::other)?;
+        let raw = std::fs::read(dir.join("states.bin"))?;
+        let targets = std::fs::read(dir.join("targets.bin"))?;
+        let ticks: usize = index.demos.iter().map(|d| d.length).sum();
+        if raw.len() != ticks * index.state_dim * 4
+            || targets.len() != ticks * 4
+            || index.state_dim != STATE_DIM
+        {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "{}: files do not match index.json ({ticks} ticks); regenerate the dataset",
+                    dir.display()
+                ),
+            ));
+        }
+        let states = raw
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        Ok(Self {
+            index,
+            states,
+            targets,
+        })
+    }
+}

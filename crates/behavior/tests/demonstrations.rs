@@ -1,0 +1,70 @@
+//! Demonstrations with a (untrained, exported) policy: equal categories, labels that follow the
+//! oracle, reproducibility, and a save/load round trip that detects inconsistent files.
+
+use ilc_behavior::demonstrations::{Dataset, STATE_DIM, generate};
+use ilc_behavior::grammar::Category;
+use ilc_sim::{CassieModel, SimConfig};
+
+/// The shipped locomotion policy.
+fn shipped_policy() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/policy")
+}
+
+#[test]
+fn demonstrations_are_balanced_labelled_and_reproducible() -> anyhow::Result<()> {
+    let model = CassieModel::embedded()?;
+    let dir = std::env::temp_dir().join(format!("ilc-demos-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let sim = SimConfig {
+        physics_rate_hz: 1000.0,
+        ..SimConfig::default()
+    };
+    let a = generate(&model, &sim, &shipped_policy(), 6, 11, 2, &|| {})?;
+    let b = generate(&model, &sim, &shipped_policy(), 6, 11, 1, &|| {})?;
+    assert_eq!(a.states, b.states, "same seed, any thread count, same data");
+    assert_eq!(a.targets, b.targets);
+    let per_category = |c: Category| a.index.demos.iter().filter(|d| d.category == c).count();
+    assert_eq!(
+        [
+            per_category(Category::Primitive),
+            per_category(Category::Constrained),
+            per_category(Category::Composition)
+        ],
+        [2, 2, 2]
+    );
+    let recorded: Vec<_> = a.index.demos.iter().filter(|d| d.length > 0).collect();
+    assert!(
+        recorded.len() >= 4,
+        "the shipped policy survives the 2 s warm-up"
+    );
+    for demo in recorded {
+        let program = ilc_behavior::parse(&demo.instruction)?;
+        let first = &a.targets[demo.offset * 4..demo.offset * 4 + 4];
+        assert_eq!(
+            &first[..3],
+            &program.segments[0].classes,
+            "{}",
+            demo.instruction
+        );
+        assert_eq!(first[3], 0, "the stop flag starts off");
+        let last = &a.targets[(demo.offset + demo.length - 1) * 4..(demo.offset + demo.length) * 4];
+        if program.is_finite() && !demo.fell {
+            assert_eq!(
+                last,
+                &[1, 1, 1, 1],
+                "a finished program ends stepping in place with the stop flag"
+            );
+        }
+    }
+    assert_eq!(a.states.len(), a.targets.len() / 4 * STATE_DIM);
+
+    a.save(&dir.join("data"))?;
+    let loaded = Dataset::load(&dir.join("data"))?;
+    assert_eq!(loaded.states, a.states);
+    std::fs::write(dir.join("data/targets.bin"), [0u8; 3])?;
+    assert!(
+        Dataset::load(&dir.join("data")).is_err(),
+        "inconsistent files are detected"
+    );
+    Ok(())
+}
