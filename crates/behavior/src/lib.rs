@@ -12,6 +12,7 @@ pub mod generator;
 pub mod grammar;
 mod oracle;
 mod parser;
+pub mod training;
 pub mod transformer;
 
 pub use error::ParseError;

@@ -1,0 +1,430 @@
+//! Training the behavior transformer on demonstrations: 80:20 split by demonstration, state
+//! normalisation from the training split, padded mini-batches, cross-entropy over the four heads,
+//! Adam (1e-4 in the paper) with gradient-norm clipping, per-epoch train/test accuracy (share of
+//! ticks where all four heads are right), atomic checkpoints.
+//!
+//! Saved weights: `behavior.safetensors` + `behavior.json` ([`BehaviorWeightsConfig`]), which
+//! records the embedder the transformer was trained with; loading it with an embedder of another
+//! id or size is a clear error.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use candle_core::{DType, Device, Tensor};
+use candle_nn::{AdamW, Optimizer, ParamsAdamW, VarBuilder, VarMap};
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::demonstrations::{Dataset, STATE_DIM};
+use crate::transformer::{BehaviorConfig, BehaviorTransformer, all_heads_correct, loss};
+
+/// Errors of training and loading the behavior transformer.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BehaviorError {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A config file is invalid.
+    #[error("{path}: {message}")]
+    Config { path: String, message: String },
+    /// The weights were trained with another embedder.
+    #[error(
+        "these behavior weights were trained with embedder '{trained}' ({trained_dim}-d) but '{given}' ({given_dim}-d) was given; use the same embedder or retrain"
+    )]
+    EmbedderMismatch {
+        trained: String,
+        trained_dim: usize,
+        given: String,
+        given_dim: usize,
+    },
+    /// An instruction of the dataset has no embedding.
+    #[error("no embedding for instruction '{0}'")]
+    MissingEmbedding(String),
+    /// The dataset is too small to split.
+    #[error(
+        "the dataset has {0} usable demonstrations; at least 2 are needed for a train/test split"
+    )]
+    TooSmall(usize),
+    /// candle failed.
+    #[error("candle: {0}")]
+    Candle(#[from] candle_core::Error),
+}
+
+/// Training hyper-parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct BehaviorTrainConfig {
+    /// Seed of the split and the batch order.
+    pub seed: u64,
+    /// Epochs.
+    pub epochs: usize,
+    /// Demonstrations per mini-batch.
+    pub batch_size: usize,
+    /// Adam learning rate (the paper: 1e-4).
+    pub learning_rate: f64,
+    /// Gradient-norm clip.
+    pub max_grad_norm: f64,
+    /// Share of demonstrations held out for testing.
+    pub test_fraction: f64,
+}
+
+impl Default for BehaviorTrainConfig {
+    fn default() -> Self {
+        Self {
+            seed: 3,
+            epochs: 20,
+            batch_size: 16,
+            learning_rate: 1e-4,
+            max_grad_norm: 1.0,
+            test_fraction: 0.2,
+        }
+    }
+}
+
+/// `behavior.json`: everything needed to run trained weights.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BehaviorWeightsConfig {
+    /// Network sizes and the embedder id.
+    pub model: BehaviorConfig,
+    /// Per-dimension mean of the state (training split).
+    pub state_mean: Vec<f32>,
+    /// Per-dimension standard deviation of the state.
+    pub state_std: Vec<f32>,
+    /// Epochs trained.
+    pub epochs: usize,
+    /// How the weights were produced.
+    pub provenance: String,
+}
+
+impl BehaviorWeightsConfig {
+    /// Normalises one tick's state in place.
+    pub fn normalize(&self, state: &mut [f32]) {
+        for ((v, m), s) in state.iter_mut().zip(&self.state_mean).zip(&self.state_std) {
+            *v = (*v - m) / s;
+        }
+    }
+
+    /// Checks that an embedder of `id` and `dim` matches the one the weights were trained with.
+    ///
+    /// # Errors
+    /// [`BehaviorError::EmbedderMismatch`].
+    pub fn check_embedder(&self, id: &str, dim: usize) -> Result<(), BehaviorError> {
+        if id != self.model.embedder_id || dim != self.model.embedding_dim {
+            return Err(BehaviorError::EmbedderMismatch {
+                trained: self.model.embedder_id.clone(),
+                trained_dim: self.model.embedding_dim,
+                given: id.to_string(),
+                given_dim: dim,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// One epoch's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct EpochStats {
+    /// Epoch number (1-based).
+    pub epoch: usize,
+    /// Mean training loss.
+    pub train_loss: f64,
+    /// Training accuracy (all four heads right, share of ticks).
+    pub train_accuracy: f64,
+    /// Test accuracy.
+    pub test_accuracy: f64,
+    /// Wall time of the epoch (s).
+    pub seconds: f64,
+}
+
+/// A trainer over a dataset with one embedding per instruction.
+pub struct BehaviorTrainer {
+    config: BehaviorTrainConfig,
+    weights: BehaviorWeightsConfig,
+    varmap: VarMap,
+    model: BehaviorTransformer,
+    optimizer: AdamW,
+    train: Vec<usize>,
+    test: Vec<usize>,
+    dataset: Dataset,
+    embeddings: HashMap<String, Vec<f32>>,
+    rng: ChaCha8Rng,
+    epoch: usize,
+}
+
+impl BehaviorTrainer {
+    /// Splits the dataset 80:20 by demonstration and builds a fresh transformer of the paper's
+    /// sizes for an embedder of `embedder_id`.
+    ///
+    /// # Errors
+    /// [`BehaviorError::MissingEmbedding`], [`BehaviorError::TooSmall`], candle errors.
+    pub fn new(
+        config: BehaviorTrainConfig,
+        model_config: BehaviorConfig,
+        dataset: Dataset,
+        embeddings: HashMap<String, Vec<f32>>,
+    ) -> Result<Self, BehaviorError> {
+        let mut usable: Vec<usize> = (0..dataset.index.demos.len())
+            .filter(|&k| dataset.index.demos[k].length > 0)
+            .collect();
+        if usable.len() < 2 {
+            return Err(BehaviorError::TooSmall(usable.len()));
+        }
+        for k in &usable {
+            let text = &dataset.index.demos[*k].instruction;
+            if !embeddings.contains_key(text) {
+                return Err(BehaviorError::MissingEmbedding(text.clone()));
+            }
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        usable.shuffle(&mut rng);
+        let n_test = ((usable.len() as f64 * config.test_fraction).round() as usize)
+            .clamp(1, usable.len() - 1);
+        let test = usable[..n_test].to_vec();
+        let train = usable[n_test..].to_vec();
+        let (state_mean, state_std) = state_statistics(&dataset, &train);
+        let device = Device::Cpu;
+        let varmap = VarMap::new();
+        let model = BehaviorTransformer::new(
+            model_config.clone(),
+            VarBuilder::from_varmap(&varmap, DType::F32, &device),
+        )?;
+        let optimizer = AdamW::new(
+            varmap.all_vars(),
+            ParamsAdamW {
+                lr: config.learning_rate,
+                weight_decay: 0.0,
+                ..ParamsAdamW::default()
+            },
+        )?;
+        Ok(Self {
+            weights: BehaviorWeightsConfig {
+                model: model_config,
+                state_mean,
+                state_std,
+                epochs: 0,
+                provenance: String::new(),
+            },
+            config,
+            varmap,
+            model,
+            optimizer,
+            train,
+            test,
+            dataset,
+            embeddings,
+            rng,
+            epoch: 0,
+        })
+    }
+
+    /// Demonstrations in the (train, test) splits.
+    pub fn split_sizes(&self) -> (usize, usize) {
+        (self.train.len(), self.test.len())
+    }
+
+    fn batch(
+        &self,
+        demos: &[usize],
+    ) -> Result<(Tensor, Tensor, [Tensor; 4], Tensor), BehaviorError> {
+        let device = Device::Cpu;
+        let longest = demos
+            .iter()
+            .map(|&k| self.dataset.index.demos[k].length)
+            .max()
+            .unwrap_or(1);
+        let b = demos.len();
+        let dim = self.weights.model.embedding_dim;
+        let mut embedding = Vec::with_capacity(b * dim);
+        let mut states = vec![0f32; b * longest * STATE_DIM];
+        let mut targets = vec![vec![0u32; b * longest]; 4];
+        let mut weights = vec![0f32; b * longest];
+        for (row, &k) in demos.iter().enumerate() {
+            let demo = &self.dataset.index.demos[k];
+            embedding.extend_from_slice(&self.embeddings[&demo.instruction]);
+            for t in 0..demo.length {
+                let tick = demo.offset + t;
+                let dst = &mut states
+                    [(row * longest + t) * STATE_DIM..(row * longest + t + 1) * STATE_DIM];
+                dst.copy_from_slice(&self.dataset.states[tick * STATE_DIM..(tick + 1) * STATE_DIM]);
+                self.weights.normalize(dst);
+                for (h, target) in targets.iter_mut().enumerate() {
+                    target[row * longest + t] = self.dataset.targets[tick * 4 + h] as u32;
+                }
+                weights[row * longest + t] = 1.0;
+            }
+        }
+        let [x, y, turn, stop] = targets
+            .try_into()
+            .map_err(|_| candle_core::Error::Msg("four heads".into()))?;
+        let tgt = |v: Vec<u32>| Tensor::from_vec(v, (b, longest), &device);
+        Ok((
+            Tensor::from_vec(embedding, (b, dim), &device)?,
+            Tensor::from_vec(states, (b, longest, STATE_DIM), &device)?,
+            [tgt(x)?, tgt(y)?, tgt(turn)?, tgt(stop)?],
+            Tensor::from_vec(weights, (b, longest), &device)?,
+        ))
+    }
+
+    fn accuracy(&self, demos: &[usize]) -> Result<f64, BehaviorError> {
+        let (mut correct, mut total) = (0.0, 0.0);
+        for chunk in demos.chunks(self.config.batch_size.max(1)) {
+            let (e, s, t, w) = self.batch(chunk)?;
+            let logits = self.model.forward(&e, &s)?;
+            correct += all_heads_correct(&logits, &t)?
+                .mul(&w)?
+                .sum_all()?
+                .to_scalar::<f32>()? as f64;
+            total += w.sum_all()?.to_scalar::<f32>()? as f64;
+        }
+        Ok(correct / total.max(1.0))
+    }
+
+    /// One epoch over the training split; then train and test accuracy.
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn epoch(&mut self) -> Result<EpochStats, BehaviorError> {
+        let started = std::time::Instant::now();
+        let mut order = self.train.clone();
+        order.shuffle(&mut self.rng);
+        let vars = self.varmap.all_vars();
+        let (mut loss_sum, mut batches) = (0.0, 0.0);
+        for chunk in order.chunks(self.config.batch_size.max(1)) {
+            let (e, s, t, w) = self.batch(chunk)?;
+            let l = loss(&self.model.forward(&e, &s)?, &t, &w)?;
+            let mut grads = l.backward()?;
+            let mut norm_sq = 0.0f64;
+            for v in &vars {
+                if let Some(g) = grads.get(v.as_tensor()) {
+                    norm_sq += g.sqr()?.sum_all()?.to_scalar::<f32>()? as f64;
+                }
+            }
+            let norm = norm_sq.sqrt();
+            if norm > self.config.max_grad_norm {
+                let scale = self.config.max_grad_norm / (norm + 1e-6);
+                for v in &vars {
+                    if let Some(g) = grads.get(v.as_tensor()) {
+                        let scaled = g.affine(scale, 0.0)?;
+                        grads.insert(v.as_tensor(), scaled);
+                    }
+                }
+            }
+            self.optimizer.step(&grads)?;
+            loss_sum += l.to_scalar::<f32>()? as f64;
+            batches += 1.0;
+        }
+        self.epoch += 1;
+        self.weights.epochs = self.epoch;
+        Ok(EpochStats {
+            epoch: self.epoch,
+            train_loss: loss_sum / batches,
+            train_accuracy: self.accuracy(&self.train)?,
+            test_accuracy: self.accuracy(&self.test)?,
+            seconds: started.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Writes `behavior.safetensors` and `behavior.json` into `dir`, each atomically.
+    ///
+    /// # Errors
+    /// I/O or candle errors.
+    pub fn save(&self, dir: &Path, provenance: &str) -> Result<(), BehaviorError> {
+        let io = |path: &Path| {
+            let path = path.display().to_string();
+            move |source| BehaviorError::Io {
+                path: path.clone(),
+                source,
+            }
+        };
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        let weights = dir.join("behavior.safetensors");
+        let tmp = weights.with_extension("tmp");
+        self.varmap.save(&tmp)?;
+        std::fs::rename(&tmp, &weights).map_err(io(&weights))?;
+        let mut config = self.weights.clone();
+        config.provenance = provenance.to_string();
+        let json = dir.join("behavior.json");
+        let tmp = json.with_extension("tmp");
+        let text = serde_json::to_string_pretty(&config).map_err(|e| BehaviorError::Config {
+            path: json.display().to_string(),
+            message: e.to_string(),
+        })?;
+        std::fs::write(&tmp, text).map_err(io(&tmp))?;
+        std::fs::rename(&tmp, &json).map_err(io(&json))
+    }
+}
+
+fn state_statistics(dataset: &Dataset, demos: &[usize]) -> (Vec<f32>, Vec<f32>) {
+    let mut sum = vec![0f64; STATE_DIM];
+    let mut sq = vec![0f64; STATE_DIM];
+    let mut n = 0f64;
+    for &k in demos {
+        let d = &dataset.index.demos[k];
+        for tick in d.offset..d.offset + d.length {
+            for j in 0..STATE_DIM {
+                let v = dataset.states[tick * STATE_DIM + j] as f64;
+                sum[j] += v;
+                sq[j] += v * v;
+            }
+            n += 1.0;
+        }
+    }
+    let mean: Vec<f64> = sum.iter().map(|s| s / n.max(1.0)).collect();
+    let std = sq
+        .iter()
+        .zip(&mean)
+        .map(|(q, m)| ((q / n.max(1.0) - m * m).max(0.0).sqrt().max(1e-3)) as f32)
+        .collect();
+    (mean.into_iter().map(|m| m as f32).collect(), std)
+}
+
+/// A trained behavior transformer ready for 50 Hz inference.
+pub struct TrainedBehavior {
+    /// Its configuration (sizes, embedder, normalisation).
+    pub config: BehaviorWeightsConfig,
+    /// The network.
+    pub model: BehaviorTransformer,
+}
+
+impl TrainedBehavior {
+    /// Loads `behavior.safetensors` + `behavior.json` from `dir`.
+    ///
+    /// # Errors
+    /// [`BehaviorError::Io`], [`BehaviorError::Config`], candle errors naming a misshapen tensor.
+    pub fn load(dir: &Path) -> Result<Self, BehaviorError> {
+        let json = dir.join("behavior.json");
+        let text = std::fs::read_to_string(&json).map_err(|source| BehaviorError::Io {
+            path: json.display().to_string(),
+            source,
+        })?;
+        let config: BehaviorWeightsConfig =
+            serde_json::from_str(&text).map_err(|e| BehaviorError::Config {
+                path: json.display().to_string(),
+                message: e.to_string(),
+            })?;
+        if config.state_mean.len() != STATE_DIM
+            || config.state_std.len() != STATE_DIM
+            || config.model.state_dim != STATE_DIM
+        {
+            return Err(BehaviorError::Config {
+                path: json.display().to_string(),
+                message: format!("state size is not {STATE_DIM}"),
+            });
+        }
+        let weights = dir.join("behavior.safetensors");
+        let bytes = std::fs::read(&weights).map_err(|source| BehaviorError::Io {
+            path: weights.display().to_string(),
+            source,
+        })?;
+        let vb = VarBuilder::from_buffered_safetensors(bytes, DType::F32, &Device::Cpu)?;
+        let model = BehaviorTransformer::new(config.model.clone(), vb)?;
+        Ok(Self { config, model })
+    }
+}

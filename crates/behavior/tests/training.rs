@@ -1,0 +1,114 @@
+//! Training on a small synthetic dataset improves accuracy, and the saved weights reload with
+//! their embedder recorded.
+
+use std::collections::HashMap;
+
+use ilc_behavior::demonstrations::{Dataset, DatasetIndex, DemoEntry, STATE_DIM};
+use ilc_behavior::grammar::Category;
+use ilc_behavior::training::{
+    BehaviorError, BehaviorTrainConfig, BehaviorTrainer, TrainedBehavior,
+};
+use ilc_behavior::transformer::BehaviorConfig;
+
+/// Two instructions: "walk forward" (x class 2) and "walk backward" (x class 0); the stop flag
+/// turns on after tick 8 of each 12-tick demonstration.
+fn synthetic() -> (Dataset, HashMap<String, Vec<f32>>) {
+    let mut demos = Vec::new();
+    let mut states = Vec::new();
+    let mut targets = Vec::new();
+    for k in 0..20 {
+        let instruction = if k % 2 == 0 {
+            "walk forward"
+        } else {
+            "walk backward"
+        };
+        demos.push(DemoEntry {
+            instruction: instruction.into(),
+            category: Category::Primitive,
+            offset: k * 12,
+            length: 12,
+            fell: false,
+            seed: k as u64,
+        });
+        for t in 0..12 {
+            states.extend((0..STATE_DIM).map(|j| ((t * 7 + j + k) as f32 * 0.1).sin()));
+            let stop = u8::from(t >= 8);
+            let x = if stop == 1 {
+                1
+            } else if k % 2 == 0 {
+                2
+            } else {
+                0
+            };
+            targets.extend([x, 1, 1, stop]);
+        }
+    }
+    let index = DatasetIndex {
+        state_dim: STATE_DIM,
+        demos,
+        policy: "synthetic".into(),
+        wall_seconds: 0.0,
+    };
+    let embeddings = HashMap::from([
+        ("walk forward".to_string(), vec![1.0, 0.0, 0.5, 0.0]),
+        ("walk backward".to_string(), vec![-1.0, 0.0, 0.5, 1.0]),
+    ]);
+    (
+        Dataset {
+            index,
+            states,
+            targets,
+        },
+        embeddings,
+    )
+}
+
+#[test]
+fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
+    let (dataset, embeddings) = synthetic();
+    let model = BehaviorConfig {
+        part_dim: 16,
+        encoder_hidden: 32,
+        layers: 1,
+        heads: 2,
+        feed_forward: 32,
+        context: 300,
+        ..BehaviorConfig::paper(4, "toy-embedder", STATE_DIM)
+    };
+    let config = BehaviorTrainConfig {
+        epochs: 1,
+        batch_size: 4,
+        learning_rate: 3e-3,
+        ..BehaviorTrainConfig::default()
+    };
+    let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
+    assert_eq!(trainer.split_sizes(), (16, 4), "80:20 by demonstration");
+    let first = trainer.epoch()?;
+    let mut last = first.clone();
+    for _ in 0..30 {
+        last = trainer.epoch()?;
+    }
+    assert!(
+        last.train_loss < first.train_loss * 0.5,
+        "{first:?} -> {last:?}"
+    );
+    assert!(last.test_accuracy > 0.9, "{last:?}");
+
+    let dir = std::env::temp_dir().join(format!("ilc-behavior-{}", std::process::id()));
+    trainer.save(&dir, "test")?;
+    let loaded = TrainedBehavior::load(&dir)?;
+    assert_eq!(loaded.config.epochs, 31);
+    assert!(loaded.config.check_embedder("toy-embedder", 4).is_ok());
+    assert!(matches!(
+        loaded
+            .config
+            .check_embedder("sentence-transformers/all-MiniLM-L6-v2", 384),
+        Err(BehaviorError::EmbedderMismatch { .. })
+    ));
+    std::fs::write(dir.join("behavior.json"), "{}")?;
+    assert!(matches!(
+        TrainedBehavior::load(&dir),
+        Err(BehaviorError::Config { .. })
+    ));
+    Ok(())
+}
