@@ -79,3 +79,115 @@ pub fn stacked_panels(
     root.present()?;
     Ok(())
 }
+
+/// A heatmap of percentages: `values[row][column]`, rows labelled `row_labels` (bottom to top as
+/// given top to bottom), columns `column_labels`; each cell shows its value. Written as PNG or
+/// SVG by the extension of `path`.
+///
+/// # Errors
+/// Any drawing or file error.
+pub fn heatmap(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    row_labels: &[String],
+    column_labels: &[String],
+    values: &[Vec<f64>],
+) -> anyhow::Result<()> {
+    let size = (
+        140 + 110 * column_labels.len() as u32,
+        120 + 80 * row_labels.len() as u32,
+    );
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("svg") => draw_heatmap(
+            SVGBackend::new(path, size).into_drawing_area(),
+            title,
+            x_label,
+            y_label,
+            row_labels,
+            column_labels,
+            values,
+        ),
+        _ => draw_heatmap(
+            BitMapBackend::new(path, size).into_drawing_area(),
+            title,
+            x_label,
+            y_label,
+            row_labels,
+            column_labels,
+            values,
+        ),
+    }
+}
+
+fn draw_heatmap<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    row_labels: &[String],
+    column_labels: &[String],
+    values: &[Vec<f64>],
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let max = values.iter().flatten().copied().fold(1e-9, f64::max);
+    let (cols, rows) = (column_labels.len(), row_labels.len());
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..cols as f64, 0.0..rows as f64)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    // Labels sit at cell centres (k + 0.5); other tick positions stay blank.
+    let centre_label = |labels: &[String], v: f64| {
+        let k = (v - 0.5).round();
+        if (v - 0.5 - k).abs() < 1e-6 && k >= 0.0 {
+            labels.get(k as usize).cloned().unwrap_or_default()
+        } else {
+            String::new()
+        }
+    };
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_labels(2 * cols + 1)
+        .y_labels(2 * rows + 1)
+        .x_label_formatter(&|v| centre_label(column_labels, *v))
+        .y_label_formatter(&|v| centre_label(row_labels, *v))
+        .draw()
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    for (r, row) in values.iter().enumerate() {
+        for (c, &v) in row.iter().enumerate() {
+            let shade = (v / max).clamp(0.0, 1.0);
+            let color = RGBColor(
+                255,
+                (255.0 * (1.0 - 0.8 * shade)) as u8,
+                (255.0 * (1.0 - 0.9 * shade)) as u8,
+            );
+            let (x, y) = (c as f64, r as f64);
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(x, y), (x + 1.0, y + 1.0)],
+                    color.filled(),
+                )))
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            let label = format!("{v:.2}%");
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    label,
+                    (x + 0.3, y + 0.6),
+                    ("sans-serif", 16).into_font(),
+                )))
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+        }
+    }
+    root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(())
+}

@@ -6,6 +6,7 @@
 //! The behavior transformer, demonstrations and 50 Hz inference are the rest of the behavior
 //! issue and are not here yet.
 
+pub mod controller;
 pub mod demonstrations;
 mod error;
 pub mod generator;

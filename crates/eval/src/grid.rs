@@ -1,0 +1,332 @@
+//! The paper's grid: f in {0.4, 0.8, 1.2, 1.6, 2.0} interruptions per second, n in {1, 2, 3, 4},
+//! per distribution; episodes in parallel (one simulation and controller per thread, one shared
+//! embedder with its cache); deterministic shards for cluster arrays and their merge.
+
+use std::path::Path;
+
+use ilc_behavior::controller::LanguageController;
+use ilc_behavior::training::TrainedBehavior;
+use ilc_language::Embedder;
+use ilc_policy::GruPolicy;
+use ilc_sim::{CassieModel, CassieSim, SimConfig};
+use serde::{Deserialize, Serialize};
+
+use crate::EvalError;
+use crate::protocol::{Cell, Distribution, Gate, run_episode};
+
+/// The paper's interruption frequencies (1/s).
+pub const FREQUENCIES: [f64; 5] = [0.4, 0.8, 1.2, 1.6, 2.0];
+/// The paper's interruption counts.
+pub const COUNTS: [u32; 4] = [1, 2, 3, 4];
+
+/// Which part of the grid to run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridConfig {
+    /// Distributions to run.
+    pub distributions: Vec<Distribution>,
+    /// Interruption frequencies (1/s); the paper's are [`FREQUENCIES`].
+    pub frequencies: Vec<f64>,
+    /// Interruption counts; the paper's are [`COUNTS`].
+    pub counts: Vec<u32>,
+    /// Episodes per cell (the paper: 2048).
+    pub episodes_per_cell: usize,
+    /// Base seed: episode k of a cell is the same whatever else runs.
+    pub seed: u64,
+    /// This process runs shard `shard.0` of `shard.1` (episodes with global index % N == i).
+    pub shard: (usize, usize),
+}
+
+/// Counts of one cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// "random" or "adversarial".
+    pub distribution: Distribution,
+    /// Interruptions per second.
+    pub frequency: f64,
+    /// Number of interruptions.
+    pub interruptions: u32,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Episodes that ended in a fall.
+    pub failures: usize,
+    /// 100 * failures / episodes.
+    pub failure_pct: f64,
+    /// Wilson 95% interval, low end (%).
+    pub ci_low_pct: f64,
+    /// Wilson 95% interval, high end (%).
+    pub ci_high_pct: f64,
+    /// Interruptions ignored by a gate (%), when one ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ignored_pct: Option<f64>,
+    /// Mean delay of switched interruptions (ticks), when a gate ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_delay_ticks: Option<f64>,
+    /// Interruptions issued (for merging the gate figures).
+    pub interruptions_issued: usize,
+    /// Of which ignored.
+    pub interruptions_ignored: usize,
+    /// Sum of delays of switched interruptions (ticks).
+    pub delay_ticks_sum: u64,
+}
+
+/// Wilson score interval (95%) of `k` successes in `n`, in percent.
+pub fn wilson_pct(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 100.0);
+    }
+    let z = 1.959_964;
+    let n = n as f64;
+    let p = k as f64 / n;
+    let denominator = 1.0 + z * z / n;
+    let centre = (p + z * z / (2.0 * n)) / denominator;
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denominator;
+    (
+        100.0 * (centre - half).max(0.0),
+        100.0 * (centre + half).min(1.0),
+    )
+}
+
+/// The cells of a grid, in output order (distribution, then count, then frequency).
+pub fn cells(config: &GridConfig) -> Vec<Cell> {
+    let mut out = Vec::new();
+    for &distribution in &config.distributions {
+        for &interruptions in &config.counts {
+            for &frequency in &config.frequencies {
+                out.push(Cell {
+                    distribution,
+                    frequency,
+                    interruptions,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Seed of episode `k` of `cell`: independent of what else runs.
+pub fn episode_seed(base: u64, cell: &Cell, k: usize) -> u64 {
+    let d = match cell.distribution {
+        Distribution::Random => 1u64,
+        Distribution::Adversarial => 2,
+    };
+    let f = (cell.frequency * 10.0).round() as u64;
+    base.wrapping_mul(0x9e37_79b9_7f4a_7c15)
+        ^ (d << 56)
+        ^ (f << 48)
+        ^ ((cell.interruptions as u64) << 40)
+        ^ k as u64
+}
+
+/// Builds a gate per thread (`None` for no mitigation).
+pub type GateFactory<'a> = &'a (dyn Fn() -> Option<Box<dyn Gate>> + Sync);
+
+/// Everything the grid needs to run episodes.
+pub struct Stack<'a> {
+    /// The compiled robot.
+    pub model: &'a CassieModel,
+    /// Simulator configuration (the paper's rates, randomisation).
+    pub sim: SimConfig,
+    /// Folder of the locomotion policy.
+    pub policy_dir: &'a Path,
+    /// The trained behavior transformer.
+    pub behavior: &'a TrainedBehavior,
+    /// The embedder (cached), shared by all threads.
+    pub embedder: &'a dyn Embedder,
+}
+
+/// Runs this shard of the grid on `threads` threads. `on_episode` is called after each episode.
+///
+/// # Errors
+/// [`EvalError::InvalidArgument`] for a bad shard or zero episodes; episode errors.
+pub fn run_grid(
+    stack: &Stack<'_>,
+    config: &GridConfig,
+    threads: usize,
+    gate: GateFactory<'_>,
+    on_episode: &(dyn Fn() + Sync),
+) -> Result<Vec<CellResult>, EvalError> {
+    let (shard, shards) = config.shard;
+    if shards == 0 || shard >= shards {
+        return Err(EvalError::InvalidArgument(format!(
+            "shard {shard}/{shards}: need 0 <= i < N"
+        )));
+    }
+    if config.episodes_per_cell == 0 {
+        return Err(EvalError::InvalidArgument(
+            "episodes per cell must be at least 1".into(),
+        ));
+    }
+    if let Some(f) = config.frequencies.iter().find(|f| !(**f > 0.0)) {
+        return Err(EvalError::InvalidArgument(format!(
+            "interruption frequency {f} must be > 0"
+        )));
+    }
+    if config.counts.contains(&0)
+        || config.counts.is_empty()
+        || config.frequencies.is_empty()
+        || config.distributions.is_empty()
+    {
+        return Err(EvalError::InvalidArgument(
+            "need at least one distribution, frequency and count, and counts >= 1".into(),
+        ));
+    }
+    let all_cells = cells(config);
+    let jobs: Vec<(usize, usize)> = (0..all_cells.len())
+        .flat_map(|c| (0..config.episodes_per_cell).map(move |k| (c, k)))
+        .enumerate()
+        .filter(|(global, _)| global % shards == shard)
+        .map(|(_, job)| job)
+        .collect();
+    let threads = threads.clamp(1, jobs.len().max(1));
+    let outcomes: Vec<Result<Vec<(usize, crate::protocol::EpisodeOutcome)>, EvalError>> =
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..threads)
+                .map(|t| {
+                    let jobs = &jobs;
+                    let all_cells = &all_cells;
+                    scope.spawn(move || {
+                        let mut sim = CassieSim::new(stack.model, stack.sim.clone())?;
+                        let mut controller = LanguageController::new(
+                            stack.behavior,
+                            GruPolicy::load(stack.policy_dir)?,
+                        );
+                        let mut gate = gate();
+                        let mut out = Vec::new();
+                        for &(c, k) in jobs.iter().skip(t).step_by(threads) {
+                            let cell = all_cells[c];
+                            let seed = episode_seed(config.seed, &cell, k);
+                            let g: Option<&mut dyn Gate> = match gate.as_mut() {
+                                Some(b) => Some(b.as_mut()),
+                                None => None,
+                            };
+                            out.push((
+                                c,
+                                run_episode(
+                                    &mut controller,
+                                    &mut sim,
+                                    stack.embedder,
+                                    cell,
+                                    seed,
+                                    g,
+                                    false,
+                                )?,
+                            ));
+                            on_episode();
+                        }
+                        Ok(out)
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join().unwrap_or_else(|_| {
+                        Err(EvalError::InvalidArgument(
+                            "an episode thread panicked".into(),
+                        ))
+                    })
+                })
+                .collect()
+        });
+    let gated = gate().is_some();
+    let mut results: Vec<CellResult> = all_cells.iter().map(|c| empty_cell(c)).collect();
+    for part in outcomes {
+        for (c, outcome) in part? {
+            let r = &mut results[c];
+            r.episodes += 1;
+            r.failures += usize::from(outcome.failed);
+            for i in &outcome.interruptions {
+                r.interruptions_issued += 1;
+                match i.delay_ticks {
+                    Some(d) => r.delay_ticks_sum += d as u64,
+                    None => r.interruptions_ignored += 1,
+                }
+            }
+        }
+    }
+    for r in &mut results {
+        finish_cell(r, gated);
+    }
+    Ok(results)
+}
+
+fn empty_cell(c: &Cell) -> CellResult {
+    CellResult {
+        distribution: c.distribution,
+        frequency: c.frequency,
+        interruptions: c.interruptions,
+        episodes: 0,
+        failures: 0,
+        failure_pct: 0.0,
+        ci_low_pct: 0.0,
+        ci_high_pct: 0.0,
+        ignored_pct: None,
+        mean_delay_ticks: None,
+        interruptions_issued: 0,
+        interruptions_ignored: 0,
+        delay_ticks_sum: 0,
+    }
+}
+
+fn finish_cell(r: &mut CellResult, gated: bool) {
+    r.failure_pct = if r.episodes > 0 {
+        100.0 * r.failures as f64 / r.episodes as f64
+    } else {
+        0.0
+    };
+    let (lo, hi) = wilson_pct(r.failures, r.episodes);
+    r.ci_low_pct = lo;
+    r.ci_high_pct = hi;
+    if gated {
+        r.ignored_pct =
+            Some(100.0 * r.interruptions_ignored as f64 / r.interruptions_issued.max(1) as f64);
+        let switched = r.interruptions_issued - r.interruptions_ignored;
+        r.mean_delay_ticks = Some(r.delay_ticks_sum as f64 / switched.max(1) as f64);
+    }
+}
+
+/// Merges shard results: counts add up per cell, percentages are recomputed.
+///
+/// # Errors
+/// [`EvalError::InvalidArgument`] when the shards cover different cells.
+pub fn merge(shards: &[Vec<CellResult>]) -> Result<Vec<CellResult>, EvalError> {
+    let Some(first) = shards.first() else {
+        return Err(EvalError::InvalidArgument("nothing to merge".into()));
+    };
+    let gated = first.iter().any(|c| c.ignored_pct.is_some());
+    let mut merged: Vec<CellResult> = first
+        .iter()
+        .map(|c| {
+            empty_cell(&Cell {
+                distribution: c.distribution,
+                frequency: c.frequency,
+                interruptions: c.interruptions,
+            })
+        })
+        .collect();
+    for shard in shards {
+        if shard.len() != merged.len() {
+            return Err(EvalError::InvalidArgument(
+                "shards cover different cells".into(),
+            ));
+        }
+        for (m, c) in merged.iter_mut().zip(shard) {
+            if (m.distribution, m.interruptions) != (c.distribution, c.interruptions)
+                || (m.frequency - c.frequency).abs() > 1e-9
+            {
+                return Err(EvalError::InvalidArgument(
+                    "shards list cells in different orders".into(),
+                ));
+            }
+            m.episodes += c.episodes;
+            m.failures += c.failures;
+            m.interruptions_issued += c.interruptions_issued;
+            m.interruptions_ignored += c.interruptions_ignored;
+            m.delay_ticks_sum += c.delay_ticks_sum;
+        }
+    }
+    for m in &mut merged {
+        finish_cell(m, gated);
+    }
+    Ok(merged)
+}

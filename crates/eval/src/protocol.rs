@@ -1,0 +1,214 @@
+//! One interruption episode.
+
+use ilc_behavior::controller::LanguageController;
+use ilc_behavior::demonstrations::push_behavior_state;
+use ilc_behavior::{Oracle, generator, parse};
+use ilc_language::Embedder;
+use ilc_sim::{CassieSim, CassieState, RobotSim};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::EvalError;
+use crate::adversarial::{most_conflicting, phrase};
+
+/// Uninterrupted time after the first instruction (s).
+pub const WARMUP_SECONDS: f64 = 2.0;
+/// Time after the last interruption that makes an episode a success (s).
+pub const SETTLE_SECONDS: f64 = 3.0;
+
+/// Where interruptions come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Distribution {
+    /// Uniform over all instructions of the grammar, all three categories.
+    Random,
+    /// With probability 0.5 random; otherwise a random phrasing of the most conflicting behavior.
+    Adversarial,
+}
+
+/// A mitigation strategy's answer about a pending instruction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GateDecision {
+    /// Switch to it now.
+    Switch,
+    /// Keep the current command and ask again next tick.
+    Wait,
+    /// Drop it.
+    Drop,
+}
+
+/// A mitigation strategy, asked at each new instruction and at each tick while one is pending.
+pub trait Gate {
+    /// Decide about the pending instruction with embedding `embedding`, waited `waited_ticks`
+    /// so far, in the measured `state` at gait `phase`.
+    fn decide(
+        &mut self,
+        state: &CassieState,
+        phase: f64,
+        embedding: &[f32],
+        waited_ticks: u32,
+    ) -> GateDecision;
+}
+
+/// One (distribution, frequency, count) setting.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    /// Interruption distribution.
+    pub distribution: Distribution,
+    /// Interruptions per second.
+    pub frequency: f64,
+    /// Number of interruptions.
+    pub interruptions: u32,
+}
+
+/// What happened to one interruption.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InterruptionRecord {
+    /// Arrival time (s since the episode start).
+    pub time: f64,
+    /// The instruction.
+    pub text: String,
+    /// Ticks it waited before switching; `None` if it was ignored.
+    pub delay_ticks: Option<u32>,
+}
+
+/// One tick of a recorded episode.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TickRecord {
+    /// Tick since the episode start.
+    pub tick: u32,
+    /// The transformer's state features of the measured state (42 values).
+    pub state: Vec<f32>,
+    /// Index into the episode's instructions of the active one (0 = the first instruction).
+    pub active: usize,
+    /// Tick at which the active instruction took effect.
+    pub onset: u32,
+    /// Commanded (x, y, turn).
+    pub command: [f64; 3],
+}
+
+/// The outcome of one episode.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct EpisodeOutcome {
+    /// The robot fell.
+    pub failed: bool,
+    /// When (s).
+    pub fall_time: Option<f64>,
+    /// The first instruction.
+    pub first_instruction: String,
+    /// Every interruption.
+    pub interruptions: Vec<InterruptionRecord>,
+    /// Per-tick recording, when asked for.
+    pub ticks: Vec<TickRecord>,
+}
+
+fn draw(distribution: Distribution, current: [u8; 3], rng: &mut ChaCha8Rng) -> String {
+    if distribution == Distribution::Adversarial && rng.random::<bool>() {
+        if let Some(text) = phrase(most_conflicting(current), rng) {
+            return text;
+        }
+    }
+    generator::sample_any(rng).to_string()
+}
+
+/// Runs episode `seed` of `cell` with `controller` on `sim`, embedding through `embedder`.
+///
+/// # Errors
+/// [`EvalError::InvalidArgument`] for f <= 0 or n = 0; stack and embedding errors.
+pub fn run_episode(
+    controller: &mut LanguageController<'_>,
+    sim: &mut CassieSim,
+    embedder: &dyn Embedder,
+    cell: Cell,
+    seed: u64,
+    mut gate: Option<&mut dyn Gate>,
+    record: bool,
+) -> Result<EpisodeOutcome, EvalError> {
+    if !(cell.frequency > 0.0) || cell.interruptions == 0 {
+        return Err(EvalError::InvalidArgument(format!(
+            "frequency {} must be > 0 and interruptions {} >= 1",
+            cell.frequency, cell.interruptions
+        )));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    sim.reset(seed)?;
+    controller.reset();
+    let dt = sim.control_dt();
+    let first = generator::sample_any(&mut rng).to_string();
+    let parse_program =
+        |text: &str| parse(text).map_err(|e| EvalError::InvalidArgument(e.to_string()));
+    controller.set_instruction(&embedder.embed(&first)?)?;
+    let mut oracle = Oracle::new(parse_program(&first)?);
+    let arrival: Vec<u32> = (0..cell.interruptions)
+        .map(|j| ((WARMUP_SECONDS + j as f64 / cell.frequency) / dt).round() as u32)
+        .collect();
+    let end = arrival[arrival.len() - 1] + (SETTLE_SECONDS / dt).round() as u32;
+    let mut interruptions: Vec<InterruptionRecord> = Vec::new();
+    let mut pending: Option<(usize, Vec<f32>, u32)> = None;
+    let mut active = 0;
+    let mut onset = 0;
+    let mut ticks = Vec::new();
+    let mut fall_time = None;
+    for tick in 0..end {
+        if arrival.contains(&tick) {
+            let text = draw(cell.distribution, oracle.target().classes, &mut rng);
+            let embedding = embedder.embed(&text)?;
+            interruptions.push(InterruptionRecord {
+                time: tick as f64 * dt,
+                text,
+                delay_ticks: None,
+            });
+            pending = Some((interruptions.len() - 1, embedding, 0));
+        }
+        if let Some((index, embedding, waited)) = pending.take() {
+            let decision = match gate.as_deref_mut() {
+                None => GateDecision::Switch,
+                Some(g) => {
+                    let phase = controller.policy().config().phase_at(sim.state().time);
+                    g.decide(sim.measured_state(), phase, &embedding, waited)
+                }
+            };
+            match decision {
+                GateDecision::Switch => {
+                    controller.set_instruction(&embedding)?;
+                    oracle = Oracle::new(parse_program(&interruptions[index].text)?);
+                    interruptions[index].delay_ticks = Some(waited);
+                    active = index + 1;
+                    onset = tick;
+                }
+                GateDecision::Wait => pending = Some((index, embedding, waited + 1)),
+                GateDecision::Drop => {}
+            }
+        }
+        let state_features = record.then(|| {
+            let mut v = Vec::with_capacity(42);
+            let phase = controller.policy().config().phase_at(sim.state().time);
+            push_behavior_state(&mut v, sim.measured_state(), phase);
+            v
+        });
+        let report = controller.tick(sim)?;
+        oracle.advance(sim.state().touchdown.iter().filter(|&&t| t).count() as u32);
+        if let Some(state) = state_features {
+            let c = report.command;
+            ticks.push(TickRecord {
+                tick,
+                state,
+                active,
+                onset,
+                command: [c.x_velocity, c.y_velocity, c.turn_rate],
+            });
+        }
+        if report.fell {
+            fall_time = Some((tick + 1) as f64 * dt);
+            break;
+        }
+    }
+    Ok(EpisodeOutcome {
+        failed: fall_time.is_some(),
+        fall_time,
+        first_instruction: first,
+        interruptions,
+        ticks,
+    })
+}

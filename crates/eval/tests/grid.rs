@@ -1,0 +1,136 @@
+//! The protocol end to end on the real stack (shipped policy, MiniLM, an untrained behavior
+//! transformer of reduced size): reproducible episodes, argument errors, shards that merge into
+//! the whole run, Wilson intervals.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use ilc_behavior::demonstrations::{Dataset, DatasetIndex, DemoEntry, STATE_DIM};
+use ilc_behavior::grammar::Category;
+use ilc_behavior::training::{BehaviorTrainConfig, BehaviorTrainer, TrainedBehavior};
+use ilc_behavior::transformer::BehaviorConfig;
+use ilc_eval::grid::{GridConfig, Stack, merge, run_grid, wilson_pct};
+use ilc_eval::{Distribution, EvalError};
+use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
+use ilc_sim::{CassieModel, SimConfig};
+
+fn untrained_behavior(embedder: &dyn Embedder, dir: &Path) -> anyhow::Result<TrainedBehavior> {
+    let text = "walk forward";
+    let index = DatasetIndex {
+        state_dim: STATE_DIM,
+        demos: (0..4)
+            .map(|k| DemoEntry {
+                instruction: text.into(),
+                category: Category::Primitive,
+                offset: k * 3,
+                length: 3,
+                fell: false,
+                seed: 0,
+            })
+            .collect(),
+        policy: "none".into(),
+        wall_seconds: 0.0,
+    };
+    let dataset = Dataset {
+        index,
+        states: vec![0.5; 12 * STATE_DIM],
+        targets: vec![2, 1, 1, 0].repeat(12),
+    };
+    let embeddings = HashMap::from([(text.to_string(), embedder.embed(text)?)]);
+    let model = BehaviorConfig {
+        part_dim: 32,
+        encoder_hidden: 64,
+        layers: 1,
+        heads: 4,
+        feed_forward: 64,
+        ..BehaviorConfig::paper(embedder.dim(), embedder.model_id(), STATE_DIM)
+    };
+    let trainer = BehaviorTrainer::new(BehaviorTrainConfig::default(), model, dataset, embeddings)?;
+    trainer.save(dir, "untrained, for protocol tests")?;
+    Ok(TrainedBehavior::load(dir)?)
+}
+
+#[test]
+fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Result<()> {
+    let embedder = CachedEmbedder::in_memory(ilc_language::load(
+        &ModelSource::default_model()?,
+        &Device::Cpu,
+    )?);
+    let dir = std::env::temp_dir().join(format!("ilc-grid-{}", std::process::id()));
+    let behavior = untrained_behavior(&embedder, &dir)?;
+    let model = CassieModel::embedded()?;
+    let policy_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/policy");
+    let stack = Stack {
+        model: &model,
+        sim: SimConfig {
+            physics_rate_hz: 1000.0,
+            ..SimConfig::default()
+        },
+        policy_dir: &policy_dir,
+        behavior: &behavior,
+        embedder: &embedder,
+    };
+    let config = GridConfig {
+        distributions: vec![Distribution::Adversarial],
+        frequencies: vec![2.0],
+        counts: vec![1, 2],
+        episodes_per_cell: 2,
+        seed: 9,
+        shard: (0, 1),
+    };
+    let whole = run_grid(&stack, &config, 2, &|| None, &|| {})?;
+    assert_eq!(whole.len(), 2);
+    assert!(
+        whole
+            .iter()
+            .all(|c| c.episodes == 2 && c.interruptions_issued == 2 * c.interruptions as usize)
+    );
+    let again = run_grid(&stack, &config, 1, &|| None, &|| {})?;
+    assert_eq!(whole, again, "same seeds, any thread count, same results");
+    let shards: Vec<_> = (0..2)
+        .map(|i| {
+            run_grid(
+                &stack,
+                &GridConfig {
+                    shard: (i, 2),
+                    ..config.clone()
+                },
+                1,
+                &|| None,
+                &|| {},
+            )
+        })
+        .collect::<Result<_, _>>()?;
+    assert_eq!(merge(&shards)?, whole);
+
+    let bad = GridConfig {
+        frequencies: vec![0.0],
+        ..config.clone()
+    };
+    assert!(matches!(
+        run_grid(&stack, &bad, 1, &|| None, &|| {}),
+        Err(EvalError::InvalidArgument(_))
+    ));
+    let bad = GridConfig {
+        shard: (2, 2),
+        ..config
+    };
+    assert!(matches!(
+        run_grid(&stack, &bad, 1, &|| None, &|| {}),
+        Err(EvalError::InvalidArgument(_))
+    ));
+    Ok(())
+}
+
+#[test]
+fn wilson_interval_matches_a_hand_computation() {
+    // 5 of 100: centre (0.05 + 1.92/100) / 1.0384 = 0.06664, half-width 0.04447 -> [2.15%, 11.18%].
+    let (lo, hi) = wilson_pct(5, 100);
+    assert!(
+        (lo - 2.154).abs() < 0.01 && (hi - 11.175).abs() < 0.01,
+        "{lo} {hi}"
+    );
+    let (lo, hi) = wilson_pct(0, 2048);
+    assert_eq!(lo, 0.0);
+    assert!(hi > 0.0 && hi < 0.2);
+}
