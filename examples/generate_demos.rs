@@ -35,10 +35,24 @@ fn main() -> anyhow::Result<()> {
     let mut sim = PolicyConfig::load(&args.policy.join("policy.json"))?.sim;
     sim.physics_rate_hz = 2000.0;
     let model = CassieModel::embedded()?;
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
     let bar = ProgressBar::new(args.count as u64);
-    bar.set_style(ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} demonstrations ({eta})")?);
-    let dataset = generate(&model, &sim, &args.policy, args.count, args.seed, threads, &|| bar.inc(1))?;
+    bar.set_style(ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:30}] {pos}/{len} demonstrations ({eta})",
+    )?);
+    let dataset = generate(
+        &model,
+        &sim,
+        &args.policy,
+        args.count,
+        args.seed,
+        threads,
+        &|| bar.inc(1),
+    )?;
     bar.finish();
     dataset.save(&args.out)?;
     let ticks = dataset.targets.len() / 4;

@@ -1,0 +1,267 @@
+//! The interruption protocol over the paper's grid.
+//!
+//! `cargo run --release --example eval_interruptions -- --distribution both --episodes-per-cell 16 --json out.json --plot out/ [--shard 0/4] [--seed 1]`
+//! `cargo run --release --example eval_interruptions -- merge --json all.json --plot out/ shard0.json shard1.json ...`
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use ilc::plot::heatmap;
+use ilc_behavior::training::TrainedBehavior;
+use ilc_eval::Distribution;
+use ilc_eval::grid::{COUNTS, CellResult, FREQUENCIES, GridConfig, Stack, merge, run_grid};
+use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
+use ilc_policy::PolicyConfig;
+use ilc_sim::CassieModel;
+use indicatif::{ProgressBar, ProgressStyle};
+
+#[derive(Parser)]
+#[command(args_conflicts_with_subcommands = true)]
+struct Cli {
+    #[command(subcommand)]
+    merge: Option<Merge>,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+#[derive(Subcommand)]
+enum Merge {
+    /// Combine shard outputs into one result.
+    Merge {
+        /// Where to write the merged JSON.
+        #[arg(long)]
+        json: PathBuf,
+        /// Folder for the heatmaps.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Shard JSON files.
+        inputs: Vec<PathBuf>,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Which {
+    Random,
+    Adversarial,
+    Both,
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Interruption distribution(s).
+    #[arg(long, value_enum, default_value = "both")]
+    distribution: Which,
+    /// Episodes per (distribution, f, n) cell; the paper used 2048.
+    #[arg(long, default_value_t = 16)]
+    episodes_per_cell: usize,
+    /// Where to write the results.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Folder for the heatmaps (PNG and SVG).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Run shard i of N ("i/N").
+    #[arg(long, default_value = "0/1")]
+    shard: String,
+    /// Base seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Locomotion policy folder.
+    #[arg(long, default_value = "assets/policy")]
+    policy: PathBuf,
+    /// Behavior transformer folder.
+    #[arg(long, default_value = "assets/behavior")]
+    behavior: PathBuf,
+    /// Embedder: a local model folder or a hub id (default: the installed all-MiniLM-L6-v2).
+    #[arg(long)]
+    model: Option<String>,
+    /// Threads (default: every core).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+fn parse_shard(text: &str) -> anyhow::Result<(usize, usize)> {
+    let (i, n) = text
+        .split_once('/')
+        .context("--shard must look like i/N, e.g. 0/4")?;
+    let (i, n): (usize, usize) = (i.parse()?, n.parse()?);
+    if n == 0 || i >= n {
+        bail!("--shard {text}: need 0 <= i < N");
+    }
+    Ok((i, n))
+}
+
+fn plot_cells(dir: &Path, cells: &[CellResult]) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    for distribution in [Distribution::Random, Distribution::Adversarial] {
+        let mine: Vec<&CellResult> = cells
+            .iter()
+            .filter(|c| c.distribution == distribution)
+            .collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let mut freqs: Vec<f64> = mine.iter().map(|c| c.frequency).collect();
+        freqs.sort_by(f64::total_cmp);
+        freqs.dedup();
+        let mut counts: Vec<u32> = mine.iter().map(|c| c.interruptions).collect();
+        counts.sort();
+        counts.dedup();
+        let values: Vec<Vec<f64>> = counts
+            .iter()
+            .map(|&n| {
+                freqs
+                    .iter()
+                    .map(|&f| {
+                        mine.iter()
+                            .find(|c| c.interruptions == n && c.frequency == f)
+                            .map_or(f64::NAN, |c| c.failure_pct)
+                    })
+                    .collect()
+            })
+            .collect();
+        let name = match distribution {
+            Distribution::Random => "random",
+            Distribution::Adversarial => "adversarial",
+        };
+        for ext in ["png", "svg"] {
+            heatmap(
+                &dir.join(format!("failure_{name}.{ext}")),
+                &format!("Failure rate (%), {name} interruptions"),
+                "interruption frequency f (1/s)",
+                "interruptions n",
+                &counts.iter().map(|n| n.to_string()).collect::<Vec<_>>(),
+                &freqs.iter().map(|f| format!("{f:.1}")).collect::<Vec<_>>(),
+                &values,
+            )?;
+        }
+    }
+    Ok(())
+}
+
+fn code_version() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map_or_else(
+            || env!("CARGO_PKG_VERSION").to_string(),
+            |o| String::from_utf8_lossy(&o.stdout).trim().to_string(),
+        )
+}
+
+fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    if let Some(Merge::Merge { json, plot, inputs }) = cli.merge {
+        let mut shards = Vec::new();
+        for path in &inputs {
+            let value: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(path)
+                    .with_context(|| format!("reading {}", path.display()))?,
+            )?;
+            shards.push(
+                serde_json::from_value::<Vec<CellResult>>(value["cells"].clone())
+                    .with_context(|| format!("{} has no valid 'cells'", path.display()))?,
+            );
+        }
+        let cells = merge(&shards)?;
+        std::fs::write(
+            &json,
+            serde_json::to_string_pretty(
+                &serde_json::json!({ "cells": cells, "merged_from": inputs }),
+            )?,
+        )?;
+        if let Some(dir) = plot {
+            plot_cells(&dir, &cells)?;
+        }
+        return Ok(());
+    }
+    let args = cli.run;
+    let json = args.json.context("--json OUT is required")?;
+    anyhow::ensure!(
+        args.episodes_per_cell > 0,
+        "--episodes-per-cell must be at least 1"
+    );
+    let shard = parse_shard(&args.shard)?;
+    let distributions = match args.distribution {
+        Which::Random => vec![Distribution::Random],
+        Which::Adversarial => vec![Distribution::Adversarial],
+        Which::Both => vec![Distribution::Random, Distribution::Adversarial],
+    };
+    let policy_config = PolicyConfig::load(&args.policy.join("policy.json"))
+        .context("loading the locomotion policy")?;
+    let behavior =
+        TrainedBehavior::load(&args.behavior).context("loading the behavior transformer")?;
+    let source = match &args.model {
+        Some(m) => ModelSource::parse(m)?,
+        None => ModelSource::default_model()?,
+    };
+    let embedder = CachedEmbedder::in_memory(ilc_language::load(&source, &Device::Cpu)?);
+    behavior
+        .config
+        .check_embedder(embedder.model_id(), embedder.dim())?;
+    let mut sim = policy_config.sim.clone();
+    sim.physics_rate_hz = 2000.0;
+    let model = CassieModel::embedded()?;
+    let stack = Stack {
+        model: &model,
+        sim,
+        policy_dir: &args.policy,
+        behavior: &behavior,
+        embedder: &embedder,
+    };
+    let config = GridConfig {
+        distributions,
+        frequencies: FREQUENCIES.to_vec(),
+        counts: COUNTS.to_vec(),
+        episodes_per_cell: args.episodes_per_cell,
+        seed: args.seed,
+        shard,
+    };
+    let total = ilc_eval::grid::cells(&config).len() * config.episodes_per_cell / shard.1;
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:30}] {pos}/{len} episodes ({per_sec}, eta {eta})",
+    )?);
+    let started = std::time::Instant::now();
+    let cells = run_grid(&stack, &config, threads, &|| None, &|| bar.inc(1))?;
+    bar.finish();
+    let wall = started.elapsed().as_secs_f64();
+    let report = serde_json::json!({
+        "cells": cells,
+        "config": config,
+        "policy": policy_config.provenance,
+        "behavior": behavior.config.provenance,
+        "embedder": embedder.model_id(),
+        "code_version": code_version(),
+        "threads": threads,
+        "wall_seconds": wall,
+        "episodes_per_second": cells.iter().map(|c| c.episodes).sum::<usize>() as f64 / wall,
+    });
+    std::fs::write(&json, serde_json::to_string_pretty(&report)?)?;
+    if let Some(dir) = &args.plot {
+        plot_cells(dir, &cells)?;
+    }
+    for c in &cells {
+        println!(
+            "{:?} f={:.1} n={} failures {}/{} = {:.2}% [{:.2}, {:.2}]",
+            c.distribution,
+            c.frequency,
+            c.interruptions,
+            c.failures,
+            c.episodes,
+            c.failure_pct,
+            c.ci_low_pct,
+            c.ci_high_pct
+        );
+    }
+    println!("{:.0} s wall; results in {}", wall, json.display());
+    Ok(())
+}
