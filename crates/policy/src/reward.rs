@@ -41,10 +41,10 @@ pub struct RewardConfig {
 impl Default for RewardConfig {
     fn default() -> Self {
         Self {
-            velocity_tracking: 0.25,
-            turn_rate_tracking: 0.15,
-            stance_foot_speed: 0.15,
-            swing_foot_force: 0.15,
+            velocity_tracking: 0.3,
+            turn_rate_tracking: 0.2,
+            stance_foot_speed: 0.1,
+            swing_foot_force: 0.1,
             orientation: 0.1,
             pelvis_height: 0.05,
             action_smoothness: 0.1,
@@ -151,17 +151,19 @@ pub fn swing_indicators(phase: f64, ratio: f64) -> [f64; 2] {
     ]
 }
 
-/// `exp(-|v_xy - command_xy|^2 / 0.3^2)`: heading-frame planar velocity tracking.
+/// `exp(-|v_xy - command_xy| / 0.5 m/s)`: heading-frame planar velocity tracking. The
+/// exponent is linear in the error so that a robot far from the target (stepping in place when
+/// told to run at 2 m/s) still feels a gradient.
 pub fn velocity_tracking(i: &RewardInput) -> f64 {
     let v = i.state.pelvis_linear_velocity_heading_frame;
-    let error = (v[0] - i.command.x_velocity).powi(2) + (v[1] - i.command.y_velocity).powi(2);
-    (-error / 0.09).exp()
+    let error = ((v[0] - i.command.x_velocity).powi(2) + (v[1] - i.command.y_velocity).powi(2)).sqrt();
+    (-error / 0.5).exp()
 }
 
-/// `exp(-(yaw_rate - command)^2 / 0.25^2)`.
+/// `exp(-|yaw_rate - command| / 0.25 rad/s)`.
 pub fn turn_rate_tracking(i: &RewardInput) -> f64 {
-    let error = i.state.yaw_rate() - i.command.turn_rate;
-    (-error * error / 0.0625).exp()
+    let error = (i.state.yaw_rate() - i.command.turn_rate).abs();
+    (-error / 0.25).exp()
 }
 
 /// `exp(-sum_feet stance(phase) * speed / 0.3 m/s)`: feet in stance stay put.
@@ -191,7 +193,7 @@ pub fn pelvis_height(i: &RewardInput, c: &RewardConfig) -> f64 {
     (-error * error / 0.01).exp()
 }
 
-/// `exp(-|a_t - a_{t-1}|^2 / 0.05)`: no jerky setpoints.
+/// `exp(-|a_t - a_{t-1}| / 1 rad)`: no jerky setpoints (Euclidean norm over the 10 outputs).
 pub fn action_smoothness(i: &RewardInput) -> f64 {
     let change: f64 = i
         .action
@@ -199,7 +201,7 @@ pub fn action_smoothness(i: &RewardInput) -> f64 {
         .zip(i.previous_action)
         .map(|(a, b)| (a - b).powi(2))
         .sum();
-    (-change / 0.05).exp()
+    (-change.sqrt()).exp()
 }
 
 /// `exp(-mean |tau| / 30 N m)`: economy.
