@@ -42,7 +42,8 @@ fn main() -> anyhow::Result<()> {
     ];
     let seconds = 16.0;
     let commands: Vec<(f64, VelocityCommand)> = schedule.iter().map(|(t, _, c)| (*t, *c)).collect();
-    let (fall_time, _, trajectory) = run_schedule(&mut sim, &mut policy, args.seed, &commands, seconds, true)?;
+    let (fall_time, _, trajectory) =
+        run_schedule(&mut sim, &mut policy, args.seed, &commands, seconds, true)?;
 
     std::fs::create_dir_all(&args.out)?;
     let timeline = serde_json::json!({
@@ -56,26 +57,77 @@ fn main() -> anyhow::Result<()> {
     });
     let timeline_path = args.out.join("timeline.json");
     std::fs::write(&timeline_path, serde_json::to_string_pretty(&timeline)?)?;
-    let pts = |f: fn(&ilc_policy::evaluation::TrajectoryRow) -> f64| trajectory.iter().map(|r| (r.t, f(r))).collect::<Vec<_>>();
+    let pts = |f: fn(&ilc_policy::evaluation::TrajectoryRow) -> f64| {
+        trajectory.iter().map(|r| (r.t, f(r))).collect::<Vec<_>>()
+    };
     let plot_path = args.out.join("plot.png");
     stacked_panels(
         &plot_path,
         "Cassie closed loop: commanded vs measured",
         "time (s)",
         &[
-            Panel { y_label: "x-velocity (m/s)", series: vec![Series { label: "commanded", points: pts(|r| r.cmd_vx) }, Series { label: "measured", points: pts(|r| r.vx) }] },
-            Panel { y_label: "y-velocity (m/s)", series: vec![Series { label: "commanded", points: pts(|r| r.cmd_vy) }, Series { label: "measured", points: pts(|r| r.vy) }] },
-            Panel { y_label: "turn-rate (rad/s)", series: vec![Series { label: "commanded", points: pts(|r| r.cmd_yaw) }, Series { label: "measured", points: pts(|r| r.yaw_rate) }] },
-            Panel { y_label: "pelvis height (m)", series: vec![Series { label: "z", points: pts(|r| r.z) }] },
+            Panel {
+                y_label: "x-velocity (m/s)",
+                series: vec![
+                    Series {
+                        label: "commanded",
+                        points: pts(|r| r.cmd_vx),
+                    },
+                    Series {
+                        label: "measured",
+                        points: pts(|r| r.vx),
+                    },
+                ],
+            },
+            Panel {
+                y_label: "y-velocity (m/s)",
+                series: vec![
+                    Series {
+                        label: "commanded",
+                        points: pts(|r| r.cmd_vy),
+                    },
+                    Series {
+                        label: "measured",
+                        points: pts(|r| r.vy),
+                    },
+                ],
+            },
+            Panel {
+                y_label: "turn-rate (rad/s)",
+                series: vec![
+                    Series {
+                        label: "commanded",
+                        points: pts(|r| r.cmd_yaw),
+                    },
+                    Series {
+                        label: "measured",
+                        points: pts(|r| r.yaw_rate),
+                    },
+                ],
+            },
+            Panel {
+                y_label: "pelvis height (m)",
+                series: vec![Series {
+                    label: "z",
+                    points: pts(|r| r.z),
+                }],
+            },
         ],
     )?;
     for (t, name, _) in &schedule {
         println!("{t:>5.1} s  {name}");
     }
     match fall_time {
-        Some(t) => println!("the robot fell at {t:.2} s (policy: {})", policy.config().provenance),
+        Some(t) => println!(
+            "the robot fell at {t:.2} s (policy: {})",
+            policy.config().provenance
+        ),
         None => println!("the robot stayed up for {seconds} s"),
     }
-    println!("timeline: {}\nplot:     {}", timeline_path.display(), plot_path.display());
+    println!(
+        "timeline: {}\nplot:     {}",
+        timeline_path.display(),
+        plot_path.display()
+    );
     Ok(())
 }

@@ -7,9 +7,9 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Parser;
+use ilc_policy::PolicyConfig;
 use ilc_policy::command::PRIMITIVES;
 use ilc_policy::evaluation::{EpisodeKind, EpisodeSpec, run_episodes, summarize_primitive};
-use ilc_policy::PolicyConfig;
 use ilc_sim::CassieModel;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -46,27 +46,56 @@ fn main() -> anyhow::Result<()> {
     let mut specs = Vec::new();
     for (p, _) in PRIMITIVES.iter().enumerate() {
         for k in 0..args.episodes {
-            specs.push(EpisodeSpec { kind: EpisodeKind::Primitive(p), seed: args.seed.wrapping_add((p as u64) << 32 | k as u64), seconds: 10.0 });
+            specs.push(EpisodeSpec {
+                kind: EpisodeKind::Primitive(p),
+                seed: args.seed.wrapping_add((p as u64) << 32 | k as u64),
+                seconds: 10.0,
+            });
         }
     }
     for k in 0..args.episodes {
-        specs.push(EpisodeSpec { kind: EpisodeKind::Switching, seed: args.seed.wrapping_add(99 << 32 | k as u64), seconds: 20.0 });
+        specs.push(EpisodeSpec {
+            kind: EpisodeKind::Switching,
+            seed: args.seed.wrapping_add(99 << 32 | k as u64),
+            seconds: 20.0,
+        });
     }
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
     let bar = ProgressBar::new(specs.len() as u64);
-    bar.set_style(ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} episodes ({eta})")?);
+    bar.set_style(ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:30}] {pos}/{len} episodes ({eta})",
+    )?);
     let started = std::time::Instant::now();
-    let results = run_episodes(&model, &sim_config, &args.policy, &specs, threads, args.trajectories.is_some(), &|| bar.inc(1))?;
+    let results = run_episodes(
+        &model,
+        &sim_config,
+        &args.policy,
+        &specs,
+        threads,
+        args.trajectories.is_some(),
+        &|| bar.inc(1),
+    )?;
     bar.finish();
 
     let primitives: Vec<_> = (0..PRIMITIVES.len())
         .map(|p| {
-            let mine: Vec<_> = results.iter().filter(|r| r.spec.kind == EpisodeKind::Primitive(p)).collect();
+            let mine: Vec<_> = results
+                .iter()
+                .filter(|r| r.spec.kind == EpisodeKind::Primitive(p))
+                .collect();
             summarize_primitive(p, &mine)
         })
         .collect();
-    let switching: Vec<_> = results.iter().filter(|r| r.spec.kind == EpisodeKind::Switching).collect();
-    let switching_survival = switching.iter().filter(|r| r.fall_time.is_none()).count() as f64 / switching.len() as f64;
+    let switching: Vec<_> = results
+        .iter()
+        .filter(|r| r.spec.kind == EpisodeKind::Switching)
+        .collect();
+    let switching_survival =
+        switching.iter().filter(|r| r.fall_time.is_none()).count() as f64 / switching.len() as f64;
     if let Some(dir) = &args.trajectories {
         std::fs::create_dir_all(dir)?;
         let mut counters = vec![0usize; PRIMITIVES.len() + 1];
@@ -81,7 +110,18 @@ fn main() -> anyhow::Result<()> {
             for row in &r.trajectory {
                 w.push_str(&format!(
                     "{:.3},{},{},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{}\n",
-                    row.t, row.cmd_vx, row.cmd_vy, row.cmd_yaw, row.x, row.y, row.z, row.heading, row.vx, row.vy, row.yaw_rate, row.fell
+                    row.t,
+                    row.cmd_vx,
+                    row.cmd_vy,
+                    row.cmd_yaw,
+                    row.x,
+                    row.y,
+                    row.z,
+                    row.heading,
+                    row.vx,
+                    row.vy,
+                    row.yaw_rate,
+                    row.fell
                 ));
             }
             std::fs::write(&path, w).with_context(|| format!("writing {}", path.display()))?;
@@ -100,10 +140,25 @@ fn main() -> anyhow::Result<()> {
         "wall_seconds": started.elapsed().as_secs_f64(),
     });
     std::fs::write(&args.json, serde_json::to_string_pretty(&report)?)?;
-    println!("{:<14} {:>9} {:>8} {:>8} {:>8}", "primitive", "survival", "err_vx", "err_vy", "err_yaw");
+    println!(
+        "{:<14} {:>9} {:>8} {:>8} {:>8}",
+        "primitive", "survival", "err_vx", "err_vy", "err_yaw"
+    );
     for p in &primitives {
-        println!("{:<14} {:>8.1}% {:>8.3} {:>8.3} {:>8.3}", p.primitive, 100.0 * p.survival_rate, p.x_velocity_error, p.y_velocity_error, p.turn_rate_error);
+        println!(
+            "{:<14} {:>8.1}% {:>8.3} {:>8.3} {:>8.3}",
+            p.primitive,
+            100.0 * p.survival_rate,
+            p.x_velocity_error,
+            p.y_velocity_error,
+            p.turn_rate_error
+        );
     }
-    println!("switching survival {:.1}% over {} episodes; figures in {}", 100.0 * switching_survival, switching.len(), args.json.display());
+    println!(
+        "switching survival {:.1}% over {} episodes; figures in {}",
+        100.0 * switching_survival,
+        switching.len(),
+        args.json.display()
+    );
     Ok(())
 }

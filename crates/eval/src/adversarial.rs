@@ -5,8 +5,9 @@
 //! - a sideways behavior (y != 0) gets the opposite side step: y flips, x stays 0;
 //! - otherwise x goes to the most distant speed: backward (-0.8) and standing (0) go to running
 //!   (+2.0), walking (+0.8) and running (+2.0) go to walking backward (-0.8);
-//! - the turn flips (left <-> right); with no turn, none is added;
-//! so "walk backward while turning right" becomes "run forward while turning left", "stop"
+//! - the turn flips (left <-> right); with no turn, none is added.
+//!
+//! So "walk backward while turning right" becomes "run forward while turning left", "stop"
 //! becomes "run forward", "step left" becomes "step right".
 
 use ilc_behavior::grammar::Primitive;

@@ -156,7 +156,7 @@ pub fn run_grid(
             "episodes per cell must be at least 1".into(),
         ));
     }
-    if let Some(f) = config.frequencies.iter().find(|f| !(**f > 0.0)) {
+    if let Some(f) = config.frequencies.iter().find(|f| f.is_nan() || **f <= 0.0) {
         return Err(EvalError::InvalidArgument(format!(
             "interruption frequency {f} must be > 0"
         )));
@@ -229,7 +229,7 @@ pub fn run_grid(
                 .collect()
         });
     let gated = gate().is_some();
-    let mut results: Vec<CellResult> = all_cells.iter().map(|c| empty_cell(c)).collect();
+    let mut results: Vec<CellResult> = all_cells.iter().map(empty_cell).collect();
     for part in outcomes {
         for (c, outcome) in part? {
             let r = &mut results[c];

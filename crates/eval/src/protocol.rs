@@ -104,10 +104,11 @@ pub struct EpisodeOutcome {
 }
 
 fn draw(distribution: Distribution, current: [u8; 3], rng: &mut ChaCha8Rng) -> String {
-    if distribution == Distribution::Adversarial && rng.random::<bool>() {
-        if let Some(text) = phrase(most_conflicting(current), rng) {
-            return text;
-        }
+    if distribution == Distribution::Adversarial
+        && rng.random::<bool>()
+        && let Some(text) = phrase(most_conflicting(current), rng)
+    {
+        return text;
     }
     generator::sample_any(rng).to_string()
 }
@@ -125,7 +126,7 @@ pub fn run_episode(
     mut gate: Option<&mut dyn Gate>,
     record: bool,
 ) -> Result<EpisodeOutcome, EvalError> {
-    if !(cell.frequency > 0.0) || cell.interruptions == 0 {
+    if cell.frequency.is_nan() || cell.frequency <= 0.0 || cell.interruptions == 0 {
         return Err(EvalError::InvalidArgument(format!(
             "frequency {} must be > 0 and interruptions {} >= 1",
             cell.frequency, cell.interruptions

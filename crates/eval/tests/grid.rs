@@ -34,7 +34,7 @@ fn untrained_behavior(embedder: &dyn Embedder, dir: &Path) -> anyhow::Result<Tra
     let dataset = Dataset {
         index,
         states: vec![0.5; 12 * STATE_DIM],
-        targets: vec![2, 1, 1, 0].repeat(12),
+        targets: [2, 1, 1, 0].repeat(12),
     };
     let embeddings = HashMap::from([(text.to_string(), embedder.embed(text)?)]);
     let model = BehaviorConfig {

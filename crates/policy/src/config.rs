@@ -68,7 +68,11 @@ impl PolicyConfig {
         {
             return Err(bad("normalizer size does not match obs_dim".into()));
         }
-        if !(config.clock_period > 0.0) || config.gru_layers == 0 || config.hidden_dim == 0 {
+        if config.clock_period.is_nan()
+            || config.clock_period <= 0.0
+            || config.gru_layers == 0
+            || config.hidden_dim == 0
+        {
             return Err(bad(
                 "clock_period, gru_layers and hidden_dim must be positive".into(),
             ));

@@ -122,6 +122,10 @@ pub fn run_episode(
     })
 }
 
+/// What [`run_schedule`] measured: the fall time (s) if any, the mean measured (vx, vy,
+/// turn-rate) from [`TRACKING_WINDOW_START`] on, and the trajectory (empty unless recorded).
+pub type ScheduleOutcome = (Option<f64>, [f64; 3], Vec<TrajectoryRow>);
+
 /// Resets `sim` with `seed`, then drives it with `policy` through `schedule` (`(start s,
 /// command)`) for `seconds`. Returns the fall time, the mean measured (vx, vy, turn-rate) from
 /// [`TRACKING_WINDOW_START`] on, and the trajectory when `record`.
@@ -135,7 +139,7 @@ pub fn run_schedule(
     schedule: &[(f64, VelocityCommand)],
     seconds: f64,
     record: bool,
-) -> Result<(Option<f64>, [f64; 3], Vec<TrajectoryRow>), PolicyError> {
+) -> Result<ScheduleOutcome, PolicyError> {
     sim.reset(seed)?;
     policy.reset();
     let dt = sim.control_dt();

@@ -156,7 +156,8 @@ pub fn swing_indicators(phase: f64, ratio: f64) -> [f64; 2] {
 /// told to run at 2 m/s) still feels a gradient.
 pub fn velocity_tracking(i: &RewardInput) -> f64 {
     let v = i.state.pelvis_linear_velocity_heading_frame;
-    let error = ((v[0] - i.command.x_velocity).powi(2) + (v[1] - i.command.y_velocity).powi(2)).sqrt();
+    let error =
+        ((v[0] - i.command.x_velocity).powi(2) + (v[1] - i.command.y_velocity).powi(2)).sqrt();
     (-error / 0.5).exp()
 }
 

@@ -296,7 +296,7 @@ impl<E: TrainEnv> Trainer<E> {
                 config.num_envs
             )));
         }
-        if config.chunk_len == 0 || config.rollout_steps % config.chunk_len != 0 {
+        if config.chunk_len == 0 || !config.rollout_steps.is_multiple_of(config.chunk_len) {
             return Err(PolicyError::InvalidTrainConfig(format!(
                 "chunk_len {} must divide rollout_steps {}",
                 config.chunk_len, config.rollout_steps

@@ -28,7 +28,7 @@ impl RememberTheSign {
     fn restart(&mut self) {
         self.episode += 1;
         // A fixed pseudo-random sign per episode.
-        self.sign = if (self.episode.wrapping_mul(2_654_435_761) >> 7) % 2 == 0 {
+        self.sign = if (self.episode.wrapping_mul(2_654_435_761) >> 7).is_multiple_of(2) {
             1.0
         } else {
             -1.0

@@ -554,7 +554,7 @@ impl RobotSim for CassieSim {
     fn reset(&mut self, seed: u64) -> Result<&CassieState, SimError> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         self.apply_dynamics(&mut rng);
-        self.noise_rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f_5e45_0a15);
+        self.noise_rng = ChaCha8Rng::seed_from_u64(seed ^ 0x005e_ed0f_5e45_0a15);
         self.data
             .reset_keyframe(self.ids.stand_key)
             .map_err(|e| SimError::ModelLoad {
