@@ -4,9 +4,11 @@
 //!
 //! - [`Embedder`]: the narrow trait every model implements (dimension, model id, embed one text,
 //!   embed a batch). Embeddings are `Vec<f32>` of length [`Embedder::dim`] and unit L2 norm.
-//! - [`BertEmbedder`]: BERT-family sentence-transformers models in candle; the default model is
-//!   all-MiniLM-L6-v2 (384-d), installed offline by `./scripts/setup.sh` (see
-//!   [`default_model_dir`]). Matches PyTorch + transformers to cosine >= 0.9999.
+//! - [`BertEmbedder`]: BERT-family sentence-transformers models, run by candle-transformers'
+//!   BERT or, on the CPU by default, by a native forward pass about twice as fast for short
+//!   commands ([`BertEngine`]); the default model is all-MiniLM-L6-v2 (384-d), installed offline
+//!   by `./scripts/setup.sh` (see [`default_model_dir`]). Matches PyTorch + transformers to
+//!   cosine >= 0.9999.
 //! - [`E5MistralEmbedder`]: the paper's e5-mistral-7b-instruct (4096-d) in candle, with its
 //!   instruction prefix and last-token pooling, from a local directory or the hub.
 //! - [`CachedEmbedder`]: memoises any embedder by (model id, text) in memory and optionally in

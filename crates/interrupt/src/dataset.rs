@@ -1,0 +1,98 @@
+//! Detector examples from recorded protocol episodes, as in the paper: a failed episode whose
+//! instruction `I` took effect at tick `t` before the fall gives `(s_t', I, unstable)` for every
+//! `t' >= t` to the end; a successful episode gives `(s_t, I, stable)` for every tick with an
+//! active interruption instruction `I`. Stable examples are then downsampled to balance the
+//! classes, and the split is by episode (one episode's examples never on both sides).
+
+use ilc_eval::protocol::EpisodeOutcome;
+use rand::Rng;
+use rand::seq::SliceRandom;
+use serde::{Deserialize, Serialize};
+
+/// One example.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Example {
+    /// The transformer's 42 state features at the tick.
+    pub state: Vec<f32>,
+    /// The instruction.
+    pub instruction: String,
+    /// Whether switching to it ended in a fall.
+    pub unstable: bool,
+    /// The episode it came from.
+    pub episode: usize,
+}
+
+/// The examples of one recorded episode (numbered `episode`).
+pub fn examples_from_episode(outcome: &EpisodeOutcome, episode: usize) -> Vec<Example> {
+    let text_of = |active: usize| {
+        if active == 0 {
+            outcome.first_instruction.clone()
+        } else {
+            outcome.interruptions[active - 1].text.clone()
+        }
+    };
+    let Some(last) = outcome.ticks.last() else {
+        return Vec::new();
+    };
+    if outcome.failed {
+        let (active, onset) = (last.active, last.onset);
+        outcome
+            .ticks
+            .iter()
+            .filter(|t| t.tick >= onset && t.active == active)
+            .map(|t| Example {
+                state: t.state.clone(),
+                instruction: text_of(active),
+                unstable: true,
+                episode,
+            })
+            .collect()
+    } else {
+        outcome
+            .ticks
+            .iter()
+            .filter(|t| t.active >= 1)
+            .map(|t| Example {
+                state: t.state.clone(),
+                instruction: text_of(t.active),
+                unstable: false,
+                episode,
+            })
+            .collect()
+    }
+}
+
+/// Downsamples the majority class to the minority's size.
+pub fn balance(examples: Vec<Example>, rng: &mut impl Rng) -> Vec<Example> {
+    let (mut positive, mut negative): (Vec<_>, Vec<_>) =
+        examples.into_iter().partition(|e| e.unstable);
+    let n = positive.len().min(negative.len());
+    positive.shuffle(rng);
+    negative.shuffle(rng);
+    positive.truncate(n);
+    negative.truncate(n);
+    let mut out = positive;
+    out.extend(negative);
+    out.shuffle(rng);
+    out
+}
+
+/// Splits by episode: about `test_fraction` of the episodes go to the test side.
+pub fn split_by_episode(
+    examples: Vec<Example>,
+    test_fraction: f64,
+    rng: &mut impl Rng,
+) -> (Vec<Example>, Vec<Example>) {
+    let mut episodes: Vec<usize> = examples.iter().map(|e| e.episode).collect();
+    episodes.sort_unstable();
+    episodes.dedup();
+    episodes.shuffle(rng);
+    let n_test = ((episodes.len() as f64) * test_fraction).round() as usize;
+    let test: std::collections::HashSet<usize> = episodes[..n_test.min(episodes.len())]
+        .iter()
+        .copied()
+        .collect();
+    examples
+        .into_iter()
+        .partition(|e| !test.contains(&e.episode))
+}

@@ -1,0 +1,460 @@
+//! The one matrix kernel of the native CPU forward pass: `y = x · wᵀ (+ bias)` for row-major
+//! `x` `(rows, k)` and `w` `(outs, k)`, the shape of a linear layer (`w` is `(out, in)` as
+//! stored in checkpoints) and of attention scores.
+//!
+//! Why not gemm: for the few rows of a short command (7 tokens), candle's gemm re-packs the whole
+//! weight matrix on every call and reaches about 30 GFLOP/s on one core. This kernel reads each
+//! weight row in place and keeps a tile of outputs in registers: 3 weight rows and up to 8 input
+//! rows (AVX-512; 4 with AVX2 + FMA) are multiplied lane-wise over `k` in chunks of 16 (8)
+//! floats, then each accumulator is summed across its lanes in a fixed order. A 7-token command
+//! is one tile high, so every weight is read once per call; for such inputs the time is set by
+//! the memory traffic of the weights (42 MB in f32 for MiniLM-L6, half in f16). Other CPUs get a
+//! portable scalar loop.
+//!
+//! Guarantees: every output element is computed by the same sequence of operations whatever the
+//! number of rows, so a row's result does not depend on the other rows in the call (batch ==
+//! single, bit for bit, on one machine). All indexing is bounds-checked slicing; `unsafe` is
+//! limited to unaligned SIMD loads from checked slices and to calling the feature-specific
+//! kernels after runtime detection.
+
+/// A weight element type: `f32`, or `f16` (half the memory traffic, converted to f32 in the
+/// kernel; all arithmetic is f32).
+pub(crate) trait Element: Copy + Sync + 'static {
+    fn to_f32(self) -> f32;
+}
+
+impl Element for f32 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self
+    }
+}
+
+impl Element for half::f16 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        half::f16::to_f32(self)
+    }
+}
+
+/// A row-major matrix view: `rows` rows of `cols` values, row `r` starting at `r * stride`.
+pub(crate) struct Mat<'a, E = f32> {
+    pub data: &'a [E],
+    pub rows: usize,
+    pub cols: usize,
+    pub stride: usize,
+}
+
+impl<E> Clone for Mat<'_, E> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<E> Copy for Mat<'_, E> {}
+
+impl<'a, E> Mat<'a, E> {
+    /// A contiguous `(rows, cols)` matrix.
+    pub(crate) fn new(data: &'a [E], rows: usize, cols: usize) -> Self {
+        Self {
+            data,
+            rows,
+            cols,
+            stride: cols,
+        }
+    }
+
+    fn row(&self, r: usize) -> &'a [E] {
+        &self.data[r * self.stride..r * self.stride + self.cols]
+    }
+}
+
+/// A mutable row-major output: row `r` of `cols` values starts at `r * stride`.
+pub(crate) struct MatMut<'a> {
+    pub data: &'a mut [f32],
+    pub stride: usize,
+}
+
+/// Whether [`matmul_t`] has a SIMD kernel for this CPU (AVX-512F, or AVX2 with FMA and F16C);
+/// without one it runs portable scalar code, slower than candle's gemm.
+pub(crate) fn simd_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+            || (std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+                && std::arch::is_x86_feature_detected!("f16c"))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// `y[r][o] = bias[o] + Σ_c x[r][c] · w[o][c]` for `r < x.rows`, `o < w.rows`.
+///
+/// # Panics
+/// If `x.cols != w.cols`, `bias` is shorter than `w.rows`, or `y` is too small: shapes are
+/// fixed by the model when it is loaded, so a mismatch is a bug in this crate, not user input.
+pub(crate) fn matmul_t<E: SimdElement>(
+    x: Mat<'_>,
+    w: Mat<'_, E>,
+    bias: Option<&[f32]>,
+    y: &mut MatMut<'_>,
+) {
+    assert_eq!(x.cols, w.cols, "matmul_t: inner dimensions differ");
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above), the only feature
+            // `x86::tiles_avx512` is compiled for.
+            return unsafe { x86::tiles_avx512(x, w, bias, y) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+            && std::arch::is_x86_feature_detected!("f16c")
+        {
+            // SAFETY: the CPU supports AVX2, FMA and F16C (checked just above).
+            return unsafe { x86::tiles_avx2(x, w, bias, y) };
+        }
+    }
+    tiles::<E, Portable, 4, 4>(x, w, bias, y);
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) use x86::SimdElement;
+
+/// Off x86 there are no SIMD kernels: every element qualifies.
+#[cfg(not(target_arch = "x86_64"))]
+pub(crate) trait SimdElement: Element {}
+
+#[cfg(not(target_arch = "x86_64"))]
+impl<E: Element> SimdElement for E {}
+
+/// A tile kernel: the dot products of `R` rows with `O` weight rows, `out[i][j]` for row `i` and
+/// weight row `j`. All rows have the same length.
+trait Tile<E> {
+    fn tile<const R: usize, const O: usize>(xs: [&[f32]; R], ws: [&[E]; O]) -> [[f32; O]; R];
+}
+
+/// Walks the output in tiles of `O` outputs (outer, so that their weight rows stay in L1 while
+/// all input rows pass) by up to `MAX_R` rows, 1-wide at the output edge, and adds the bias.
+/// A short command's 7 tokens fit one tile, so each weight is read once per call.
+#[inline(always)]
+fn tiles<E, T: Tile<E>, const MAX_R: usize, const O: usize>(
+    x: Mat<'_>,
+    w: Mat<'_, E>,
+    bias: Option<&[f32]>,
+    y: &mut MatMut<'_>,
+) {
+    let mut o = 0;
+    while o < w.rows {
+        if w.rows - o >= O {
+            rows::<E, T, MAX_R, O>(x, std::array::from_fn(|j| w.row(o + j)), o, bias, y);
+            o += O;
+        } else {
+            rows::<E, T, MAX_R, 1>(x, [w.row(o)], o, bias, y);
+            o += 1;
+        }
+    }
+}
+
+#[inline(always)]
+fn rows<E, T: Tile<E>, const MAX_R: usize, const O: usize>(
+    x: Mat<'_>,
+    ws: [&[E]; O],
+    o0: usize,
+    bias: Option<&[f32]>,
+    y: &mut MatMut<'_>,
+) {
+    let mut r = 0;
+    while r < x.rows {
+        let n = (x.rows - r).min(MAX_R);
+        match n {
+            8.. => rows_tile::<E, T, 8, O>(x, ws, r, o0, bias, y),
+            7 => rows_tile::<E, T, 7, O>(x, ws, r, o0, bias, y),
+            6 => rows_tile::<E, T, 6, O>(x, ws, r, o0, bias, y),
+            5 => rows_tile::<E, T, 5, O>(x, ws, r, o0, bias, y),
+            4 => rows_tile::<E, T, 4, O>(x, ws, r, o0, bias, y),
+            3 => rows_tile::<E, T, 3, O>(x, ws, r, o0, bias, y),
+            2 => rows_tile::<E, T, 2, O>(x, ws, r, o0, bias, y),
+            _ => rows_tile::<E, T, 1, O>(x, ws, r, o0, bias, y),
+        }
+        r += n.min(8);
+    }
+}
+
+#[inline(always)]
+fn rows_tile<E, T: Tile<E>, const R: usize, const O: usize>(
+    x: Mat<'_>,
+    ws: [&[E]; O],
+    r0: usize,
+    o0: usize,
+    bias: Option<&[f32]>,
+    y: &mut MatMut<'_>,
+) {
+    let dots = T::tile::<R, O>(std::array::from_fn(|i| x.row(r0 + i)), ws);
+    for (i, dots) in dots.iter().enumerate() {
+        let start = (r0 + i) * y.stride + o0;
+        for (j, (out, dot)) in y.data[start..start + O].iter_mut().zip(dots).enumerate() {
+            *out = dot + bias.map_or(0.0, |b| b[o0 + j]);
+        }
+    }
+}
+
+/// Portable kernel, one product at a time, for CPUs without the SIMD kernels.
+struct Portable;
+
+impl<E: Element> Tile<E> for Portable {
+    fn tile<const R: usize, const O: usize>(xs: [&[f32]; R], ws: [&[E]; O]) -> [[f32; O]; R] {
+        let mut dots = [[0f32; O]; R];
+        for (i, x) in xs.iter().enumerate() {
+            for (j, w) in ws.iter().enumerate() {
+                dots[i][j] = x.iter().zip(w.iter()).map(|(a, b)| a * b.to_f32()).sum();
+            }
+        }
+        dots
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    //! AVX-512 and AVX2 kernels: lane-wise fused multiply-adds over `k` in registers, one
+    //! accumulator per (row, weight row), summed across lanes at the end; the `k % lanes`
+    //! remainder is added in scalar order after that.
+
+    use std::arch::x86_64::*;
+
+    use super::{Element, Mat, MatMut, Tile, tiles};
+
+    /// A weight element with SIMD loads that widen it to f32 lanes.
+    pub(crate) trait SimdElement: Element {
+        /// 16 elements from `p` as f32.
+        ///
+        /// # Safety
+        /// The CPU has AVX-512F and `p` points to 16 readable elements.
+        unsafe fn load16(p: *const Self) -> __m512;
+
+        /// 8 elements from `p` as f32.
+        ///
+        /// # Safety
+        /// The CPU has AVX and F16C and `p` points to 8 readable elements.
+        unsafe fn load8(p: *const Self) -> __m256;
+    }
+
+    impl SimdElement for f32 {
+        #[inline(always)]
+        unsafe fn load16(p: *const f32) -> __m512 {
+            // SAFETY: guaranteed by the caller.
+            unsafe { _mm512_loadu_ps(p) }
+        }
+
+        #[inline(always)]
+        unsafe fn load8(p: *const f32) -> __m256 {
+            // SAFETY: guaranteed by the caller.
+            unsafe { _mm256_loadu_ps(p) }
+        }
+    }
+
+    impl SimdElement for half::f16 {
+        #[inline(always)]
+        unsafe fn load16(p: *const half::f16) -> __m512 {
+            // SAFETY: guaranteed by the caller; 16 halves are the 32 bytes read.
+            unsafe { _mm512_cvtph_ps(_mm256_loadu_si256(p.cast())) }
+        }
+
+        #[inline(always)]
+        unsafe fn load8(p: *const half::f16) -> __m256 {
+            // SAFETY: guaranteed by the caller; 8 halves are the 16 bytes read.
+            unsafe { _mm256_cvtph_ps(_mm_loadu_si128(p.cast())) }
+        }
+    }
+
+    /// Tiles of up to 8 rows × 3 outputs: 24 accumulators, 3 weight chunks and one input chunk
+    /// in the 32 registers.
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn tiles_avx512<E: SimdElement>(
+        x: Mat<'_>,
+        w: Mat<'_, E>,
+        bias: Option<&[f32]>,
+        y: &mut MatMut<'_>,
+    ) {
+        tiles::<E, Avx512, 8, 3>(x, w, bias, y);
+    }
+
+    /// Tiles of up to 4 rows × 3 outputs: 12 accumulators, 3 weight chunks and one input chunk
+    /// in the 16 registers.
+    #[target_feature(enable = "avx2,fma,f16c")]
+    pub(super) fn tiles_avx2<E: SimdElement>(
+        x: Mat<'_>,
+        w: Mat<'_, E>,
+        bias: Option<&[f32]>,
+        y: &mut MatMut<'_>,
+    ) {
+        tiles::<E, Avx2, 4, 3>(x, w, bias, y);
+    }
+
+    /// Checks that every row has `k` values and returns their start pointers.
+    #[inline(always)]
+    fn starts<T, const N: usize>(rows: [&[T]; N], k: usize) -> [*const T; N] {
+        for row in rows {
+            assert_eq!(row.len(), k, "tile rows differ in length");
+        }
+        rows.map(<[T]>::as_ptr)
+    }
+
+    struct Avx512;
+
+    impl<E: SimdElement> Tile<E> for Avx512 {
+        #[inline(always)]
+        fn tile<const R: usize, const O: usize>(xs: [&[f32]; R], ws: [&[E]; O]) -> [[f32; O]; R] {
+            let k = xs[0].len();
+            let body = k - k % 16;
+            let xp = starts(xs, k);
+            let wp = starts(ws, k);
+            // SAFETY (all `unsafe` below): this is only inlined into `tiles_avx512`, compiled
+            // for AVX-512F and called only when the CPU has it. Every row holds `k` floats
+            // (checked by `starts`) and `c + 16 <= body <= k`, so each unaligned load reads 16
+            // floats inside its row.
+            let mut acc = [[unsafe { _mm512_setzero_ps() }; O]; R];
+            let mut c = 0;
+            while c < body {
+                let mut wv = [unsafe { _mm512_setzero_ps() }; O];
+                for j in 0..O {
+                    wv[j] = unsafe { E::load16(wp[j].add(c)) };
+                }
+                for i in 0..R {
+                    let xv = unsafe { _mm512_loadu_ps(xp[i].add(c)) };
+                    for j in 0..O {
+                        acc[i][j] = unsafe { _mm512_fmadd_ps(xv, wv[j], acc[i][j]) };
+                    }
+                }
+                c += 16;
+            }
+            let mut dots = [[0f32; O]; R];
+            for i in 0..R {
+                for j in 0..O {
+                    let mut sum = unsafe { _mm512_reduce_add_ps(acc[i][j]) };
+                    for t in body..k {
+                        sum = xs[i][t].mul_add(ws[j][t].to_f32(), sum);
+                    }
+                    dots[i][j] = sum;
+                }
+            }
+            dots
+        }
+    }
+
+    struct Avx2;
+
+    impl<E: SimdElement> Tile<E> for Avx2 {
+        #[inline(always)]
+        fn tile<const R: usize, const O: usize>(xs: [&[f32]; R], ws: [&[E]; O]) -> [[f32; O]; R] {
+            let k = xs[0].len();
+            let body = k - k % 8;
+            let xp = starts(xs, k);
+            let wp = starts(ws, k);
+            // SAFETY (all `unsafe` below): this is only inlined into `tiles_avx2`, compiled for
+            // AVX2, FMA and F16C and called only when the CPU has them. Every row holds `k` floats
+            // (checked by `starts`) and `c + 8 <= body <= k`, so each unaligned load reads 8
+            // floats inside its row.
+            let mut acc = [[unsafe { _mm256_setzero_ps() }; O]; R];
+            let mut c = 0;
+            while c < body {
+                let mut wv = [unsafe { _mm256_setzero_ps() }; O];
+                for j in 0..O {
+                    wv[j] = unsafe { E::load8(wp[j].add(c)) };
+                }
+                for i in 0..R {
+                    let xv = unsafe { _mm256_loadu_ps(xp[i].add(c)) };
+                    for j in 0..O {
+                        acc[i][j] = unsafe { _mm256_fmadd_ps(xv, wv[j], acc[i][j]) };
+                    }
+                }
+                c += 8;
+            }
+            let mut dots = [[0f32; O]; R];
+            for i in 0..R {
+                for j in 0..O {
+                    let v = acc[i][j];
+                    // SAFETY: as above; these are register-only AVX operations.
+                    let mut sum = unsafe {
+                        let quad =
+                            _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+                        let pair = _mm_add_ps(quad, _mm_movehl_ps(quad, quad));
+                        _mm_cvtss_f32(_mm_add_ss(pair, _mm_shuffle_ps::<0b01>(pair, pair)))
+                    };
+                    for t in body..k {
+                        sum = xs[i][t].mul_add(ws[j][t].to_f32(), sum);
+                    }
+                    dots[i][j] = sum;
+                }
+            }
+            dots
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The plain triple loop, in f64.
+    fn reference(
+        x: &[f32],
+        w: &[f32],
+        bias: &[f32],
+        rows: usize,
+        outs: usize,
+        k: usize,
+    ) -> Vec<f64> {
+        let mut y = vec![0.0; rows * outs];
+        for r in 0..rows {
+            for o in 0..outs {
+                let dot: f64 = (0..k)
+                    .map(|c| f64::from(x[r * k + c]) * f64::from(w[o * k + c]))
+                    .sum();
+                y[r * outs + o] = dot + f64::from(bias[o]);
+            }
+        }
+        y
+    }
+
+    #[test]
+    fn matches_the_triple_loop_for_every_remainder() {
+        let value = |i: usize| ((i * 7919 % 1000) as f32 - 500.0) / 250.0;
+        for (rows, outs, k) in [(1, 1, 1), (7, 9, 35), (4, 4, 16), (13, 6, 100), (3, 17, 64)] {
+            let x: Vec<f32> = (0..rows * k).map(value).collect();
+            let w: Vec<f32> = (0..outs * k).map(|i| value(i + 3)).collect();
+            let bias: Vec<f32> = (0..outs).map(|i| value(i + 11)).collect();
+            let mut y = vec![0.0; rows * outs];
+            matmul_t(
+                Mat::new(&x, rows, k),
+                Mat::new(&w, outs, k),
+                Some(&bias),
+                &mut MatMut {
+                    data: &mut y,
+                    stride: outs,
+                },
+            );
+            let want = reference(&x, &w, &bias, rows, outs, k);
+            for (got, want) in y.iter().zip(&want) {
+                assert!((f64::from(*got) - want).abs() < 1e-4 * (1.0 + want.abs()));
+            }
+            // A row alone gives bit for bit what it gives among the others.
+            for r in 0..rows {
+                let mut alone = vec![0.0; outs];
+                matmul_t(
+                    Mat::new(&x[r * k..(r + 1) * k], 1, k),
+                    Mat::new(&w, outs, k),
+                    Some(&bias),
+                    &mut MatMut {
+                        data: &mut alone,
+                        stride: outs,
+                    },
+                );
+                assert_eq!(alone, y[r * outs..(r + 1) * outs]);
+            }
+        }
+    }
+}
