@@ -11,6 +11,8 @@ use ilc::plot::heatmap;
 use ilc_behavior::training::TrainedBehavior;
 use ilc_eval::Distribution;
 use ilc_eval::grid::{COUNTS, CellResult, FREQUENCIES, GridConfig, Stack, merge, run_grid};
+use ilc_interrupt::classifier::Detector;
+use ilc_interrupt::gate::DetectorGate;
 use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
 use ilc_policy::PolicyConfig;
 use ilc_sim::CassieModel;
@@ -79,6 +81,21 @@ struct RunArgs {
     /// Threads (default: every core).
     #[arg(long)]
     threads: Option<usize>,
+    /// Mitigation: none, or the learned detector.
+    #[arg(long, value_enum, default_value = "none")]
+    gate: GateKind,
+    /// Detector folder (with `--gate detector`).
+    #[arg(long, default_value = "assets/detector/adversarial")]
+    detector: PathBuf,
+    /// Decision threshold on P(unstable); default: the one stored with the detector.
+    #[arg(long)]
+    threshold: Option<f32>,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum GateKind {
+    None,
+    Detector,
 }
 
 fn parse_shard(text: &str) -> anyhow::Result<(usize, usize)> {
@@ -231,7 +248,28 @@ fn main() -> anyhow::Result<()> {
         "{elapsed_precise} [{bar:30}] {pos}/{len} episodes ({per_sec}, eta {eta})",
     )?);
     let started = std::time::Instant::now();
-    let cells = run_grid(&stack, &config, threads, &|| None, &|| bar.inc(1))?;
+    let detector_config = match args.gate {
+        GateKind::None => None,
+        GateKind::Detector => {
+            let d = Detector::load(&args.detector).context("loading the detector")?;
+            anyhow::ensure!(
+                d.config().embedder_id == embedder.model_id(),
+                "the detector was trained with embedder {}",
+                d.config().embedder_id
+            );
+            Some(d.config().clone())
+        }
+    };
+    let threshold = args
+        .threshold
+        .or(detector_config.as_ref().map(|c| c.threshold));
+    let make_gate = || -> Option<Box<dyn ilc_eval::Gate>> {
+        let t = threshold?;
+        Detector::load(&args.detector)
+            .ok()
+            .map(|d| Box::new(DetectorGate::new(d, t)) as Box<dyn ilc_eval::Gate>)
+    };
+    let cells = run_grid(&stack, &config, threads, &make_gate, &|| bar.inc(1))?;
     bar.finish();
     let wall = started.elapsed().as_secs_f64();
     let report = serde_json::json!({
@@ -242,6 +280,7 @@ fn main() -> anyhow::Result<()> {
         "embedder": embedder.model_id(),
         "code_version": code_version(),
         "threads": threads,
+        "gate": detector_config.map(|c| serde_json::json!({ "detector": args.detector.display().to_string(), "threshold": threshold, "provenance": c.provenance })),
         "wall_seconds": wall,
         "episodes_per_second": cells.iter().map(|c| c.episodes).sum::<usize>() as f64 / wall,
     });

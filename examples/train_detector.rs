@@ -1,0 +1,230 @@
+//! Generates the two detector datasets (random and adversarial interruptions), trains one
+//! classifier on each, and evaluates both on both test sets (the paper's 2 x 2 AUROC table).
+//!
+//! `cargo run --release --example train_detector -- --episodes 200 --out runs/detector`
+//!
+//! Writes per classifier `<out>/<random|adversarial>/detector.{safetensors,json}` (threshold
+//! chosen for TPR > 99% on its own test set), `scores_<classifier>_on_<dataset>.csv`
+//! (`label,score`), `roc_<classifier>.png` and `summary.json`.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Parser;
+use ilc::plot::{Panel, Series, stacked_panels};
+use ilc_behavior::demonstrations::STATE_DIM;
+use ilc_behavior::training::TrainedBehavior;
+use ilc_eval::Distribution;
+use ilc_eval::grid::Stack;
+use ilc_interrupt::classifier::{DetectorConfig, save, train};
+use ilc_interrupt::dataset::{Example, balance, generate, split_by_episode};
+use ilc_interrupt::roc::{auroc, roc_curve, threshold_for_tpr};
+use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
+use ilc_policy::PolicyConfig;
+use ilc_sim::CassieModel;
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::SeedableRng;
+
+#[derive(Parser)]
+struct Args {
+    /// Recorded protocol episodes per distribution.
+    #[arg(long, default_value_t = 200)]
+    episodes: usize,
+    /// Output folder.
+    #[arg(long, default_value = "runs/detector")]
+    out: PathBuf,
+    /// Training epochs.
+    #[arg(long, default_value_t = 20)]
+    epochs: usize,
+    /// Adam learning rate.
+    #[arg(long, default_value_t = 1e-3)]
+    learning_rate: f64,
+    /// Seed.
+    #[arg(long, default_value_t = 4)]
+    seed: u64,
+    /// Locomotion policy folder.
+    #[arg(long, default_value = "assets/policy")]
+    policy: PathBuf,
+    /// Behavior transformer folder.
+    #[arg(long, default_value = "assets/behavior")]
+    behavior: PathBuf,
+    /// Embedder (default: the installed all-MiniLM-L6-v2).
+    #[arg(long)]
+    model: Option<String>,
+    /// Threads (default: every core).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+fn name(d: Distribution) -> &'static str {
+    match d {
+        Distribution::Random => "random",
+        Distribution::Adversarial => "adversarial",
+    }
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let policy_config = PolicyConfig::load(&args.policy.join("policy.json"))?;
+    let behavior =
+        TrainedBehavior::load(&args.behavior).context("loading the behavior transformer")?;
+    let source = match &args.model {
+        Some(m) => ModelSource::parse(m)?,
+        None => ModelSource::default_model()?,
+    };
+    let embedder = CachedEmbedder::in_memory(ilc_language::load(&source, &Device::Cpu)?);
+    behavior
+        .config
+        .check_embedder(embedder.model_id(), embedder.dim())?;
+    let mut sim = policy_config.sim.clone();
+    sim.physics_rate_hz = 2000.0;
+    let model = CassieModel::embedded()?;
+    let stack = Stack {
+        model: &model,
+        sim,
+        policy_dir: &args.policy,
+        behavior: &behavior,
+        embedder: &embedder,
+    };
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    std::fs::create_dir_all(&args.out)?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+    let mut splits: Vec<(Distribution, Vec<Example>, Vec<Example>)> = Vec::new();
+    let mut sizes = serde_json::Map::new();
+    for distribution in [Distribution::Random, Distribution::Adversarial] {
+        let bar = ProgressBar::new(args.episodes as u64);
+        bar.set_style(ProgressStyle::with_template(&format!(
+            "{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {} episodes ({{eta}})",
+            name(distribution)
+        ))?);
+        let started = std::time::Instant::now();
+        let all = generate(
+            &stack,
+            distribution,
+            args.episodes,
+            args.seed,
+            threads,
+            &|| bar.inc(1),
+        )?;
+        bar.finish();
+        let raw = all.len();
+        let unstable = all.iter().filter(|e| e.unstable).count();
+        let balanced = balance(all, &mut rng);
+        let (train_set, test_set) = split_by_episode(balanced, 0.2, &mut rng);
+        sizes.insert(
+            name(distribution).into(),
+            serde_json::json!({ "episodes": args.episodes, "raw_examples": raw, "unstable_examples": unstable, "train": train_set.len(), "test": test_set.len(), "seconds": started.elapsed().as_secs_f64() }),
+        );
+        splits.push((distribution, train_set, test_set));
+    }
+    let mut texts: Vec<&str> = splits
+        .iter()
+        .flat_map(|(_, a, b)| a.iter().chain(b))
+        .map(|e| e.instruction.as_str())
+        .collect();
+    texts.sort_unstable();
+    texts.dedup();
+    let embeddings: HashMap<String, Vec<f32>> = texts
+        .iter()
+        .map(|t| t.to_string())
+        .zip(embedder.embed_batch(&texts)?)
+        .collect();
+
+    let mut table = serde_json::Map::new();
+    for (classifier, train_set, own_test) in &splits {
+        anyhow::ensure!(
+            train_set.iter().any(|e| e.unstable),
+            "no unstable {} examples: run more episodes",
+            name(*classifier)
+        );
+        let config = DetectorConfig {
+            embedding_dim: embedder.dim(),
+            embedder_id: embedder.model_id().to_string(),
+            state_dim: STATE_DIM,
+            state_mean: vec![],
+            state_std: vec![],
+            threshold: 0.5,
+            provenance: String::new(),
+        };
+        let (detector, varmap, losses) = train(
+            config,
+            train_set,
+            &embeddings,
+            args.epochs,
+            args.learning_rate,
+            args.seed,
+        )?;
+        let own_scores = detector.score(own_test, &embeddings)?;
+        let own_labels: Vec<bool> = own_test.iter().map(|e| e.unstable).collect();
+        let threshold = threshold_for_tpr(&own_labels, &own_scores, 0.99)
+            .context("no threshold reaches TPR > 99%")?;
+        let mut final_config = detector.config().clone();
+        final_config.threshold = threshold.threshold;
+        final_config.provenance = format!(
+            "train_detector: {} episodes per distribution, {} training examples ({} interruptions), {} epochs, lr {}, seed {}; policy: {}; behavior: {}",
+            args.episodes,
+            train_set.len(),
+            name(*classifier),
+            args.epochs,
+            args.learning_rate,
+            args.seed,
+            policy_config.provenance,
+            behavior.config.provenance
+        );
+        save(&varmap, &final_config, &args.out.join(name(*classifier)))?;
+        let mut row = serde_json::Map::new();
+        let mut roc_series = Vec::new();
+        for (dataset, _, test_set) in &splits {
+            let scores = detector.score(test_set, &embeddings)?;
+            let labels: Vec<bool> = test_set.iter().map(|e| e.unstable).collect();
+            let mut csv = String::from("label,score\n");
+            for (l, s) in labels.iter().zip(&scores) {
+                csv.push_str(&format!("{},{s}\n", u8::from(*l)));
+            }
+            std::fs::write(
+                args.out.join(format!(
+                    "scores_{}_on_{}.csv",
+                    name(*classifier),
+                    name(*dataset)
+                )),
+                csv,
+            )?;
+            row.insert(
+                name(*dataset).into(),
+                serde_json::json!(auroc(&labels, &scores)),
+            );
+            roc_series.push(Series {
+                label: name(*dataset),
+                points: roc_curve(&labels, &scores)
+                    .iter()
+                    .map(|p| (p.fpr, p.tpr))
+                    .collect(),
+            });
+        }
+        stacked_panels(
+            &args.out.join(format!("roc_{}.png", name(*classifier))),
+            &format!("ROC of the {} classifier", name(*classifier)),
+            "false-positive rate",
+            &[Panel {
+                y_label: "true-positive rate",
+                series: roc_series,
+            }],
+        )?;
+        table.insert(
+            name(*classifier).into(),
+            serde_json::json!({ "auroc": row, "threshold": threshold.threshold, "tpr": threshold.tpr, "fpr": threshold.fpr, "final_loss": losses.last() }),
+        );
+    }
+    let summary = serde_json::json!({ "datasets": sizes, "classifiers": table });
+    std::fs::write(
+        args.out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?,
+    )?;
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    Ok(())
+}

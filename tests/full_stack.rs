@@ -1,0 +1,129 @@
+//! Across crates: the shipped locomotion policy in the acceptance evaluation (trajectory rows
+//! as `eval_policy` writes them), and the language stack (MiniLM embedding, behavior
+//! transformer, policy, simulator) stepping at 50 Hz through an interruption.
+
+use std::path::Path;
+
+use ilc_behavior::controller::LanguageController;
+use ilc_behavior::demonstrations::{Dataset, DatasetIndex, DemoEntry, STATE_DIM};
+use ilc_behavior::grammar::Category;
+use ilc_behavior::training::{BehaviorTrainConfig, BehaviorTrainer, TrainedBehavior};
+use ilc_behavior::transformer::BehaviorConfig;
+use ilc_language::{Device, Embedder, ModelSource};
+use ilc_policy::GruPolicy;
+use ilc_policy::evaluation::{EpisodeKind, EpisodeSpec, run_episodes};
+use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
+
+fn policy_dir() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policy")
+}
+
+#[test]
+fn acceptance_evaluation_runs_on_the_shipped_policy() -> anyhow::Result<()> {
+    let model = CassieModel::embedded()?;
+    let specs = [
+        EpisodeSpec {
+            kind: EpisodeKind::Primitive(1),
+            seed: 1,
+            seconds: 3.0,
+        },
+        EpisodeSpec {
+            kind: EpisodeKind::Switching,
+            seed: 2,
+            seconds: 3.0,
+        },
+    ];
+    let results = run_episodes(
+        &model,
+        &SimConfig::default(),
+        &policy_dir(),
+        &specs,
+        2,
+        true,
+        &|| {},
+    )?;
+    assert_eq!(results.len(), 2);
+    for r in &results {
+        let rows = r.trajectory.len();
+        assert!(rows > 0 && rows <= 150, "one row per 50 Hz tick");
+        assert!((r.trajectory[0].t - 0.02).abs() < 1e-9);
+        if r.fall_time.is_none() {
+            assert_eq!(rows, 150);
+            assert!(r.mean_velocity.iter().all(|v| v.is_finite()));
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn language_controller_switches_instructions_at_50_hz() -> anyhow::Result<()> {
+    let embedder = ilc_language::load(&ModelSource::default_model()?, &Device::Cpu)?;
+    let texts = ["walk forward", "turn left for 2 seconds"];
+    let vectors = embedder.embed_batch(&texts)?;
+    let index = DatasetIndex {
+        state_dim: STATE_DIM,
+        demos: (0..4)
+            .map(|k| DemoEntry {
+                instruction: texts[k % 2].into(),
+                category: Category::Primitive,
+                offset: k * 2,
+                length: 2,
+                fell: false,
+                seed: 0,
+            })
+            .collect(),
+        policy: "none".into(),
+        wall_seconds: 0.0,
+    };
+    let dataset = Dataset {
+        index,
+        states: vec![0.1; 8 * STATE_DIM],
+        targets: [2, 1, 1, 0].repeat(8),
+    };
+    let embeddings = texts
+        .iter()
+        .map(|t| t.to_string())
+        .zip(vectors.clone())
+        .collect();
+    let small = BehaviorConfig {
+        part_dim: 32,
+        encoder_hidden: 64,
+        layers: 1,
+        heads: 4,
+        feed_forward: 64,
+        ..BehaviorConfig::paper(embedder.dim(), embedder.model_id(), STATE_DIM)
+    };
+    let dir = std::env::temp_dir().join(format!("ilc-stack-{}", std::process::id()));
+    BehaviorTrainer::new(BehaviorTrainConfig::default(), small, dataset, embeddings)?
+        .save(&dir, "untrained")?;
+    let behavior = TrainedBehavior::load(&dir)?;
+    behavior
+        .config
+        .check_embedder(embedder.model_id(), embedder.dim())?;
+
+    let model = CassieModel::embedded()?;
+    let mut sim = CassieSim::new(&model, SimConfig::default())?;
+    let mut controller = LanguageController::new(&behavior, GruPolicy::load(&policy_dir())?);
+    controller.reset();
+    assert!(
+        controller.tick(&mut sim)?.prediction.is_none(),
+        "no instruction yet: stepping in place"
+    );
+    controller.set_instruction(&vectors[0])?;
+    for _ in 0..10 {
+        let report = controller.tick(&mut sim)?;
+        assert!(report.prediction.is_some());
+        if report.fell {
+            break;
+        }
+    }
+    assert_eq!(controller.ticks_since_instruction(), 10);
+    controller.set_instruction(&vectors[1])?;
+    assert_eq!(
+        controller.ticks_since_instruction(),
+        0,
+        "a new instruction restarts the history"
+    );
+    assert!(sim.state().time > 0.2 - 1e-9);
+    Ok(())
+}
