@@ -9,7 +9,7 @@ pub fn auroc(labels: &[bool], scores: &[f32]) -> f64 {
     let mut i = 0;
     while i < order.len() {
         let mut j = i;
-        while j + 1 < order.len() && scores[order[j + 1]] == scores[order[i]] {
+        while j + 1 < order.len() && scores[order[j + 1]].total_cmp(&scores[order[i]]).is_eq() {
             j += 1;
         }
         let mid_rank = (i + j) as f64 / 2.0 + 1.0;
@@ -54,7 +54,8 @@ pub fn roc_curve(labels: &[bool], scores: &[f32]) -> Vec<RocPoint> {
     let mut i = 0;
     while i < order.len() {
         let threshold = scores[order[i]];
-        while i < order.len() && scores[order[i]] == threshold {
+        // `total_cmp` equality, so a NaN score cannot stall the loop.
+        while i < order.len() && scores[order[i]].total_cmp(&threshold).is_eq() {
             if labels[order[i]] {
                 tp += 1.0;
             } else {
