@@ -8,14 +8,12 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use ilc::plot::heatmap;
-use ilc_behavior::training::TrainedBehavior;
+use ilc::stack::LoadedStack;
 use ilc_eval::Distribution;
-use ilc_eval::grid::{COUNTS, CellResult, FREQUENCIES, GridConfig, Stack, merge, run_grid};
+use ilc_eval::grid::{COUNTS, CellResult, FREQUENCIES, GridConfig, merge, run_grid};
 use ilc_interrupt::classifier::Detector;
 use ilc_interrupt::gate::DetectorGate;
-use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
-use ilc_policy::PolicyConfig;
-use ilc_sim::CassieModel;
+use ilc_language::Embedder;
 use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(Parser)]
@@ -207,28 +205,9 @@ fn main() -> anyhow::Result<()> {
         Which::Adversarial => vec![Distribution::Adversarial],
         Which::Both => vec![Distribution::Random, Distribution::Adversarial],
     };
-    let policy_config = PolicyConfig::load(&args.policy.join("policy.json"))
-        .context("loading the locomotion policy")?;
-    let behavior =
-        TrainedBehavior::load(&args.behavior).context("loading the behavior transformer")?;
-    let source = match &args.model {
-        Some(m) => ModelSource::parse(m)?,
-        None => ModelSource::default_model()?,
-    };
-    let embedder = CachedEmbedder::in_memory(ilc_language::load(&source, &Device::Cpu)?);
-    behavior
-        .config
-        .check_embedder(embedder.model_id(), embedder.dim())?;
-    let mut sim = policy_config.sim.clone();
-    sim.physics_rate_hz = 2000.0;
-    let model = CassieModel::embedded()?;
-    let stack = Stack {
-        model: &model,
-        sim,
-        policy_dir: &args.policy,
-        behavior: &behavior,
-        embedder: &embedder,
-    };
+    let loaded = LoadedStack::load(&args.policy, &args.behavior, args.model.as_deref())?;
+    let stack = loaded.stack();
+    let (policy_config, behavior, embedder) = (&loaded.policy, &loaded.behavior, &loaded.embedder);
     let config = GridConfig {
         distributions,
         frequencies: FREQUENCIES.to_vec(),

@@ -13,16 +13,13 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Parser;
 use ilc::plot::{Panel, Series, stacked_panels};
+use ilc::stack::LoadedStack;
 use ilc_behavior::demonstrations::STATE_DIM;
-use ilc_behavior::training::TrainedBehavior;
 use ilc_eval::Distribution;
-use ilc_eval::grid::Stack;
 use ilc_interrupt::classifier::{DetectorConfig, save, train};
 use ilc_interrupt::dataset::{Example, balance, generate, split_by_episode};
 use ilc_interrupt::roc::{auroc, roc_curve, threshold_for_tpr};
-use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
-use ilc_policy::PolicyConfig;
-use ilc_sim::CassieModel;
+use ilc_language::Embedder;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 
@@ -66,27 +63,9 @@ fn name(d: Distribution) -> &'static str {
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    let policy_config = PolicyConfig::load(&args.policy.join("policy.json"))?;
-    let behavior =
-        TrainedBehavior::load(&args.behavior).context("loading the behavior transformer")?;
-    let source = match &args.model {
-        Some(m) => ModelSource::parse(m)?,
-        None => ModelSource::default_model()?,
-    };
-    let embedder = CachedEmbedder::in_memory(ilc_language::load(&source, &Device::Cpu)?);
-    behavior
-        .config
-        .check_embedder(embedder.model_id(), embedder.dim())?;
-    let mut sim = policy_config.sim.clone();
-    sim.physics_rate_hz = 2000.0;
-    let model = CassieModel::embedded()?;
-    let stack = Stack {
-        model: &model,
-        sim,
-        policy_dir: &args.policy,
-        behavior: &behavior,
-        embedder: &embedder,
-    };
+    let loaded = LoadedStack::load(&args.policy, &args.behavior, args.model.as_deref())?;
+    let stack = loaded.stack();
+    let (policy_config, behavior, embedder) = (&loaded.policy, &loaded.behavior, &loaded.embedder);
     let threads = args.threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())

@@ -2,3 +2,4 @@
 //! example copies another's code. The libraries proper live in `crates/`.
 
 pub mod plot;
+pub mod stack;

@@ -300,22 +300,7 @@ impl BehaviorTrainer {
             let (e, s, t, w) = self.batch(chunk)?;
             let l = loss(&self.model.forward(&e, &s)?, &t, &w)?;
             let mut grads = l.backward()?;
-            let mut norm_sq = 0.0f64;
-            for v in &vars {
-                if let Some(g) = grads.get(v.as_tensor()) {
-                    norm_sq += g.sqr()?.sum_all()?.to_scalar::<f32>()? as f64;
-                }
-            }
-            let norm = norm_sq.sqrt();
-            if norm > self.config.max_grad_norm {
-                let scale = self.config.max_grad_norm / (norm + 1e-6);
-                for v in &vars {
-                    if let Some(g) = grads.get(v.as_tensor()) {
-                        let scaled = g.affine(scale, 0.0)?;
-                        grads.insert(v.as_tensor(), scaled);
-                    }
-                }
-            }
+            ilc_policy::optim::clip_grad_norm(&mut grads, &vars, self.config.max_grad_norm)?;
             self.optimizer.step(&grads)?;
             loss_sum += l.to_scalar::<f32>()? as f64;
             batches += 1.0;

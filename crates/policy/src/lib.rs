@@ -16,6 +16,7 @@ mod error;
 pub mod evaluation;
 pub mod network;
 pub mod observation;
+pub mod optim;
 pub mod ppo;
 pub mod reward;
 pub mod storage;

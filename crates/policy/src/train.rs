@@ -559,22 +559,7 @@ impl<E: TrainEnv> Trainer<E> {
                     .add(&value_loss.affine(self.config.value_coef, 0.0)?)?
                     .sub(&entropy.affine(self.config.entropy_coef, 0.0)?)?;
                 let mut grads = loss.backward()?;
-                let mut norm_sq = 0.0f64;
-                for var in &vars {
-                    if let Some(g) = grads.get(var.as_tensor()) {
-                        norm_sq += g.sqr()?.sum_all()?.to_scalar::<f32>()? as f64;
-                    }
-                }
-                let norm = norm_sq.sqrt();
-                if norm > self.config.max_grad_norm {
-                    let scale = self.config.max_grad_norm / (norm + 1e-6);
-                    for var in &vars {
-                        if let Some(g) = grads.get(var.as_tensor()) {
-                            let scaled = g.affine(scale, 0.0)?;
-                            grads.insert(var.as_tensor(), scaled);
-                        }
-                    }
-                }
+                crate::optim::clip_grad_norm(&mut grads, &vars, self.config.max_grad_norm)?;
                 self.optimizer.step(&grads)?;
 
                 let ratios = ratio.flatten_all()?.to_vec1::<f32>()?;

@@ -1,0 +1,75 @@
+//! Loading the whole language-controlled stack for the examples: the locomotion policy's
+//! config, the behavior transformer, the embedder (cached in memory) checked against the
+//! transformer, the compiled robot, and the simulator configuration at the paper's 2 kHz.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use ilc_behavior::training::TrainedBehavior;
+use ilc_eval::grid::Stack;
+use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
+use ilc_policy::PolicyConfig;
+use ilc_sim::{CassieModel, SimConfig};
+
+/// Everything the protocol needs, owned.
+pub struct LoadedStack {
+    /// The locomotion policy's folder.
+    pub policy_dir: PathBuf,
+    /// Its configuration.
+    pub policy: PolicyConfig,
+    /// The behavior transformer.
+    pub behavior: TrainedBehavior,
+    /// The embedder, memoised.
+    pub embedder: CachedEmbedder<Box<dyn Embedder>>,
+    /// The compiled robot.
+    pub model: CassieModel,
+    /// The policy's training simulator configuration at 2 kHz physics.
+    pub sim: SimConfig,
+}
+
+impl LoadedStack {
+    /// Loads the policy from `policy_dir`, the transformer from `behavior_dir` and the embedder
+    /// `model` (a folder or hub id; the installed all-MiniLM-L6-v2 when `None`).
+    ///
+    /// # Errors
+    /// Any loading error, or an embedder other than the transformer was trained with.
+    pub fn load(
+        policy_dir: &Path,
+        behavior_dir: &Path,
+        model: Option<&str>,
+    ) -> anyhow::Result<Self> {
+        let policy = PolicyConfig::load(&policy_dir.join("policy.json"))
+            .context("loading the locomotion policy")?;
+        let behavior =
+            TrainedBehavior::load(behavior_dir).context("loading the behavior transformer")?;
+        let source = match model {
+            Some(m) => ModelSource::parse(m)?,
+            None => ModelSource::default_model()?,
+        };
+        let embedder = CachedEmbedder::in_memory(ilc_language::load(&source, &Device::Cpu)?);
+        behavior
+            .config
+            .check_embedder(embedder.model_id(), embedder.dim())?;
+        let mut sim = policy.sim.clone();
+        sim.physics_rate_hz = 2000.0;
+        Ok(Self {
+            policy_dir: policy_dir.to_path_buf(),
+            policy,
+            behavior,
+            embedder,
+            model: CassieModel::embedded()?,
+            sim,
+        })
+    }
+
+    /// The borrowed view the protocol runs on.
+    pub fn stack(&self) -> Stack<'_> {
+        Stack {
+            model: &self.model,
+            sim: self.sim.clone(),
+            policy_dir: &self.policy_dir,
+            behavior: &self.behavior,
+            embedder: &self.embedder,
+        }
+    }
+}
