@@ -77,21 +77,28 @@ pub fn balance(examples: Vec<Example>, rng: &mut impl Rng) -> Vec<Example> {
     out
 }
 
-/// Splits by episode: about `test_fraction` of the episodes go to the test side.
+/// Splits by episode: about `test_fraction` of the episodes go to the test side, stratified so
+/// that failed episodes (those with unstable examples) and successful ones are both split in
+/// that proportion.
 pub fn split_by_episode(
     examples: Vec<Example>,
     test_fraction: f64,
     rng: &mut impl Rng,
 ) -> (Vec<Example>, Vec<Example>) {
-    let mut episodes: Vec<usize> = examples.iter().map(|e| e.episode).collect();
-    episodes.sort_unstable();
-    episodes.dedup();
-    episodes.shuffle(rng);
-    let n_test = ((episodes.len() as f64) * test_fraction).round() as usize;
-    let test: std::collections::HashSet<usize> = episodes[..n_test.min(episodes.len())]
-        .iter()
-        .copied()
-        .collect();
+    let mut test = std::collections::HashSet::new();
+    for unstable in [true, false] {
+        let mut episodes: Vec<usize> = examples
+            .iter()
+            .filter(|e| e.unstable == unstable)
+            .map(|e| e.episode)
+            .collect();
+        episodes.sort_unstable();
+        episodes.dedup();
+        episodes.retain(|e| !test.contains(e));
+        episodes.shuffle(rng);
+        let n_test = ((episodes.len() as f64) * test_fraction).round() as usize;
+        test.extend(episodes.into_iter().take(n_test));
+    }
     examples
         .into_iter()
         .partition(|e| !test.contains(&e.episode))
