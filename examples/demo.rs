@@ -1,6 +1,7 @@
 //! The main job (interim, until the language stack lands): the shipped locomotion policy drives
 //! the simulated Cassie closed-loop through a scripted sequence of velocity commands, and the run
-//! is printed and plotted (commanded vs measured velocities, pelvis height).
+//! is printed and plotted (commanded vs measured velocities, pelvis height), and the robot itself
+//! is recorded headless (no OpenGL) from a tracking camera into `robot.gif`.
 //!
 //! `cargo run --release --example demo [-- --policy assets/policy --out runs/demo --seed 7]`
 
@@ -8,9 +9,10 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use ilc::plot::{Panel, Series, stacked_panels};
+use ilc::render::write_gif;
 use ilc_policy::evaluation::run_schedule;
 use ilc_policy::{GruPolicy, VelocityCommand};
-use ilc_sim::{CassieModel, CassieSim};
+use ilc_sim::{CassieModel, CassieSim, RobotSim};
 
 #[derive(Parser)]
 struct Args {
@@ -42,8 +44,26 @@ fn main() -> anyhow::Result<()> {
     ];
     let seconds = 16.0;
     let commands: Vec<(f64, VelocityCommand)> = schedule.iter().map(|(t, _, c)| (*t, *c)).collect();
-    let (fall_time, _, trajectory) =
-        run_schedule(&mut sim, &mut policy, args.seed, &commands, seconds, true)?;
+    let mut frames = Vec::new();
+    let mut record_frame = |sim: &CassieSim| {
+        let state = sim.state();
+        if state.tick % 2 == 0 {
+            let caption = format!(
+                "t = {:.1} s  vx = {:+.2} m/s",
+                state.time, state.pelvis_linear_velocity_heading_frame[0]
+            );
+            frames.push((sim.shapes(), state.pelvis_position_world, caption));
+        }
+    };
+    let (fall_time, _, trajectory) = run_schedule(
+        &mut sim,
+        &mut policy,
+        args.seed,
+        &commands,
+        seconds,
+        true,
+        Some(&mut record_frame),
+    )?;
 
     std::fs::create_dir_all(&args.out)?;
     let timeline = serde_json::json!({
@@ -114,6 +134,8 @@ fn main() -> anyhow::Result<()> {
             },
         ],
     )?;
+    let gif_path = args.out.join("robot.gif");
+    write_gif(&gif_path, &frames, 40)?;
     for (t, name, _) in &schedule {
         println!("{t:>5.1} s  {name}");
     }
@@ -125,9 +147,10 @@ fn main() -> anyhow::Result<()> {
         None => println!("the robot stayed up for {seconds} s"),
     }
     println!(
-        "timeline: {}\nplot:     {}",
+        "timeline: {}\nplot:     {}\nrobot:    {} (25 frames/s, tracking camera)",
         timeline_path.display(),
-        plot_path.display()
+        plot_path.display(),
+        gif_path.display()
     );
     Ok(())
 }

@@ -2,4 +2,5 @@
 //! example copies another's code. The libraries proper live in `crates/`.
 
 pub mod plot;
+pub mod render;
 pub mod stack;

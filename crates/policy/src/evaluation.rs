@@ -113,6 +113,7 @@ pub fn run_episode(
         &schedule_for(&spec),
         spec.seconds,
         record,
+        None,
     )?;
     Ok(EpisodeResult {
         spec,
@@ -127,7 +128,7 @@ pub fn run_episode(
 pub type ScheduleOutcome = (Option<f64>, [f64; 3], Vec<TrajectoryRow>);
 
 /// Resets `sim` with `seed`, then drives it with `policy` through `schedule` (`(start s,
-/// command)`) for `seconds`. Returns the fall time, the mean measured (vx, vy, turn-rate) from
+/// command)`) for `seconds`, calling `observer` after every tick. Returns the fall time, the mean measured (vx, vy, turn-rate) from
 /// [`TRACKING_WINDOW_START`] on, and the trajectory when `record`.
 ///
 /// # Errors
@@ -139,6 +140,7 @@ pub fn run_schedule(
     schedule: &[(f64, VelocityCommand)],
     seconds: f64,
     record: bool,
+    mut observer: Option<&mut dyn FnMut(&CassieSim)>,
 ) -> Result<ScheduleOutcome, PolicyError> {
     sim.reset(seed)?;
     policy.reset();
@@ -170,6 +172,9 @@ pub fn run_schedule(
         ];
         if record {
             trajectory.push(row(time + dt, &command, s, v, fell));
+        }
+        if let Some(observe) = observer.as_deref_mut() {
+            observe(sim);
         }
         if fell {
             fall_time = Some(time + dt);

@@ -188,6 +188,26 @@ impl CassieModel {
     }
 }
 
+/// A piece of the robot's geometry in world coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shape {
+    /// Capsule segment or sphere centre (m).
+    pub kind: ShapeKind,
+    /// Radius (m).
+    pub radius: f64,
+    /// Display colour, red, green, blue, alpha in [0, 1].
+    pub rgba: [f32; 4],
+}
+
+/// The form of a [`Shape`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ShapeKind {
+    /// A capsule between two points.
+    Capsule { from: [f64; 3], to: [f64; 3] },
+    /// A sphere around a point (other primitive types are drawn as spheres too).
+    Sphere { centre: [f64; 3] },
+}
+
 /// One Cassie simulation: a data instance over its own copy of the compiled model.
 pub struct CassieSim {
     data: MjData<Box<MjModel>>,
@@ -275,9 +295,49 @@ impl CassieSim {
         self.measured.footsteps_since_mark = 0;
     }
 
-    /// The MuJoCo data (for rendering or inspection).
+    /// The MuJoCo data (for inspection).
     pub fn mujoco_data(&self) -> &MjData<Box<MjModel>> {
         &self.data
+    }
+
+    /// The robot's geometry now, in world coordinates (m): every capsule and sphere with its
+    /// radius and display colour, for renderers that need no OpenGL.
+    pub fn shapes(&self) -> Vec<Shape> {
+        let model = self.data.model();
+        let positions = self.data.geom_xpos();
+        let rotations = self.data.geom_xmat();
+        let mut out = Vec::new();
+        for g in 0..model.ffi().ngeom as usize {
+            if g == self.ids.floor_geom {
+                continue;
+            }
+            let size = model.geom_size()[g];
+            let centre = positions[g];
+            let matid = model.geom_matid()[g];
+            let rgba = if matid >= 0 {
+                model.mat_rgba()[matid as usize]
+            } else {
+                model.geom_rgba()[g]
+            };
+            let kind = match model.geom_type()[g] as i32 {
+                t if t == mujoco_rs::mujoco_c::mjtGeom::mjGEOM_CAPSULE as i32 => {
+                    let m = rotations[g];
+                    let axis = [m[2], m[5], m[8]];
+                    let half = size[1];
+                    ShapeKind::Capsule {
+                        from: std::array::from_fn(|k| centre[k] - half * axis[k]),
+                        to: std::array::from_fn(|k| centre[k] + half * axis[k]),
+                    }
+                }
+                _ => ShapeKind::Sphere { centre },
+            };
+            out.push(Shape {
+                kind,
+                radius: size[0],
+                rgba,
+            });
+        }
+        out
     }
 
     fn apply_dynamics(&mut self, rng: &mut ChaCha8Rng) {
