@@ -47,7 +47,7 @@ fn main() -> anyhow::Result<()> {
     let mut frames = Vec::new();
     let mut record_frame = |sim: &CassieSim| {
         let state = sim.state();
-        if state.tick % 2 == 0 {
+        if state.tick.is_multiple_of(2) {
             let caption = format!(
                 "t = {:.1} s  vx = {:+.2} m/s",
                 state.time, state.pelvis_linear_velocity_heading_frame[0]
