@@ -116,6 +116,30 @@ impl<'a> LanguageController<'a> {
         Ok((Some(prediction), command))
     }
 
+    /// One 50 Hz tick with `command` given directly (bypassing the transformer), e.g. the
+    /// random warm-up commands before an instruction.
+    ///
+    /// # Errors
+    /// Policy or simulator errors (falls are reported in [`TickReport::fell`]).
+    pub fn tick_with_command(
+        &mut self,
+        sim: &mut CassieSim,
+        command: VelocityCommand,
+    ) -> Result<TickReport, ControlError> {
+        let phase = self.policy.config().phase_at(sim.state().time);
+        let setpoints = self.policy.act(sim.measured_state(), phase, &command)?;
+        let fell = match sim.step(&setpoints) {
+            Ok(state) => state.fallen(),
+            Err(SimError::Unstable { .. }) => true,
+            Err(e) => return Err(e.into()),
+        };
+        Ok(TickReport {
+            prediction: None,
+            command,
+            fell,
+        })
+    }
+
     /// One 50 Hz tick: transformer step on the measured state, policy, simulator.
     ///
     /// # Errors

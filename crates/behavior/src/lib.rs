@@ -9,6 +9,7 @@
 pub mod controller;
 pub mod demonstrations;
 mod error;
+pub mod generalization;
 pub mod generator;
 pub mod grammar;
 mod oracle;

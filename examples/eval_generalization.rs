@@ -1,0 +1,132 @@
+//! Generalisation of the behavior transformer to new phrasings.
+//!
+//! `cargo run --release --example eval_generalization -- --commands assets/language/paraphrases.jsonl --json gen.json [--trials 8] [--behavior DIR]...`
+//!
+//! Each line of `--commands` is `{"text": ..., "canonical": ...}`; `canonical` must parse in our
+//! grammar. Accuracy is the share of ticks where all four heads equal the oracle's target for the
+//! canonical program on the same rollout. Several `--behavior` folders are averaged (the paper
+//! averages 5 seeds).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+use clap::Parser;
+use ilc::stack::LoadedStack;
+use ilc_behavior::controller::LanguageController;
+use ilc_behavior::generalization::run_trial;
+use ilc_behavior::parse;
+use ilc_language::Embedder;
+use ilc_policy::GruPolicy;
+use ilc_sim::CassieSim;
+
+#[derive(Parser)]
+struct Args {
+    /// JSON Lines of {"text", "canonical"}.
+    #[arg(long)]
+    commands: PathBuf,
+    /// Where to write the results.
+    #[arg(long)]
+    json: PathBuf,
+    /// Trials per line (per behavior model).
+    #[arg(long, default_value_t = 8)]
+    trials: u32,
+    /// Behavior transformer folder(s).
+    #[arg(long, default_value = "assets/behavior")]
+    behavior: Vec<PathBuf>,
+    /// Locomotion policy folder.
+    #[arg(long, default_value = "assets/policy")]
+    policy: PathBuf,
+    /// Embedder (default: the installed all-MiniLM-L6-v2).
+    #[arg(long)]
+    model: Option<String>,
+    /// Seed.
+    #[arg(long, default_value_t = 12)]
+    seed: u64,
+}
+
+fn mean_and_spread(v: &[f64]) -> (f64, f64) {
+    let n = v.len().max(1) as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    (
+        mean,
+        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt(),
+    )
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let text = std::fs::read_to_string(&args.commands)
+        .with_context(|| format!("reading {}", args.commands.display()))?;
+    let mut lines = Vec::new();
+    for (k, line) in text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+    {
+        let value: serde_json::Value =
+            serde_json::from_str(line).with_context(|| format!("line {}: not JSON", k + 1))?;
+        let (Some(t), Some(c)) = (value["text"].as_str(), value["canonical"].as_str()) else {
+            bail!(
+                "line {}: needs string fields \"text\" and \"canonical\"",
+                k + 1
+            );
+        };
+        let program = parse(c).map_err(|e| {
+            anyhow::anyhow!("line {}: canonical '{c}' is not in the grammar: {e}", k + 1)
+        })?;
+        lines.push((t.to_string(), c.to_string(), program));
+    }
+    let mut per_line: Vec<Vec<f64>> = vec![Vec::new(); lines.len()];
+    let mut per_model = Vec::new();
+    for behavior_dir in &args.behavior {
+        let loaded = LoadedStack::load(&args.policy, behavior_dir, args.model.as_deref())?;
+        let mut sim = CassieSim::new(&loaded.model, loaded.sim.clone())?;
+        let mut controller =
+            LanguageController::new(&loaded.behavior, GruPolicy::load(&args.policy)?);
+        let mut model_scores = Vec::new();
+        for (k, (text, _, program)) in lines.iter().enumerate() {
+            let embedding = loaded.embedder.embed(text)?;
+            for trial in 0..args.trials {
+                let seed = args
+                    .seed
+                    .wrapping_mul(1_000_003)
+                    .wrapping_add((k as u64) << 16 | trial as u64);
+                let score = run_trial(&mut controller, &mut sim, &embedding, program, seed)?;
+                per_line[k].push(score.accuracy());
+                model_scores.push(score.accuracy());
+            }
+        }
+        per_model.push(mean_and_spread(&model_scores).0);
+    }
+    let mut categories: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    let mut line_reports = Vec::new();
+    for ((text, canonical, program), scores) in lines.iter().zip(&per_line) {
+        let (mean, spread) = mean_and_spread(scores);
+        categories
+            .entry(format!("{:?}", program.category))
+            .or_default()
+            .extend(scores);
+        line_reports.push(serde_json::json!({ "text": text, "canonical": canonical, "category": format!("{:?}", program.category), "accuracy": mean, "spread": spread }));
+    }
+    let all: Vec<f64> = per_line.iter().flatten().copied().collect();
+    let (overall, spread) = mean_and_spread(&all);
+    let report = serde_json::json!({
+        "overall_accuracy": overall,
+        "overall_spread_over_trials": spread,
+        "per_model_accuracy": per_model,
+        "categories": categories.iter().map(|(c, v)| (c.clone(), serde_json::json!(mean_and_spread(v).0))).collect::<serde_json::Map<_, _>>(),
+        "trials": args.trials,
+        "behavior": args.behavior,
+        "lines": line_reports,
+    });
+    std::fs::write(&args.json, serde_json::to_string_pretty(&report)?)?;
+    println!(
+        "overall accuracy {:.2} % over {} lines x {} trials x {} models",
+        100.0 * overall,
+        lines.len(),
+        args.trials,
+        args.behavior.len()
+    );
+    Ok(())
+}
