@@ -51,3 +51,31 @@ fn sampling_is_reproducible() {
     assert_eq!(draw(3), draw(3));
     assert_ne!(draw(3), draw(4));
 }
+
+#[test]
+fn the_paraphrase_set_is_new_language_with_canonical_meanings() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/language/paraphrases.jsonl");
+    let text = std::fs::read_to_string(path).expect("paraphrase set");
+    let mut categories = std::collections::HashSet::new();
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let value: serde_json::Value = serde_json::from_str(line).expect("JSON line");
+        let paraphrase = value["text"].as_str().expect("text");
+        let canonical = value["canonical"].as_str().expect("canonical");
+        categories.insert(format!(
+            "{:?}",
+            parse(canonical)
+                .unwrap_or_else(|e| panic!("'{canonical}': {e}"))
+                .category
+        ));
+        assert!(
+            parse(paraphrase).is_err(),
+            "'{paraphrase}' is already in the grammar: not a paraphrase"
+        );
+    }
+    assert_eq!(
+        categories.len(),
+        3,
+        "primitives, constrained commands and compositions alike"
+    );
+}
