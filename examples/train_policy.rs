@@ -46,10 +46,17 @@ fn plot_curve(csv: &std::path::Path, png: &std::path::Path) -> anyhow::Result<()
                 .collect()
         })
         .collect();
+    // Episode figures exist only for iterations in which an episode ended.
+    let episodes = col("episodes");
     let series = |name: &'static str| Series {
         label: name,
         points: col(name).map_or_else(Vec::new, |c| {
-            rows.iter().map(|r| (r[1] / 1e6, r[c])).collect()
+            rows.iter()
+                .filter(|r| {
+                    !name.starts_with("mean_episode") || episodes.is_some_and(|e| r[e] > 0.0)
+                })
+                .map(|r| (r[1] / 1e6, r[c]))
+                .collect()
         }),
     };
     stacked_panels(
