@@ -187,38 +187,22 @@ pub fn generate(
     on_done: &(dyn Fn() + Sync),
 ) -> Result<Dataset, PolicyError> {
     let started = std::time::Instant::now();
-    let threads = threads.clamp(1, count.max(1));
-    let parts: Vec<Result<Vec<(usize, Recording)>, PolicyError>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads)
-            .map(|t| {
-                scope.spawn(move || {
-                    let mut sim = CassieSim::new(model, sim_config.clone())?;
-                    let mut policy = GruPolicy::load(policy_dir)?;
-                    let mut out = Vec::new();
-                    for k in (t..count).step_by(threads) {
-                        out.push((k, record_one(&mut sim, &mut policy, k, seed)?));
-                        on_done();
-                    }
-                    Ok(out)
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join().unwrap_or_else(|_| {
-                    Err(PolicyError::InvalidTrainConfig(
-                        "a generation thread panicked".into(),
-                    ))
-                })
-            })
-            .collect()
-    });
-    let mut recordings = Vec::with_capacity(count);
-    for part in parts {
-        recordings.extend(part?);
-    }
-    recordings.sort_by_key(|(k, _)| *k);
+    let recordings = ilc_sim::parallel::map_indices(
+        count,
+        threads,
+        || {
+            Ok((
+                CassieSim::new(model, sim_config.clone())?,
+                GruPolicy::load(policy_dir)?,
+            ))
+        },
+        |(sim, policy), k| {
+            let recording = record_one(sim, policy, k, seed)?;
+            on_done();
+            Ok(recording)
+        },
+        || PolicyError::InvalidTrainConfig("a generation thread panicked".into()),
+    )?;
     let policy = ilc_policy::PolicyConfig::load(&policy_dir.join("policy.json"))?.provenance;
     let mut dataset = Dataset {
         index: DatasetIndex {
@@ -230,7 +214,7 @@ pub fn generate(
         states: Vec::new(),
         targets: Vec::new(),
     };
-    for (_, mut r) in recordings {
+    for mut r in recordings {
         r.entry.offset = dataset.targets.len() / 4;
         dataset.states.extend(r.states);
         dataset.targets.extend(r.targets);

@@ -177,70 +177,47 @@ pub fn run_grid(
         .filter(|(global, _)| global % shards == shard)
         .map(|(_, job)| job)
         .collect();
-    let threads = threads.clamp(1, jobs.len().max(1));
-    let outcomes: Vec<Result<Vec<(usize, crate::protocol::EpisodeOutcome)>, EvalError>> =
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..threads)
-                .map(|t| {
-                    let jobs = &jobs;
-                    let all_cells = &all_cells;
-                    scope.spawn(move || {
-                        let mut sim = CassieSim::new(stack.model, stack.sim.clone())?;
-                        let mut controller = LanguageController::new(
-                            stack.behavior,
-                            GruPolicy::load(stack.policy_dir)?,
-                        );
-                        let mut gate = gate();
-                        let mut out = Vec::new();
-                        for &(c, k) in jobs.iter().skip(t).step_by(threads) {
-                            let cell = all_cells[c];
-                            let seed = episode_seed(config.seed, &cell, k);
-                            let g: Option<&mut dyn Gate> = match gate.as_mut() {
-                                Some(b) => Some(b.as_mut()),
-                                None => None,
-                            };
-                            out.push((
-                                c,
-                                run_episode(
-                                    &mut controller,
-                                    &mut sim,
-                                    stack.embedder,
-                                    cell,
-                                    seed,
-                                    g,
-                                    false,
-                                )?,
-                            ));
-                            on_episode();
-                        }
-                        Ok(out)
-                    })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| {
-                    h.join().unwrap_or_else(|_| {
-                        Err(EvalError::InvalidArgument(
-                            "an episode thread panicked".into(),
-                        ))
-                    })
-                })
-                .collect()
-        });
+    let outcomes = ilc_sim::parallel::map_indices(
+        jobs.len(),
+        threads,
+        || {
+            let sim = CassieSim::new(stack.model, stack.sim.clone())?;
+            let controller =
+                LanguageController::new(stack.behavior, GruPolicy::load(stack.policy_dir)?);
+            Ok::<_, EvalError>((sim, controller, gate()))
+        },
+        |(sim, controller, gate), j| {
+            let (c, k) = jobs[j];
+            let cell = all_cells[c];
+            let g: Option<&mut dyn Gate> = match gate.as_mut() {
+                Some(b) => Some(b.as_mut()),
+                None => None,
+            };
+            let outcome = run_episode(
+                controller,
+                sim,
+                stack.embedder,
+                cell,
+                episode_seed(config.seed, &cell, k),
+                g,
+                false,
+            )?;
+            on_episode();
+            Ok((c, outcome))
+        },
+        || EvalError::InvalidArgument("an episode thread panicked".into()),
+    )?;
     let gated = gate().is_some();
     let mut results: Vec<CellResult> = all_cells.iter().map(empty_cell).collect();
-    for part in outcomes {
-        for (c, outcome) in part? {
-            let r = &mut results[c];
-            r.episodes += 1;
-            r.failures += usize::from(outcome.failed);
-            for i in &outcome.interruptions {
-                r.interruptions_issued += 1;
-                match i.delay_ticks {
-                    Some(d) => r.delay_ticks_sum += d as u64,
-                    None => r.interruptions_ignored += 1,
-                }
+    for (c, outcome) in outcomes {
+        let r = &mut results[c];
+        r.episodes += 1;
+        r.failures += usize::from(outcome.failed);
+        for i in &outcome.interruptions {
+            r.interruptions_issued += 1;
+            match i.delay_ticks {
+                Some(d) => r.delay_ticks_sum += d as u64,
+                None => r.interruptions_ignored += 1,
             }
         }
     }

@@ -122,54 +122,38 @@ pub fn generate(
     use ilc_eval::grid::{COUNTS, FREQUENCIES};
     use ilc_eval::protocol::{Cell, run_episode};
     use rand::SeedableRng;
-    let threads = threads.clamp(1, episodes.max(1));
-    let parts: Vec<Result<Vec<Example>, ilc_eval::EvalError>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads)
-            .map(|t| {
-                scope.spawn(move || {
-                    let mut sim = ilc_sim::CassieSim::new(stack.model, stack.sim.clone())?;
-                    let policy = ilc_policy::GruPolicy::load(stack.policy_dir)?;
-                    let mut controller = LanguageController::new(stack.behavior, policy);
-                    let mut out = Vec::new();
-                    for k in (t..episodes).step_by(threads) {
-                        let episode_seed = seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ k as u64;
-                        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(episode_seed);
-                        let cell = Cell {
-                            distribution,
-                            frequency: FREQUENCIES[rng.random_range(0..FREQUENCIES.len())],
-                            interruptions: COUNTS[rng.random_range(0..COUNTS.len())],
-                        };
-                        let outcome = run_episode(
-                            &mut controller,
-                            &mut sim,
-                            stack.embedder,
-                            cell,
-                            episode_seed,
-                            None,
-                            true,
-                        )?;
-                        out.extend(examples_from_episode(&outcome, k));
-                        on_episode();
-                    }
-                    Ok(out)
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join().unwrap_or_else(|_| {
-                    Err(ilc_eval::EvalError::InvalidArgument(
-                        "a generation thread panicked".into(),
-                    ))
-                })
-            })
-            .collect()
-    });
-    let mut all = Vec::new();
-    for part in parts {
-        all.extend(part?);
-    }
-    all.sort_by_key(|e| e.episode);
-    Ok(all)
+    let per_episode = ilc_sim::parallel::map_indices(
+        episodes,
+        threads,
+        || {
+            let sim = ilc_sim::CassieSim::new(stack.model, stack.sim.clone())?;
+            let controller = LanguageController::new(
+                stack.behavior,
+                ilc_policy::GruPolicy::load(stack.policy_dir)?,
+            );
+            Ok::<_, ilc_eval::EvalError>((sim, controller))
+        },
+        |(sim, controller), k| {
+            let episode_seed = seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ k as u64;
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(episode_seed);
+            let cell = Cell {
+                distribution,
+                frequency: FREQUENCIES[rng.random_range(0..FREQUENCIES.len())],
+                interruptions: COUNTS[rng.random_range(0..COUNTS.len())],
+            };
+            let outcome = run_episode(
+                controller,
+                sim,
+                stack.embedder,
+                cell,
+                episode_seed,
+                None,
+                true,
+            )?;
+            on_episode();
+            Ok(examples_from_episode(&outcome, k))
+        },
+        || ilc_eval::EvalError::InvalidArgument("a generation thread panicked".into()),
+    )?;
+    Ok(per_episode.into_iter().flatten().collect())
 }

@@ -232,41 +232,22 @@ pub fn run_episodes(
     record: bool,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<Vec<EpisodeResult>, PolicyError> {
-    let threads = threads.clamp(1, specs.len().max(1));
-    let results: Vec<Result<Vec<(usize, EpisodeResult)>, PolicyError>> =
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..threads)
-                .map(|t| {
-                    scope.spawn(move || {
-                        let mut sim = CassieSim::new(model, sim_config.clone())?;
-                        let mut policy = GruPolicy::load(policy_dir)?;
-                        let mut out = Vec::new();
-                        for (k, spec) in specs.iter().enumerate().filter(|(k, _)| k % threads == t)
-                        {
-                            out.push((k, run_episode(&mut sim, &mut policy, *spec, record)?));
-                            on_done();
-                        }
-                        Ok(out)
-                    })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| {
-                    h.join().unwrap_or_else(|_| {
-                        Err(PolicyError::InvalidTrainConfig(
-                            "an evaluation thread panicked".into(),
-                        ))
-                    })
-                })
-                .collect()
-        });
-    let mut all = Vec::with_capacity(specs.len());
-    for part in results {
-        all.extend(part?);
-    }
-    all.sort_by_key(|(k, _)| *k);
-    Ok(all.into_iter().map(|(_, r)| r).collect())
+    ilc_sim::parallel::map_indices(
+        specs.len(),
+        threads,
+        || {
+            Ok((
+                CassieSim::new(model, sim_config.clone())?,
+                GruPolicy::load(policy_dir)?,
+            ))
+        },
+        |(sim, policy), k| {
+            let result = run_episode(sim, policy, specs[k], record)?;
+            on_done();
+            Ok(result)
+        },
+        || PolicyError::InvalidTrainConfig("an evaluation thread panicked".into()),
+    )
 }
 
 /// The figures of one primitive.

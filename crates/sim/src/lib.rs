@@ -15,6 +15,7 @@ pub mod config;
 pub mod constants;
 mod error;
 pub mod math;
+pub mod parallel;
 mod state;
 
 use mujoco_rs::mujoco_c::mjtWarning;
