@@ -147,17 +147,10 @@ impl<'a> LanguageController<'a> {
     /// [`TickReport::fell`] instead).
     pub fn tick(&mut self, sim: &mut CassieSim) -> Result<TickReport, ControlError> {
         let (prediction, command) = self.predict(sim)?;
-        let phase = self.policy.config().phase_at(sim.state().time);
-        let setpoints = self.policy.act(sim.measured_state(), phase, &command)?;
-        let fell = match sim.step(&setpoints) {
-            Ok(state) => state.fallen(),
-            Err(SimError::Unstable { .. }) => true,
-            Err(e) => return Err(e.into()),
-        };
+        let report = self.tick_with_command(sim, command)?;
         Ok(TickReport {
             prediction,
-            command,
-            fell,
+            ..report
         })
     }
 }
