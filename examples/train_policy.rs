@@ -124,11 +124,12 @@ fn main() -> anyhow::Result<()> {
         std::fs::write(&csv_path, kept.join("\n") + "\n")?;
     } else {
         std::fs::write(&csv_path, format!("{}\n", IterationStats::csv_header()))?;
-        std::fs::write(
-            args.out.join("config.json"),
-            serde_json::to_string_pretty(&config)?,
-        )?;
     }
+    // The configuration in effect from this (re)start on.
+    std::fs::write(
+        args.out.join("config.json"),
+        serde_json::to_string_pretty(&config)?,
+    )?;
     let mut csv = std::fs::OpenOptions::new()
         .append(true)
         .create(true)
