@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use ilc::plot::heatmap;
-use ilc::stack::LoadedStack;
+use ilc::stack::StackArgs;
 use ilc_eval::Distribution;
 use ilc_eval::grid::{COUNTS, CellResult, FREQUENCIES, GridConfig, merge, run_grid};
 use ilc_interrupt::classifier::Detector;
@@ -67,18 +67,8 @@ struct RunArgs {
     /// Base seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Locomotion policy folder.
-    #[arg(long, default_value = "assets/policy")]
-    policy: PathBuf,
-    /// Behavior transformer folder.
-    #[arg(long, default_value = "assets/behavior")]
-    behavior: PathBuf,
-    /// Embedder: a local model folder or a hub id (default: the installed all-MiniLM-L6-v2).
-    #[arg(long)]
-    model: Option<String>,
-    /// Threads (default: every core).
-    #[arg(long)]
-    threads: Option<usize>,
+    #[command(flatten)]
+    stack: StackArgs,
     /// Mitigation: none, or the learned detector.
     #[arg(long, value_enum, default_value = "none")]
     gate: GateKind,
@@ -205,7 +195,7 @@ fn main() -> anyhow::Result<()> {
         Which::Adversarial => vec![Distribution::Adversarial],
         Which::Both => vec![Distribution::Random, Distribution::Adversarial],
     };
-    let loaded = LoadedStack::load(&args.policy, &args.behavior, args.model.as_deref())?;
+    let loaded = args.stack.load()?;
     let stack = loaded.stack();
     let (policy_config, behavior, embedder) = (&loaded.policy, &loaded.behavior, &loaded.embedder);
     let config = GridConfig {
@@ -217,11 +207,7 @@ fn main() -> anyhow::Result<()> {
         shard,
     };
     let total = ilc_eval::grid::cells(&config).len() * config.episodes_per_cell / shard.1;
-    let threads = args.threads.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
+    let threads = args.stack.threads();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(ProgressStyle::with_template(
         "{elapsed_precise} [{bar:30}] {pos}/{len} episodes ({per_sec}, eta {eta})",

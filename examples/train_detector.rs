@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Parser;
 use ilc::plot::{Panel, Series, stacked_panels};
-use ilc::stack::LoadedStack;
+use ilc::stack::StackArgs;
 use ilc_behavior::demonstrations::STATE_DIM;
 use ilc_eval::Distribution;
 use ilc_interrupt::classifier::{DetectorConfig, save, train};
@@ -40,18 +40,8 @@ struct Args {
     /// Seed.
     #[arg(long, default_value_t = 4)]
     seed: u64,
-    /// Locomotion policy folder.
-    #[arg(long, default_value = "assets/policy")]
-    policy: PathBuf,
-    /// Behavior transformer folder.
-    #[arg(long, default_value = "assets/behavior")]
-    behavior: PathBuf,
-    /// Embedder (default: the installed all-MiniLM-L6-v2).
-    #[arg(long)]
-    model: Option<String>,
-    /// Threads (default: every core).
-    #[arg(long)]
-    threads: Option<usize>,
+    #[command(flatten)]
+    stack: StackArgs,
 }
 
 fn name(d: Distribution) -> &'static str {
@@ -63,14 +53,10 @@ fn name(d: Distribution) -> &'static str {
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    let loaded = LoadedStack::load(&args.policy, &args.behavior, args.model.as_deref())?;
+    let loaded = args.stack.load()?;
     let stack = loaded.stack();
     let (policy_config, behavior, embedder) = (&loaded.policy, &loaded.behavior, &loaded.embedder);
-    let threads = args.threads.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
+    let threads = args.stack.threads();
     std::fs::create_dir_all(&args.out)?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
     let mut splits: Vec<(Distribution, Vec<Example>, Vec<Example>)> = Vec::new();

@@ -11,6 +11,42 @@ use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
 use ilc_policy::PolicyConfig;
 use ilc_sim::{CassieModel, SimConfig};
 
+/// The command-line options that pick the stack, shared by the protocol examples.
+#[derive(Debug, Clone, clap::Args)]
+pub struct StackArgs {
+    /// Locomotion policy folder.
+    #[arg(long, default_value = "assets/policy")]
+    pub policy: PathBuf,
+    /// Behavior transformer folder.
+    #[arg(long, default_value = "assets/behavior")]
+    pub behavior: PathBuf,
+    /// Embedder: a local model folder or a hub id (default: the installed all-MiniLM-L6-v2).
+    #[arg(long)]
+    pub model: Option<String>,
+    /// Threads (default: every core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+impl StackArgs {
+    /// Loads the stack these options name.
+    ///
+    /// # Errors
+    /// As [`LoadedStack::load`].
+    pub fn load(&self) -> anyhow::Result<LoadedStack> {
+        LoadedStack::load(&self.policy, &self.behavior, self.model.as_deref())
+    }
+
+    /// `--threads`, or every core.
+    pub fn threads(&self) -> usize {
+        self.threads.unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+    }
+}
+
 /// Everything the protocol needs, owned.
 pub struct LoadedStack {
     /// The locomotion policy's folder.
