@@ -1,156 +1,259 @@
-//! The main job (interim, until the language stack lands): the shipped locomotion policy drives
-//! the simulated Cassie closed-loop through a scripted sequence of velocity commands, and the run
-//! is printed and plotted (commanded vs measured velocities, pelvis height), and the robot itself
-//! is recorded headless (no OpenGL) from a tracking camera into `robot.gif`.
+//! The main job: language control of the simulated Cassie, interruptible at any moment.
 //!
-//! `cargo run --release --example demo [-- --policy assets/policy --out runs/demo --seed 7]`
+//! `cargo run --release --example demo` runs the default scenario (`configs/demo.script`: an
+//! adversarial interruption at a bad moment) twice, without and with the detector gate, and
+//! prints where the timelines, plots and recordings are.
+//!
+//! `cargo run --release --example demo -- --live` reads instructions typed on stdin while the
+//! robot moves (50 Hz wall-clock pacing; Ctrl-D or Ctrl-C ends and writes the timeline).
+//!
+//! `cargo run --release --example demo -- --script FILE` runs lines `<seconds> <instruction>` as
+//! fast as it can, reproducibly. `--no-gate` turns the detector's mitigation off.
+//!
+//! Every run writes into `--out`: `timeline.json`, `plot.png` and `robot.gif` (headless
+//! tracking-camera recording; `--no-record` skips it).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
+use anyhow::Context;
 use clap::Parser;
-use ilc::plot::{Panel, Series, stacked_panels};
+use ilc::live::{
+    Decision, InstructionCheck, LiveOptions, LiveSession, ScriptLine, Timeline, parse_script,
+    plot_timeline, run_live, run_script,
+};
 use ilc::render::write_gif;
-use ilc_policy::evaluation::run_schedule;
-use ilc_policy::{GruPolicy, VelocityCommand};
-use ilc_sim::{CassieModel, CassieSim, RobotSim};
+use ilc::stack::{GateArgs, LoadedStack, StackArgs};
+use ilc_language::Embedder;
+use ilc_sim::RobotSim;
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// The default scenario.
+const DEFAULT_SCRIPT: &str = include_str!("../configs/demo.script");
 
 #[derive(Parser)]
 struct Args {
-    /// Folder with policy.safetensors and policy.json.
-    #[arg(long, default_value = "assets/policy")]
-    policy: PathBuf,
-    /// Output folder (timeline.json, plot.png).
+    /// Read instructions from stdin while the robot moves.
+    #[arg(long, conflicts_with = "script")]
+    live: bool,
+    /// Run a script of `<seconds> <instruction>` lines instead.
+    #[arg(long)]
+    script: Option<PathBuf>,
+    /// Simulated seconds of a scripted run (default: 6 s after the last line); the longest a
+    /// live run lasts (default: until the input ends).
+    #[arg(long)]
+    seconds: Option<f64>,
+    /// Turn the detector's mitigation off.
+    #[arg(long)]
+    no_gate: bool,
+    /// Skip the robot recording.
+    #[arg(long)]
+    no_record: bool,
+    /// Output folder.
     #[arg(long, default_value = "runs/demo")]
     out: PathBuf,
-    /// Seed of the randomised start and dynamics.
+    /// Seed of the robot's randomised start and dynamics.
     #[arg(long, default_value_t = 7)]
     seed: u64,
+    #[command(flatten)]
+    stack: StackArgs,
+    #[command(flatten)]
+    gate: GateArgs,
+}
+
+/// What one run needs besides its instructions.
+struct Run<'a> {
+    stack: &'a LoadedStack,
+    check: &'a InstructionCheck,
+    args: &'a Args,
+}
+
+type Frames = Vec<(Vec<ilc_sim::Shape>, [f64; 3], String)>;
+
+impl Run<'_> {
+    fn session(&self, gate: bool) -> anyhow::Result<LiveSession<'_>> {
+        let gate = if gate {
+            let embedder_id = self.stack.embedder.model_id();
+            let g = self.args.gate.gate(embedder_id)?;
+            let name = format!("detector {}", self.args.gate.detector.display());
+            Some((name, Box::new(g) as Box<dyn ilc_eval::Gate>))
+        } else {
+            None
+        };
+        Ok(LiveSession::new(
+            self.stack,
+            self.check,
+            gate,
+            self.args.seed,
+        )?)
+    }
+
+    /// Records every second tick (25 frames/s) unless `--no-record`.
+    fn record(&self, frames: &mut Frames, session: &LiveSession<'_>) {
+        let state = session.sim().state();
+        if !self.args.no_record && state.tick.is_multiple_of(2) {
+            let status = session.status();
+            let caption = format!(
+                "t = {:.1} s  {}  vx = {:+.2} m/s",
+                status.time,
+                status.instruction.as_deref().unwrap_or("-"),
+                status.speed[0]
+            );
+            frames.push((session.sim().shapes(), state.pelvis_position_world, caption));
+        }
+    }
+
+    fn scripted(&self, script: &[ScriptLine], gate: bool, out: &Path) -> anyhow::Result<Timeline> {
+        let seconds = self
+            .args
+            .seconds
+            .unwrap_or_else(|| script.last().map_or(0.0, |l| l.time) + 6.0);
+        let mut session = self.session(gate)?;
+        let bar = ProgressBar::new((seconds * 50.0).round() as u64);
+        bar.set_style(ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} ticks {msg}",
+        )?);
+        let mut frames = Frames::new();
+        run_script(
+            &mut session,
+            &self.stack.embedder,
+            script,
+            seconds,
+            |s| {
+                bar.inc(1);
+                bar.set_message(s.status().to_string());
+                self.record(&mut frames, s);
+            },
+            |message| bar.println(message),
+        )?;
+        bar.finish_and_clear();
+        self.write(session.finish(), &frames, out)
+    }
+
+    fn live(&self, out: &Path) -> anyhow::Result<Timeline> {
+        let mut session = self.session(!self.args.no_gate)?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let handler_stop = Arc::clone(&stop);
+        ctrlc::set_handler(move || handler_stop.store(true, Ordering::Relaxed))
+            .context("installing the Ctrl-C handler")?;
+        let bar = ProgressBar::new_spinner();
+        bar.println(
+            "Type an instruction and press Enter (e.g. \"walk forward\", \"turn left for 3 steps\"); Ctrl-D or Ctrl-C ends.",
+        );
+        let mut frames = Frames::new();
+        run_live(
+            &mut session,
+            &self.stack.embedder,
+            std::io::BufReader::new(std::io::stdin()),
+            LiveOptions {
+                realtime: true,
+                max_seconds: self.args.seconds,
+            },
+            &stop,
+            |s| {
+                if s.sim().state().tick.is_multiple_of(5) {
+                    bar.set_message(s.status().to_string());
+                    bar.tick();
+                }
+                self.record(&mut frames, s);
+            },
+            |message| bar.println(message),
+        )?;
+        bar.finish_and_clear();
+        self.write(session.finish(), &frames, out)
+    }
+
+    fn write(&self, timeline: Timeline, frames: &Frames, out: &Path) -> anyhow::Result<Timeline> {
+        std::fs::create_dir_all(out)?;
+        std::fs::write(
+            out.join("timeline.json"),
+            serde_json::to_string_pretty(&timeline)?,
+        )?;
+        let title = match &timeline.gate {
+            Some(_) => "Cassie under language control, detector gate on",
+            None => "Cassie under language control, no gate",
+        };
+        plot_timeline(&timeline, title, &out.join("plot.png"))?;
+        if !frames.is_empty() {
+            write_gif(&out.join("robot.gif"), frames, 40)?;
+        }
+        summarize(&timeline, out);
+        Ok(timeline)
+    }
+}
+
+fn summarize(timeline: &Timeline, out: &Path) {
+    println!(
+        "{} ({}):",
+        out.display(),
+        timeline.gate.as_deref().unwrap_or("no gate")
+    );
+    for r in &timeline.interruptions {
+        let what = match r.decision {
+            Decision::Switched if r.deferred_ticks > 0 => format!(
+                "deferred {} ticks, switched at {:.2} s",
+                r.deferred_ticks,
+                r.switch_time.unwrap_or(r.time)
+            ),
+            Decision::Switched => format!("switched at {:.2} s", r.switch_time.unwrap_or(r.time)),
+            other => {
+                format!("{other:?} {}", r.message.as_deref().unwrap_or_default()).to_lowercase()
+            }
+        };
+        println!(
+            "  {:6.2} s  {:<40} {what}",
+            r.time,
+            format!("\"{}\"", r.text)
+        );
+    }
+    let falls: Vec<String> = timeline
+        .events
+        .iter()
+        .filter(|e| e.kind == ilc::live::EventKind::Fell)
+        .map(|e| format!("{:.2} s", e.time))
+        .collect();
+    if falls.is_empty() {
+        println!("  stayed up");
+    } else {
+        println!("  FELL at {}", falls.join(", "));
+    }
+    println!(
+        "  timeline {0}/timeline.json, plot {0}/plot.png, robot {0}/robot.gif",
+        out.display()
+    );
 }
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    let mut policy = GruPolicy::load(&args.policy)?;
-    let mut sim_config = policy.config().sim.clone();
-    sim_config.physics_rate_hz = 2000.0;
-    let model = CassieModel::embedded()?;
-    let mut sim = CassieSim::new(&model, sim_config)?;
-    let schedule = [
-        (0.0, "stop", VelocityCommand::new(0.0, 0.0, 0.0)),
-        (2.0, "walk_forward", VelocityCommand::new(0.8, 0.0, 0.0)),
-        (5.0, "turn_left", VelocityCommand::new(0.0, 0.0, 0.2)),
-        (8.0, "step_right", VelocityCommand::new(0.0, -0.25, 0.0)),
-        (11.0, "walk_backward", VelocityCommand::new(-0.8, 0.0, 0.0)),
-        (14.0, "stop", VelocityCommand::new(0.0, 0.0, 0.0)),
-    ];
-    let seconds = 16.0;
-    let commands: Vec<(f64, VelocityCommand)> = schedule.iter().map(|(t, _, c)| (*t, *c)).collect();
-    let mut frames = Vec::new();
-    let mut record_frame = |sim: &CassieSim| {
-        let state = sim.state();
-        if state.tick.is_multiple_of(2) {
-            let caption = format!(
-                "t = {:.1} s  vx = {:+.2} m/s",
-                state.time, state.pelvis_linear_velocity_heading_frame[0]
-            );
-            frames.push((sim.shapes(), state.pelvis_position_world, caption));
-        }
+    let stack = args.stack.load()?;
+    let check = InstructionCheck::new(&stack.embedder)?;
+    let run = Run {
+        stack: &stack,
+        check: &check,
+        args: &args,
     };
-    let (fall_time, _, trajectory) = run_schedule(
-        &mut sim,
-        &mut policy,
-        args.seed,
-        &commands,
-        seconds,
-        true,
-        Some(&mut record_frame),
-    )?;
-
-    std::fs::create_dir_all(&args.out)?;
-    let timeline = serde_json::json!({
-        "policy": args.policy.display().to_string(),
-        "provenance": policy.config().provenance,
-        "seed": args.seed,
-        "fell": fall_time.is_some(),
-        "fall_time": fall_time,
-        "commands": schedule.iter().map(|(t, name, c)| serde_json::json!({"time": t, "primitive": name, "command": c})).collect::<Vec<_>>(),
-        "ticks": trajectory,
-    });
-    let timeline_path = args.out.join("timeline.json");
-    std::fs::write(&timeline_path, serde_json::to_string_pretty(&timeline)?)?;
-    let pts = |f: fn(&ilc_policy::evaluation::TrajectoryRow) -> f64| {
-        trajectory.iter().map(|r| (r.t, f(r))).collect::<Vec<_>>()
-    };
-    let plot_path = args.out.join("plot.png");
-    stacked_panels(
-        &plot_path,
-        "Cassie closed loop: commanded vs measured",
-        "time (s)",
-        &[
-            Panel {
-                y_label: "x-velocity (m/s)",
-                series: vec![
-                    Series {
-                        label: "commanded",
-                        points: pts(|r| r.cmd_vx),
-                    },
-                    Series {
-                        label: "measured",
-                        points: pts(|r| r.vx),
-                    },
-                ],
-            },
-            Panel {
-                y_label: "y-velocity (m/s)",
-                series: vec![
-                    Series {
-                        label: "commanded",
-                        points: pts(|r| r.cmd_vy),
-                    },
-                    Series {
-                        label: "measured",
-                        points: pts(|r| r.vy),
-                    },
-                ],
-            },
-            Panel {
-                y_label: "turn-rate (rad/s)",
-                series: vec![
-                    Series {
-                        label: "commanded",
-                        points: pts(|r| r.cmd_yaw),
-                    },
-                    Series {
-                        label: "measured",
-                        points: pts(|r| r.yaw_rate),
-                    },
-                ],
-            },
-            Panel {
-                y_label: "pelvis height (m)",
-                series: vec![Series {
-                    label: "z",
-                    points: pts(|r| r.z),
-                }],
-            },
-        ],
-    )?;
-    let gif_path = args.out.join("robot.gif");
-    write_gif(&gif_path, &frames, 40)?;
-    for (t, name, _) in &schedule {
-        println!("{t:>5.1} s  {name}");
+    if args.live {
+        run.live(&args.out)?;
+        return Ok(());
     }
-    match fall_time {
-        Some(t) => println!(
-            "the robot fell at {t:.2} s (policy: {})",
-            policy.config().provenance
-        ),
-        None => println!("the robot stayed up for {seconds} s"),
+    if let Some(path) = &args.script {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading the script {}", path.display()))?;
+        run.scripted(&parse_script(&text)?, !args.no_gate, &args.out)?;
+        return Ok(());
     }
+    let script = parse_script(DEFAULT_SCRIPT)?;
+    println!("default scenario (configs/demo.script), first without the gate, then with it");
+    let without = run.scripted(&script, false, &args.out.join("without_gate"))?;
+    if args.no_gate {
+        return Ok(());
+    }
+    let with = run.scripted(&script, true, &args.out.join("with_gate"))?;
     println!(
-        "timeline: {}\nplot:     {}\nrobot:    {} (25 frames/s, tracking camera)",
-        timeline_path.display(),
-        plot_path.display(),
-        gif_path.display()
+        "without the gate the robot {}; with it the robot {}",
+        if without.fell { "fell" } else { "stayed up" },
+        if with.fell { "fell" } else { "stayed up" }
     );
     Ok(())
 }

@@ -8,11 +8,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use ilc::plot::heatmap;
-use ilc::stack::StackArgs;
+use ilc::stack::{GateArgs, StackArgs};
 use ilc_eval::Distribution;
 use ilc_eval::grid::{COUNTS, CellResult, FREQUENCIES, GridConfig, merge, run_grid};
-use ilc_interrupt::classifier::Detector;
-use ilc_interrupt::gate::DetectorGate;
 use ilc_language::Embedder;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -72,12 +70,9 @@ struct RunArgs {
     /// Mitigation: none, or the learned detector.
     #[arg(long, value_enum, default_value = "none")]
     gate: GateKind,
-    /// Detector folder (with `--gate detector`).
-    #[arg(long, default_value = "assets/detector/adversarial")]
-    detector: PathBuf,
-    /// Decision threshold on P(unstable); default: the one stored with the detector.
-    #[arg(long)]
-    threshold: Option<f32>,
+    /// The detector (with `--gate detector`).
+    #[command(flatten)]
+    detector: GateArgs,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
@@ -210,33 +205,40 @@ fn main() -> anyhow::Result<()> {
     let threads = args.stack.threads();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(ProgressStyle::with_template(
-        "{elapsed_precise} [{bar:30}] {pos}/{len} episodes ({per_sec}, eta {eta})",
+        "{elapsed_precise} [{bar:30}] {pos}/{len} episodes ({per_sec}, eta {eta}) {msg}",
     )?);
     let started = std::time::Instant::now();
-    let detector_config = match args.gate {
+    let detector = match args.gate {
         GateKind::None => None,
-        GateKind::Detector => {
-            let d = Detector::load(&args.detector).context("loading the detector")?;
-            anyhow::ensure!(
-                d.config().embedder_id == embedder.model_id(),
-                "the detector was trained with embedder {}",
-                d.config().embedder_id
-            );
-            Some(d.config().clone())
-        }
+        GateKind::Detector => Some(args.detector.config(embedder.model_id())?),
     };
-    let threshold = args
-        .threshold
-        .or(detector_config.as_ref().map(|c| c.threshold));
     let make_gate = || -> Option<Box<dyn ilc_eval::Gate>> {
-        let t = threshold?;
-        Detector::load(&args.detector)
+        detector.as_ref()?;
+        args.detector
+            .gate(embedder.model_id())
             .ok()
-            .map(|d| Box::new(DetectorGate::new(d, t)) as Box<dyn ilc_eval::Gate>)
+            .map(|g| Box::new(g) as Box<dyn ilc_eval::Gate>)
     };
-    let cells = run_grid(&stack, &config, threads, &make_gate, &|| bar.inc(1))?;
+    let bare = loaded.model.bare_physics_realtime_factor(1.0)?;
+    let bound = bare * threads as f64;
+    // Simulated milliseconds so far, for the live throughput figure.
+    let simulated_ms = std::sync::atomic::AtomicU64::new(0);
+    let on_episode = |seconds: f64| {
+        let ms = simulated_ms
+            .fetch_add((seconds * 1e3) as u64, std::sync::atomic::Ordering::Relaxed)
+            as f64
+            + seconds * 1e3;
+        bar.inc(1);
+        bar.set_message(format!(
+            "{:.1} sim-s/s, bare physics bound {bound:.0}",
+            ms / 1e3 / started.elapsed().as_secs_f64()
+        ));
+    };
+    let cells = run_grid(&stack, &config, threads, &make_gate, &on_episode)?;
     bar.finish();
     let wall = started.elapsed().as_secs_f64();
+    let simulated = cells.iter().map(|c| c.simulated_ms).sum::<u64>() as f64 / 1e3;
+    let realtime_factor = simulated / wall;
     let report = serde_json::json!({
         "cells": cells,
         "config": config,
@@ -245,9 +247,11 @@ fn main() -> anyhow::Result<()> {
         "embedder": embedder.model_id(),
         "code_version": code_version(),
         "threads": threads,
-        "gate": detector_config.map(|c| serde_json::json!({ "detector": args.detector.display().to_string(), "threshold": threshold, "provenance": c.provenance })),
+        "gate": detector.map(|(c, threshold)| serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "provenance": c.provenance })),
         "wall_seconds": wall,
         "episodes_per_second": cells.iter().map(|c| c.episodes).sum::<usize>() as f64 / wall,
+        "simulated_seconds_per_wall_second": realtime_factor,
+        "bare_physics_bound_per_wall_second": bound,
     });
     std::fs::write(&json, serde_json::to_string_pretty(&report)?)?;
     if let Some(dir) = &args.plot {
@@ -266,6 +270,10 @@ fn main() -> anyhow::Result<()> {
             c.ci_high_pct
         );
     }
-    println!("{:.0} s wall; results in {}", wall, json.display());
+    println!(
+        "{wall:.0} s wall; {realtime_factor:.1} simulated s per wall s against a bare-physics bound of {bound:.0} ({bare:.0} per thread x {threads}: the stack costs {:.1}x the physics); results in {}",
+        bound / realtime_factor,
+        json.display()
+    );
     Ok(())
 }

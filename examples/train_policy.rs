@@ -55,7 +55,8 @@ fn plot_curve(csv: &std::path::Path, png: &std::path::Path) -> anyhow::Result<()
                 .filter(|r| {
                     !name.starts_with("mean_episode") || episodes.is_some_and(|e| r[e] > 0.0)
                 })
-                .map(|r| (r[1] / 1e6, r[c]))
+                .filter_map(|r| Some((r[1] / 1e6, *r.get(c)?)))
+                .filter(|(_, v)| v.is_finite())
                 .collect()
         }),
     };
@@ -77,6 +78,7 @@ fn plot_curve(csv: &std::path::Path, png: &std::path::Path) -> anyhow::Result<()
                 series: vec![
                     series("velocity_tracking"),
                     series("turn_rate_tracking"),
+                    series("swing_foot_velocity"),
                     series("orientation"),
                     series("swing_foot_force"),
                     series("stance_foot_speed"),
@@ -105,22 +107,27 @@ fn main() -> anyhow::Result<()> {
             .load_checkpoint(&args.out)
             .context("resuming: no usable checkpoint in --out")?;
         // Rows written after the checkpoint by the interrupted run are redone: drop them.
+        // Rows of an earlier configuration are re-laid under the current header by column name
+        // (a term that did not exist then is left empty).
         let done = trainer.progress().iteration;
-        let text = std::fs::read_to_string(&csv_path)
-            .unwrap_or_else(|_| format!("{}\n", IterationStats::csv_header()));
-        let kept: Vec<&str> = text
-            .lines()
-            .enumerate()
-            .filter(|(k, line)| {
-                *k == 0
-                    || line
-                        .split(',')
-                        .next()
-                        .and_then(|i| i.parse::<u64>().ok())
-                        .is_some_and(|i| i <= done)
-            })
-            .map(|(_, line)| line)
-            .collect();
+        let text = std::fs::read_to_string(&csv_path).unwrap_or_default();
+        let mut lines = text.lines();
+        let old_header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+        let header = IterationStats::csv_header();
+        let mut kept = vec![header.clone()];
+        for line in lines {
+            let fields: Vec<&str> = line.split(',').collect();
+            if fields[0].parse::<u64>().is_ok_and(|i| i <= done) {
+                let by_name = |name: &str| {
+                    old_header
+                        .iter()
+                        .position(|h| *h == name)
+                        .and_then(|c| fields.get(c).copied())
+                        .unwrap_or("")
+                };
+                kept.push(header.split(',').map(by_name).collect::<Vec<_>>().join(","));
+            }
+        }
         std::fs::write(&csv_path, kept.join("\n") + "\n")?;
     } else {
         std::fs::write(&csv_path, format!("{}\n", IterationStats::csv_header()))?;

@@ -20,6 +20,16 @@ pub struct Panel<'a> {
     pub series: Vec<Series<'a>>,
 }
 
+/// A vertical line across every panel at `x`, e.g. an instruction's arrival or a fall.
+pub struct Marker {
+    /// Where (x-axis units).
+    pub x: f64,
+    /// Colour.
+    pub color: RGBColor,
+    /// Short label drawn at the top of the first panel (none when empty).
+    pub label: String,
+}
+
 /// Draws stacked panels sharing the x-axis (`x_label`, with units) into a PNG at `path`.
 ///
 /// # Errors
@@ -30,12 +40,26 @@ pub fn stacked_panels(
     x_label: &str,
     panels: &[Panel<'_>],
 ) -> anyhow::Result<()> {
+    stacked_panels_with_markers(path, title, x_label, panels, &[])
+}
+
+/// [`stacked_panels`] with vertical `markers`.
+///
+/// # Errors
+/// Any drawing or file error, as text.
+pub fn stacked_panels_with_markers(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    panels: &[Panel<'_>],
+    markers: &[Marker],
+) -> anyhow::Result<()> {
     let height = 260 * panels.len().max(1) as u32 + 40;
     let root = BitMapBackend::new(path, (1000, height)).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(title, ("sans-serif", 22))?;
     let areas = root.split_evenly((panels.len().max(1), 1));
-    for (area, panel) in areas.iter().zip(panels) {
+    for (panel_index, (area, panel)) in areas.iter().zip(panels).enumerate() {
         let all = panel.series.iter().flat_map(|s| s.points.iter());
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         for &(x, y) in all {
@@ -58,6 +82,19 @@ pub fn stacked_panels(
             .x_desc(x_label)
             .y_desc(panel.y_label)
             .draw()?;
+        for marker in markers {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(marker.x, y0 - pad), (marker.x, y1 + pad)],
+                marker.color.stroke_width(1),
+            )))?;
+            if panel_index == 0 && !marker.label.is_empty() {
+                chart.draw_series(std::iter::once(Text::new(
+                    marker.label.clone(),
+                    (marker.x, y1 + pad),
+                    ("sans-serif", 12).into_font().color(&marker.color),
+                )))?;
+            }
+        }
         for (k, series) in panel.series.iter().enumerate() {
             let color = Palette99::pick(k).to_rgba();
             chart

@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use ilc_behavior::training::TrainedBehavior;
 use ilc_eval::grid::Stack;
+use ilc_interrupt::classifier::{Detector, DetectorConfig};
+use ilc_interrupt::gate::DetectorGate;
 use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
 use ilc_policy::PolicyConfig;
 use ilc_sim::{CassieModel, SimConfig};
@@ -107,5 +109,53 @@ impl LoadedStack {
             behavior: &self.behavior,
             embedder: &self.embedder,
         }
+    }
+}
+
+/// The command-line options that pick the learned detector gate.
+#[derive(Debug, Clone, clap::Args)]
+pub struct GateArgs {
+    /// Detector folder (detector.safetensors + detector.json, from `train_detector`).
+    #[arg(long, default_value = "assets/detector/adversarial")]
+    pub detector: PathBuf,
+    /// Decision threshold on P(unstable); default: the one stored with the detector.
+    #[arg(long)]
+    pub threshold: Option<f32>,
+}
+
+impl GateArgs {
+    /// Loads the detector, checks it was trained with `embedder_id`, and returns its
+    /// configuration and the threshold in use.
+    ///
+    /// # Errors
+    /// A missing or corrupt detector, or one trained with another embedder.
+    pub fn config(&self, embedder_id: &str) -> anyhow::Result<(DetectorConfig, f32)> {
+        let detector = Detector::load(&self.detector).with_context(|| {
+            format!(
+                "loading the detector from {} (train one with `cargo run --release --example train_detector`, or run without the gate)",
+                self.detector.display()
+            )
+        })?;
+        let config = detector.config().clone();
+        anyhow::ensure!(
+            config.embedder_id == embedder_id,
+            "the detector in {} was trained with embedder {}, not {embedder_id}",
+            self.detector.display(),
+            config.embedder_id
+        );
+        let threshold = self.threshold.unwrap_or(config.threshold);
+        Ok((config, threshold))
+    }
+
+    /// A fresh gate (one per robot).
+    ///
+    /// # Errors
+    /// As [`GateArgs::config`].
+    pub fn gate(&self, embedder_id: &str) -> anyhow::Result<DetectorGate> {
+        let (_, threshold) = self.config(embedder_id)?;
+        Ok(DetectorGate::new(
+            Detector::load(&self.detector)?,
+            threshold,
+        ))
     }
 }

@@ -73,6 +73,7 @@ pub struct DatasetIndex {
 }
 
 /// A dataset in memory.
+#[derive(Debug, Clone)]
 pub struct Dataset {
     /// The index.
     pub index: DatasetIndex,

@@ -12,6 +12,7 @@ use std::path::Path;
 
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW, VarBuilder, VarMap};
+use ilc_policy::optim::{SeededVarMap, sorted_vars};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
@@ -193,10 +194,10 @@ impl BehaviorTrainer {
         let varmap = VarMap::new();
         let model = BehaviorTransformer::new(
             model_config.clone(),
-            VarBuilder::from_varmap(&varmap, DType::F32, &device),
+            SeededVarMap::var_builder(&varmap, config.seed ^ 0x1417, DType::F32, &device),
         )?;
         let optimizer = AdamW::new(
-            varmap.all_vars(),
+            sorted_vars(&varmap)?,
             ParamsAdamW {
                 lr: config.learning_rate,
                 weight_decay: 0.0,
@@ -294,7 +295,7 @@ impl BehaviorTrainer {
         let started = std::time::Instant::now();
         let mut order = self.train.clone();
         order.shuffle(&mut self.rng);
-        let vars = self.varmap.all_vars();
+        let vars = sorted_vars(&self.varmap)?;
         let (mut loss_sum, mut batches) = (0.0, 0.0);
         for chunk in order.chunks(self.config.batch_size.max(1)) {
             let (e, s, t, w) = self.batch(chunk)?;

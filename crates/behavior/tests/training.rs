@@ -11,7 +11,9 @@ use ilc_behavior::training::{
 use ilc_behavior::transformer::BehaviorConfig;
 
 /// Two instructions: "walk forward" (x class 2) and "walk backward" (x class 0); the stop flag
-/// turns on after tick 8 of each 12-tick demonstration.
+/// turns on after tick 8 of each 12-tick demonstration, which state feature 0 signals (as the
+/// real state's progress features signal a finished behavior), so every target is learnable
+/// from the inputs.
 fn synthetic() -> (Dataset, HashMap<String, Vec<f32>>) {
     let mut demos = Vec::new();
     let mut states = Vec::new();
@@ -31,8 +33,9 @@ fn synthetic() -> (Dataset, HashMap<String, Vec<f32>>) {
             seed: k as u64,
         });
         for t in 0..12 {
-            states.extend((0..STATE_DIM).map(|j| ((t * 7 + j + k) as f32 * 0.1).sin()));
             let stop = u8::from(t >= 8);
+            states.push(f32::from(stop));
+            states.extend((1..STATE_DIM).map(|j| ((t * 7 + j + k) as f32 * 0.1).sin()));
             let x = if stop == 1 {
                 1
             } else if k % 2 == 0 {
@@ -81,9 +84,21 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
         learning_rate: 3e-3,
         ..BehaviorTrainConfig::default()
     };
+    let mut twin = BehaviorTrainer::new(
+        config.clone(),
+        model.clone(),
+        dataset.clone(),
+        embeddings.clone(),
+    )?;
     let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
     assert_eq!(trainer.split_sizes(), (16, 4), "80:20 by demonstration");
     let first = trainer.epoch()?;
+    let twin_first = twin.epoch()?;
+    assert_eq!(
+        (first.train_loss, first.test_accuracy),
+        (twin_first.train_loss, twin_first.test_accuracy),
+        "same seed, same initialisation and training"
+    );
     let mut last = first.clone();
     for _ in 0..30 {
         last = trainer.epoch()?;

@@ -67,6 +67,10 @@ pub struct CellResult {
     pub interruptions_ignored: usize,
     /// Sum of delays of switched interruptions (ticks).
     pub delay_ticks_sum: u64,
+    /// Simulated time of all its episodes (ms, an integer so that merged shards sum exactly),
+    /// for throughput figures.
+    #[serde(default)]
+    pub simulated_ms: u64,
 }
 
 /// Wilson score interval (95%) of `k` successes in `n`, in percent.
@@ -134,7 +138,8 @@ pub struct Stack<'a> {
     pub embedder: &'a dyn Embedder,
 }
 
-/// Runs this shard of the grid on `threads` threads. `on_episode` is called after each episode.
+/// Runs this shard of the grid on `threads` threads. `on_episode` is called after each episode
+/// with its simulated duration (s).
 ///
 /// # Errors
 /// [`EvalError::InvalidArgument`] for a bad shard or zero episodes; episode errors.
@@ -143,7 +148,7 @@ pub fn run_grid(
     config: &GridConfig,
     threads: usize,
     gate: GateFactory<'_>,
-    on_episode: &(dyn Fn() + Sync),
+    on_episode: &(dyn Fn(f64) + Sync),
 ) -> Result<Vec<CellResult>, EvalError> {
     let (shard, shards) = config.shard;
     if shards == 0 || shard >= shards {
@@ -202,7 +207,7 @@ pub fn run_grid(
                 g,
                 false,
             )?;
-            on_episode();
+            on_episode(outcome.seconds);
             Ok((c, outcome))
         },
         || EvalError::InvalidArgument("an episode thread panicked".into()),
@@ -213,6 +218,7 @@ pub fn run_grid(
         let r = &mut results[c];
         r.episodes += 1;
         r.failures += usize::from(outcome.failed);
+        r.simulated_ms += (outcome.seconds * 1e3).round() as u64;
         for i in &outcome.interruptions {
             r.interruptions_issued += 1;
             match i.delay_ticks {
@@ -242,6 +248,7 @@ fn empty_cell(c: &Cell) -> CellResult {
         interruptions_issued: 0,
         interruptions_ignored: 0,
         delay_ticks_sum: 0,
+        simulated_ms: 0,
     }
 }
 
@@ -300,6 +307,7 @@ pub fn merge(shards: &[Vec<CellResult>]) -> Result<Vec<CellResult>, EvalError> {
             m.interruptions_issued += c.interruptions_issued;
             m.interruptions_ignored += c.interruptions_ignored;
             m.delay_ticks_sum += c.delay_ticks_sum;
+            m.simulated_ms += c.simulated_ms;
         }
     }
     for m in &mut merged {

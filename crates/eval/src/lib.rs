@@ -11,4 +11,4 @@ pub mod grid;
 pub mod protocol;
 
 pub use error::EvalError;
-pub use protocol::{Distribution, Gate, GateDecision};
+pub use protocol::{Distribution, Gate, GateDecision, Interrupter, Resolution};

@@ -95,12 +95,99 @@ pub struct EpisodeOutcome {
     pub failed: bool,
     /// When (s).
     pub fall_time: Option<f64>,
+    /// Simulated duration of the episode (s).
+    pub seconds: f64,
     /// The first instruction.
     pub first_instruction: String,
     /// Every interruption.
     pub interruptions: Vec<InterruptionRecord>,
     /// Per-tick recording, when asked for.
     pub ticks: Vec<TickRecord>,
+}
+
+/// What [`Interrupter::resolve`] did with the pending instruction this tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Resolution {
+    /// The controller switched to instruction `index` after deferring it `waited` ticks.
+    Switched {
+        /// The caller's index of the instruction.
+        index: usize,
+        /// Ticks it was deferred.
+        waited: u32,
+    },
+    /// Instruction `index` is still deferred, `waited` ticks so far.
+    Deferred {
+        /// The caller's index of the instruction.
+        index: usize,
+        /// Ticks it has been deferred.
+        waited: u32,
+    },
+    /// The gate dropped instruction `index`.
+    Dropped {
+        /// The caller's index of the instruction.
+        index: usize,
+    },
+}
+
+/// The interruption mechanism of one robot, shared by the protocol and the live demo: at most
+/// one pending instruction, offered to the [`Gate`] (or switched to at once without one) at
+/// every tick until it switches or is dropped. A new instruction that arrives while one is
+/// pending replaces it.
+#[derive(Debug, Default)]
+pub struct Interrupter {
+    pending: Option<(usize, Vec<f32>, u32)>,
+}
+
+impl Interrupter {
+    /// Makes instruction `index` (the caller's numbering) with `embedding` pending; returns the
+    /// index of the pending instruction it replaced, which will never run.
+    pub fn offer(&mut self, index: usize, embedding: Vec<f32>) -> Option<usize> {
+        self.pending
+            .replace((index, embedding, 0))
+            .map(|(replaced, _, _)| replaced)
+    }
+
+    /// Whether an instruction is pending.
+    pub fn is_pending(&self) -> bool {
+        self.pending.is_some()
+    }
+
+    /// Asks `gate` about the pending instruction (before this tick's step) and switches
+    /// `controller` to it when allowed. `None` when nothing is pending.
+    ///
+    /// # Errors
+    /// [`EvalError::Control`] when the embedding does not fit the transformer.
+    pub fn resolve(
+        &mut self,
+        gate: Option<&mut (dyn Gate + '_)>,
+        controller: &mut LanguageController<'_>,
+        sim: &CassieSim,
+    ) -> Result<Option<Resolution>, EvalError> {
+        let Some((index, embedding, waited)) = self.pending.take() else {
+            return Ok(None);
+        };
+        let decision = match gate {
+            None => GateDecision::Switch,
+            Some(g) => {
+                let phase = controller.policy().config().phase_at(sim.state().time);
+                g.decide(sim.measured_state(), phase, &embedding, waited)
+            }
+        };
+        Ok(Some(match decision {
+            GateDecision::Switch => {
+                controller.set_instruction(&embedding)?;
+                Resolution::Switched { index, waited }
+            }
+            GateDecision::Wait => {
+                self.pending = Some((index, embedding, waited + 1));
+                Resolution::Deferred {
+                    index,
+                    waited: waited + 1,
+                }
+            }
+            GateDecision::Drop => Resolution::Dropped { index },
+        }))
+    }
 }
 
 fn draw(distribution: Distribution, current: [u8; 3], rng: &mut ChaCha8Rng) -> String {
@@ -146,7 +233,7 @@ pub fn run_episode(
         .collect();
     let end = arrival[arrival.len() - 1] + (SETTLE_SECONDS / dt).round() as u32;
     let mut interruptions: Vec<InterruptionRecord> = Vec::new();
-    let mut pending: Option<(usize, Vec<f32>, u32)> = None;
+    let mut interrupter = Interrupter::default();
     let mut active = 0;
     let mut onset = 0;
     let mut ticks = Vec::new();
@@ -160,27 +247,15 @@ pub fn run_episode(
                 text,
                 delay_ticks: None,
             });
-            pending = Some((interruptions.len() - 1, embedding, 0));
+            interrupter.offer(interruptions.len() - 1, embedding);
         }
-        if let Some((index, embedding, waited)) = pending.take() {
-            let decision = match gate.as_deref_mut() {
-                None => GateDecision::Switch,
-                Some(g) => {
-                    let phase = controller.policy().config().phase_at(sim.state().time);
-                    g.decide(sim.measured_state(), phase, &embedding, waited)
-                }
-            };
-            match decision {
-                GateDecision::Switch => {
-                    controller.set_instruction(&embedding)?;
-                    oracle = Oracle::new(parse_program(&interruptions[index].text)?);
-                    interruptions[index].delay_ticks = Some(waited);
-                    active = index + 1;
-                    onset = tick;
-                }
-                GateDecision::Wait => pending = Some((index, embedding, waited + 1)),
-                GateDecision::Drop => {}
-            }
+        if let Some(Resolution::Switched { index, waited }) =
+            interrupter.resolve(gate.as_deref_mut(), controller, sim)?
+        {
+            oracle = Oracle::new(parse_program(&interruptions[index].text)?);
+            interruptions[index].delay_ticks = Some(waited);
+            active = index + 1;
+            onset = tick;
         }
         let state_features = record.then(|| {
             let mut v = Vec::with_capacity(42);
@@ -208,6 +283,7 @@ pub fn run_episode(
     Ok(EpisodeOutcome {
         failed: fall_time.is_some(),
         fall_time,
+        seconds: fall_time.unwrap_or(end as f64 * dt),
         first_instruction: first,
         interruptions,
         ticks,

@@ -78,14 +78,14 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
         seed: 9,
         shard: (0, 1),
     };
-    let whole = run_grid(&stack, &config, 2, &|| None, &|| {})?;
+    let whole = run_grid(&stack, &config, 2, &|| None, &|_| {})?;
     assert_eq!(whole.len(), 2);
     assert!(
         whole
             .iter()
             .all(|c| c.episodes == 2 && c.interruptions_issued == 2 * c.interruptions as usize)
     );
-    let again = run_grid(&stack, &config, 1, &|| None, &|| {})?;
+    let again = run_grid(&stack, &config, 1, &|| None, &|_| {})?;
     assert_eq!(whole, again, "same seeds, any thread count, same results");
     let shards: Vec<_> = (0..2)
         .map(|i| {
@@ -97,7 +97,7 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
                 },
                 1,
                 &|| None,
-                &|| {},
+                &|_| {},
             )
         })
         .collect::<Result<_, _>>()?;
@@ -108,7 +108,7 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
         ..config.clone()
     };
     assert!(matches!(
-        run_grid(&stack, &bad, 1, &|| None, &|| {}),
+        run_grid(&stack, &bad, 1, &|| None, &|_| {}),
         Err(EvalError::InvalidArgument(_))
     ));
     let bad = GridConfig {
@@ -116,7 +116,7 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
         ..config
     };
     assert!(matches!(
-        run_grid(&stack, &bad, 1, &|| None, &|| {}),
+        run_grid(&stack, &bad, 1, &|| None, &|_| {}),
         Err(EvalError::InvalidArgument(_))
     ));
     Ok(())

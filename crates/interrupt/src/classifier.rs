@@ -9,6 +9,7 @@ use std::path::Path;
 
 use candle_core::{DType, Device, Module, Tensor};
 use candle_nn::{Linear, Optimizer, VarBuilder, VarMap};
+use ilc_policy::optim::{SeededVarMap, sorted_vars};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
@@ -265,17 +266,17 @@ pub fn train(
     let varmap = VarMap::new();
     let detector = Detector::new(
         config,
-        VarBuilder::from_varmap(&varmap, DType::F32, &Device::Cpu),
+        SeededVarMap::var_builder(&varmap, seed, DType::F32, &Device::Cpu),
     )?;
     let mut optimizer = candle_nn::AdamW::new(
-        varmap.all_vars(),
+        sorted_vars(&varmap)?,
         candle_nn::ParamsAdamW {
             lr: learning_rate,
             weight_decay: 0.0,
             ..Default::default()
         },
     )?;
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x0bad_5eed);
     let mut order: Vec<usize> = (0..train.len()).collect();
     let mut losses = Vec::with_capacity(epochs);
     for _ in 0..epochs {

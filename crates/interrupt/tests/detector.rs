@@ -24,6 +24,7 @@ fn episode(failed: bool) -> EpisodeOutcome {
     EpisodeOutcome {
         failed,
         fall_time: failed.then_some(0.12),
+        seconds: 0.2,
         first_instruction: "stop".into(),
         interruptions: vec![
             InterruptionRecord {

@@ -182,18 +182,17 @@ impl LocomotionEnv {
         let result = self.sim.step(&targets);
         let (reward, reward_terms, failed) = match result {
             Ok(state) => {
-                let foot_speed: [f64; 2] = std::array::from_fn(|f| {
+                let foot_velocity_world: [[f64; 3]; 2] = std::array::from_fn(|f| {
                     let p = state.foot_position_world[f];
                     let q = self.previous_feet[f];
-                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
-                        / dt
+                    std::array::from_fn(|k| (p[k] - q[k]) / dt)
                 });
                 self.previous_feet = state.foot_position_world;
                 let input = RewardInput {
                     state,
                     command: &self.command,
                     phase: (state.time / self.config.clock_period).rem_euclid(1.0),
-                    foot_speed,
+                    foot_velocity_world,
                     action: &action,
                     previous_action: &self.previous_action,
                 };

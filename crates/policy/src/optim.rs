@@ -1,7 +1,15 @@
 //! Optimisation helpers shared by every trainer in the workspace.
 
-use candle_core::Var;
+use std::sync::Mutex;
+
 use candle_core::backprop::GradStore;
+use candle_core::{DType, Device, Shape, Tensor, Var};
+use candle_nn::init::{Init, NormalOrUniform};
+use candle_nn::var_builder::SimpleBackend;
+use candle_nn::{VarBuilder, VarMap};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
 
 /// Scales the gradients of `vars` in place so that their global L2 norm is at most `max_norm`;
 /// returns the norm before clipping.
@@ -30,4 +38,129 @@ pub fn clip_grad_norm(
         }
     }
     Ok(norm)
+}
+
+/// A candle variable store whose new variables are drawn from a seeded generator, so that
+/// training runs are reproducible: candle's own CPU initialisation uses an unseeded thread-local
+/// generator. Variables are created in the (deterministic) order the model constructor asks for
+/// them and drawn from the distribution of each one's [`Init`] hint, exactly as candle would.
+pub struct SeededVarMap {
+    varmap: VarMap,
+    rng: Mutex<ChaCha8Rng>,
+}
+
+impl SeededVarMap {
+    /// A `VarBuilder` that creates its variables in `varmap`, drawn from `seed`.
+    pub fn var_builder(
+        varmap: &VarMap,
+        seed: u64,
+        dtype: DType,
+        device: &Device,
+    ) -> VarBuilder<'static> {
+        let backend = Self {
+            varmap: varmap.clone(),
+            rng: Mutex::new(ChaCha8Rng::seed_from_u64(seed)),
+        };
+        VarBuilder::from_backend(Box::new(backend), dtype, device.clone())
+    }
+
+    fn sample(&self, shape: &Shape, init: Init) -> candle_core::Result<Vec<f32>> {
+        let mut rng = self
+            .rng
+            .lock()
+            .map_err(|_| candle_core::Error::Msg("initialisation generator poisoned".into()))?;
+        let n = shape.elem_count();
+        let normal = |rng: &mut ChaCha8Rng, mean: f64, std: f64| -> candle_core::Result<Vec<f32>> {
+            let d = Normal::new(mean, std).map_err(|e| candle_core::Error::Msg(e.to_string()))?;
+            Ok((0..n).map(|_| d.sample(rng) as f32).collect())
+        };
+        let uniform = |rng: &mut ChaCha8Rng, lo: f64, up: f64| -> Vec<f32> {
+            (0..n).map(|_| rng.random_range(lo..up) as f32).collect()
+        };
+        match init {
+            Init::Const(c) => Ok(vec![c as f32; n]),
+            Init::Uniform { lo, up } => Ok(uniform(&mut rng, lo, up)),
+            Init::Randn { mean, stdev } => normal(&mut rng, mean, stdev),
+            Init::Kaiming {
+                dist,
+                fan,
+                non_linearity,
+            } => {
+                let std = non_linearity.gain() / (fan.for_shape(shape) as f64).sqrt();
+                match dist {
+                    NormalOrUniform::Uniform => {
+                        let bound = 3f64.sqrt() * std;
+                        Ok(uniform(&mut rng, -bound, bound))
+                    }
+                    NormalOrUniform::Normal => normal(&mut rng, 0.0, std),
+                }
+            }
+        }
+    }
+}
+
+impl SimpleBackend for SeededVarMap {
+    fn get(
+        &self,
+        shape: Shape,
+        name: &str,
+        init: Init,
+        dtype: DType,
+        device: &Device,
+    ) -> candle_core::Result<Tensor> {
+        if let Some(existing) = self.contains(name)? {
+            if existing.shape() != &shape {
+                candle_core::bail!(
+                    "shape mismatch on {name}: {shape:?} <> {:?}",
+                    existing.shape()
+                );
+            }
+            return Ok(existing);
+        }
+        let values = self.sample(&shape, init)?;
+        let var = Var::from_tensor(&Tensor::from_vec(values, shape, device)?.to_dtype(dtype)?)?;
+        let tensor = var.as_tensor().clone();
+        self.varmap
+            .data()
+            .lock()
+            .map_err(|_| candle_core::Error::Msg("variable map poisoned".into()))?
+            .insert(name.to_string(), var);
+        Ok(tensor)
+    }
+
+    fn get_unchecked(&self, name: &str, _: DType, _: &Device) -> candle_core::Result<Tensor> {
+        self.contains(name)?
+            .ok_or_else(|| candle_core::Error::Msg(format!("no variable {name}")))
+    }
+
+    fn contains_tensor(&self, name: &str) -> bool {
+        self.contains(name).ok().flatten().is_some()
+    }
+}
+
+impl SeededVarMap {
+    fn contains(&self, name: &str) -> candle_core::Result<Option<Tensor>> {
+        let data = self
+            .varmap
+            .data()
+            .lock()
+            .map_err(|_| candle_core::Error::Msg("variable map poisoned".into()))?;
+        Ok(data.get(name).map(|v| v.as_tensor().clone()))
+    }
+}
+
+/// The variables of `varmap` sorted by name: a deterministic order for optimisers and gradient
+/// clipping (a `VarMap` is a hash map, whose order changes from run to run and would change
+/// floating-point sums).
+///
+/// # Errors
+/// A poisoned variable map (a panic while it was locked).
+pub fn sorted_vars(varmap: &VarMap) -> candle_core::Result<Vec<Var>> {
+    let data = varmap
+        .data()
+        .lock()
+        .map_err(|_| candle_core::Error::Msg("variable map poisoned".into()))?;
+    let mut named: Vec<(&String, &Var)> = data.iter().collect();
+    named.sort_by(|a, b| a.0.cmp(b.0));
+    Ok(named.into_iter().map(|(_, v)| v.clone()).collect())
 }

@@ -20,6 +20,8 @@ pub struct RewardConfig {
     pub velocity_tracking: f64,
     /// Weight of [`turn_rate_tracking`].
     pub turn_rate_tracking: f64,
+    /// Weight of [`swing_foot_velocity`].
+    pub swing_foot_velocity: f64,
     /// Weight of [`stance_foot_speed`].
     pub stance_foot_speed: f64,
     /// Weight of [`swing_foot_force`].
@@ -43,6 +45,7 @@ impl Default for RewardConfig {
         Self {
             velocity_tracking: 0.3,
             turn_rate_tracking: 0.2,
+            swing_foot_velocity: 0.0,
             stance_foot_speed: 0.1,
             swing_foot_force: 0.1,
             orientation: 0.1,
@@ -56,9 +59,10 @@ impl Default for RewardConfig {
 }
 
 /// Names of the terms, in [`RewardTerms::values`] order.
-pub const TERM_NAMES: [&str; 8] = [
+pub const TERM_NAMES: [&str; 9] = [
     "velocity_tracking",
     "turn_rate_tracking",
+    "swing_foot_velocity",
     "stance_foot_speed",
     "swing_foot_force",
     "orientation",
@@ -74,6 +78,8 @@ pub struct RewardTerms {
     pub velocity_tracking: f64,
     /// See [`turn_rate_tracking`].
     pub turn_rate_tracking: f64,
+    /// See [`swing_foot_velocity`].
+    pub swing_foot_velocity: f64,
     /// See [`stance_foot_speed`].
     pub stance_foot_speed: f64,
     /// See [`swing_foot_force`].
@@ -90,10 +96,11 @@ pub struct RewardTerms {
 
 impl RewardTerms {
     /// Term values in [`TERM_NAMES`] order.
-    pub fn values(&self) -> [f64; 8] {
+    pub fn values(&self) -> [f64; 9] {
         [
             self.velocity_tracking,
             self.turn_rate_tracking,
+            self.swing_foot_velocity,
             self.stance_foot_speed,
             self.swing_foot_force,
             self.orientation,
@@ -108,6 +115,7 @@ impl RewardTerms {
         let w = [
             c.velocity_tracking,
             c.turn_rate_tracking,
+            c.swing_foot_velocity,
             c.stance_foot_speed,
             c.swing_foot_force,
             c.orientation,
@@ -127,8 +135,8 @@ pub struct RewardInput<'a> {
     pub command: &'a VelocityCommand,
     /// Gait phase in [0, 1) at the tick.
     pub phase: f64,
-    /// Foot speeds over the tick (m/s), left then right.
-    pub foot_speed: [f64; 2],
+    /// Foot velocities over the tick in the world frame (m/s), left then right.
+    pub foot_velocity_world: [[f64; 3]; 2],
     /// This tick's and the previous tick's policy outputs.
     pub action: &'a [f64; NUM_MOTORS],
     /// The previous tick's policy output.
@@ -167,10 +175,39 @@ pub fn turn_rate_tracking(i: &RewardInput) -> f64 {
     (-error / 0.25).exp()
 }
 
+/// `exp(-sum_feet swing(phase) * |v_foot_xy - command_xy / swing_ratio| / 1 m/s)`, foot
+/// velocity in the heading frame: a swinging foot carries the stride forward. Over one cycle
+/// each foot travels `v T` while swinging for `swing_ratio T`, so it moves at
+/// `v / swing_ratio`; stepping in place (command zero) asks for no horizontal foot motion.
+/// This shapes the step towards the commanded direction, which the pelvis velocity term alone
+/// rewards only once the whole gait has changed.
+pub fn swing_foot_velocity(i: &RewardInput, c: &RewardConfig) -> f64 {
+    let swing = swing_indicators(i.phase, c.swing_ratio);
+    let (sin, cos) = i.state.heading.sin_cos();
+    let target = [
+        i.command.x_velocity / c.swing_ratio,
+        i.command.y_velocity / c.swing_ratio,
+    ];
+    let cost: f64 = (0..2)
+        .map(|f| {
+            let [vx, vy, _] = i.foot_velocity_world[f];
+            let forward = cos * vx + sin * vy;
+            let left = -sin * vx + cos * vy;
+            swing[f] * ((forward - target[0]).powi(2) + (left - target[1]).powi(2)).sqrt()
+        })
+        .sum();
+    (-cost).exp()
+}
+
 /// `exp(-sum_feet stance(phase) * speed / 0.3 m/s)`: feet in stance stay put.
 pub fn stance_foot_speed(i: &RewardInput, c: &RewardConfig) -> f64 {
     let swing = swing_indicators(i.phase, c.swing_ratio);
-    let cost: f64 = (0..2).map(|f| (1.0 - swing[f]) * i.foot_speed[f]).sum();
+    let cost: f64 = (0..2)
+        .map(|f| {
+            let speed = i.foot_velocity_world[f].iter().map(|v| v * v).sum::<f64>();
+            (1.0 - swing[f]) * speed.sqrt()
+        })
+        .sum();
     (-cost / 0.3).exp()
 }
 
@@ -216,6 +253,7 @@ pub fn terms(i: &RewardInput, c: &RewardConfig) -> RewardTerms {
     RewardTerms {
         velocity_tracking: velocity_tracking(i),
         turn_rate_tracking: turn_rate_tracking(i),
+        swing_foot_velocity: swing_foot_velocity(i, c),
         stance_foot_speed: stance_foot_speed(i, c),
         swing_foot_force: swing_foot_force(i, c),
         orientation: orientation(i),
@@ -240,11 +278,39 @@ mod tests {
     }
 
     #[test]
+    fn a_swinging_foot_is_asked_to_carry_the_stride_in_the_heading_frame() {
+        use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
+        let model = CassieModel::embedded().unwrap();
+        let mut sim = CassieSim::new(&model, SimConfig::nominal()).unwrap();
+        let mut state = sim.reset(0).unwrap().clone();
+        state.heading = std::f64::consts::FRAC_PI_2;
+        let c = RewardConfig::default();
+        let command = VelocityCommand::new(0.8, 0.0, 0.0);
+        let zero = [0.0; NUM_MOTORS];
+        let input = |left_foot: [f64; 3]| RewardInput {
+            state: &state,
+            command: &command,
+            phase: 0.2,
+            foot_velocity_world: [left_foot, [0.0; 3]],
+            action: &zero,
+            previous_action: &zero,
+        };
+        // Facing +y in the world: forward at 0.8 / 0.4 = 2 m/s is +y.
+        let carried = swing_foot_velocity(&input([0.0, 2.0, 0.0]), &c);
+        assert!(carried > 0.99, "{carried}");
+        let planted = swing_foot_velocity(&input([0.0; 3]), &c);
+        assert!((planted - (-2.0f64).exp()).abs() < 0.01, "{planted}");
+        let sideways = swing_foot_velocity(&input([2.0, 0.0, 0.0]), &c);
+        assert!(sideways < planted, "{sideways}");
+    }
+
+    #[test]
     fn default_weights_sum_to_one() {
         let c = RewardConfig::default();
         let ones = RewardTerms {
             velocity_tracking: 1.0,
             turn_rate_tracking: 1.0,
+            swing_foot_velocity: 1.0,
             stance_foot_speed: 1.0,
             swing_foot_force: 1.0,
             orientation: 1.0,

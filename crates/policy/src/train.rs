@@ -10,7 +10,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use candle_core::{DType, Device, Tensor, Var};
-use candle_nn::{AdamW, Optimizer, ParamsAdamW, VarBuilder, VarMap};
+use candle_nn::{AdamW, Optimizer, ParamsAdamW, VarMap};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -20,6 +20,7 @@ use crate::PolicyError;
 use crate::env::StepOutcome;
 use crate::network::{Actor, Critic};
 use crate::observation::ObsNormalizer;
+use crate::optim::{SeededVarMap, sorted_vars};
 use crate::ppo::{
     approx_kl, clip_fraction, clipped_surrogate_loss, explained_variance, gae, gaussian_entropy,
     gaussian_log_prob,
@@ -84,6 +85,16 @@ pub struct PpoConfig {
     pub max_grad_norm: f64,
     /// Initial log standard deviation of the action noise. Default -1.5 (0.22 rad).
     pub init_log_std: f64,
+    /// Correlation of consecutive ticks' exploration noise, in [0, 1): each environment's
+    /// standard-normal noise follows `z_t = rho z_(t-1) + sqrt(1 - rho^2) xi_t` (fresh at every
+    /// episode start), so its marginal is the policy's Gaussian while pushes persist for about
+    /// `1 / (1 - rho)` ticks: white per-tick noise averages out within a gait cycle and barely
+    /// explores leaning or stepping in a direction. Default 0 (white).
+    pub noise_correlation: f64,
+    /// Floor of the log standard deviation, enforced after every update, so that exploration
+    /// cannot collapse (raising it on a resumed run re-opens exploration). Default -3.0
+    /// (0.05 rad).
+    pub min_log_std: f64,
     /// GRU hidden size. Default 128.
     pub hidden_dim: usize,
     /// GRU layers. Default 2.
@@ -112,6 +123,8 @@ impl Default for PpoConfig {
             entropy_coef: 0.001,
             max_grad_norm: 1.0,
             init_log_std: -1.5,
+            min_log_std: -3.0,
+            noise_correlation: 0.0,
             hidden_dim: 128,
             gru_layers: 2,
             critic_hidden: vec![256, 256],
@@ -166,7 +179,7 @@ pub struct IterationStats {
     /// Mean length of ended episodes (ticks).
     pub mean_episode_length: f64,
     /// Mean of each reward term, [`TERM_NAMES`] order.
-    pub term_means: [f64; 8],
+    pub term_means: [f64; TERM_NAMES.len()],
     /// Mean approx-KL over updates.
     pub approx_kl: f64,
     /// Mean clip fraction.
@@ -246,6 +259,8 @@ pub struct Trainer<E: TrainEnv> {
     critic_normalizer: ObsNormalizer,
     hidden: Vec<Tensor>,
     next_masks: Vec<f32>,
+    /// Each environment's current standard-normal exploration noise (`num_envs x action`).
+    noise: Vec<f32>,
     rng: ChaCha8Rng,
     storage: RolloutStorage,
     progress: Progress,
@@ -302,6 +317,12 @@ impl<E: TrainEnv> Trainer<E> {
                 config.chunk_len, config.rollout_steps
             )));
         }
+        if !(0.0..1.0).contains(&config.noise_correlation) {
+            return Err(PolicyError::InvalidTrainConfig(format!(
+                "noise_correlation {} must be in [0, 1)",
+                config.noise_correlation
+            )));
+        }
         if config.mini_batches == 0 || config.epochs == 0 {
             return Err(PolicyError::InvalidTrainConfig(
                 "epochs and mini_batches must be positive".into(),
@@ -309,7 +330,7 @@ impl<E: TrainEnv> Trainer<E> {
         }
         let device = Device::Cpu;
         let varmap = VarMap::new();
-        let vb = VarBuilder::from_varmap(&varmap, DType::F32, &device);
+        let vb = SeededVarMap::var_builder(&varmap, config.seed ^ 0x1417, DType::F32, &device);
         let actor = Actor::new(
             dims.actor,
             config.hidden_dim,
@@ -332,7 +353,7 @@ impl<E: TrainEnv> Trainer<E> {
             .ok_or_else(|| PolicyError::InvalidTrainConfig("log_std was not registered".into()))?;
         drop(log_std_tensor);
         let optimizer = AdamW::new(
-            varmap.all_vars(),
+            sorted_vars(&varmap)?,
             ParamsAdamW {
                 lr: config.learning_rate,
                 weight_decay: 0.0,
@@ -356,6 +377,7 @@ impl<E: TrainEnv> Trainer<E> {
             },
             rng: ChaCha8Rng::seed_from_u64(config.seed ^ 0x9e37_79b9_7f4a_7c15),
             next_masks: vec![0.0; config.num_envs],
+            noise: vec![0.0; config.num_envs * dims.action],
             actor_normalizer: ObsNormalizer::new(dims.actor),
             critic_normalizer: ObsNormalizer::new(dims.critic),
             config,
@@ -460,10 +482,16 @@ impl<E: TrainEnv> Trainer<E> {
             let mean = mean.flatten_all()?.to_vec1::<f32>()?;
             let mut actions = Vec::with_capacity(n * a);
             let mut log_probs = Vec::with_capacity(n);
+            let rho = self.config.noise_correlation as f32;
+            let fresh = (1.0 - rho * rho).sqrt();
             for e in 0..n {
                 let mut quadratic = 0.0;
+                let persist = if self.next_masks[e] > 0.0 { rho } else { 0.0 };
+                let scale = if self.next_masks[e] > 0.0 { fresh } else { 1.0 };
                 for j in 0..a {
-                    let z: f32 = StandardNormal.sample(&mut self.rng);
+                    let xi: f32 = StandardNormal.sample(&mut self.rng);
+                    let z = persist * self.noise[e * a + j] + scale * xi;
+                    self.noise[e * a + j] = z;
                     actions.push(mean[e * a + j] + std[j] * z);
                     quadratic += z * z;
                 }
@@ -530,7 +558,7 @@ impl<E: TrainEnv> Trainer<E> {
     }
 
     fn update(&mut self, stats: &mut IterationStats) -> Result<(), PolicyError> {
-        let vars = self.varmap.all_vars();
+        let vars = sorted_vars(&self.varmap)?;
         let mut updates = 0.0;
         let (mut kl_sum, mut clip_sum, mut value_sum, mut policy_sum) = (0.0, 0.0, 0.0, 0.0);
         for _ in 0..self.config.epochs {
@@ -561,6 +589,8 @@ impl<E: TrainEnv> Trainer<E> {
                 let mut grads = loss.backward()?;
                 crate::optim::clip_grad_norm(&mut grads, &vars, self.config.max_grad_norm)?;
                 self.optimizer.step(&grads)?;
+                self.log_std
+                    .set(&self.log_std.as_tensor().maximum(self.config.min_log_std)?)?;
 
                 let ratios = ratio.flatten_all()?.to_vec1::<f32>()?;
                 let kl = approx_kl(&ratios);

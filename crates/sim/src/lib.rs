@@ -180,6 +180,30 @@ impl CassieModel {
         std::array::from_fn(|i| key[self.ids.motor_qpos[i]])
     }
 
+    /// The bare physics bound: simulated seconds per wall second of unactuated `mj_step`s from
+    /// the standing keyframe on one thread, measured for about `wall_seconds`. Whatever runs on
+    /// top of the physics (PD, policy, transformer) can only be slower; throughput figures are
+    /// reported against this.
+    ///
+    /// # Errors
+    /// [`SimError::ModelLoad`] if the keyframe cannot be loaded.
+    pub fn bare_physics_realtime_factor(&self, wall_seconds: f64) -> Result<f64, SimError> {
+        let mut data = MjData::new(Box::new(self.model.clone()));
+        let start = std::time::Instant::now();
+        let mut steps = 0u64;
+        while start.elapsed().as_secs_f64() < wall_seconds {
+            if steps.is_multiple_of(1000) {
+                data.reset_keyframe(self.ids.stand_key)
+                    .map_err(|e| SimError::ModelLoad {
+                        message: e.to_string(),
+                    })?;
+            }
+            data.step();
+            steps += 1;
+        }
+        Ok(steps as f64 * self.model.opt().timestep / start.elapsed().as_secs_f64())
+    }
+
     /// Joint torque limit of each motor (N m): motor torque limit times gear ratio.
     pub fn motor_torque_limits(&self) -> [f64; NUM_MOTORS] {
         std::array::from_fn(|i| {

@@ -1,0 +1,246 @@
+//! The demo's live session on the shipped stack: a short scripted run (timeline events, refusals,
+//! the plot file), lines fed to the live mode as if typed on stdin, the detector gate, and the
+//! instruction check on the dev paraphrases and off-topic sentences.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use ilc::live::{
+    Decision, EventKind, InstructionCheck, LiveOptions, LiveSession, Refusal, ScriptLine,
+    parse_script, plot_timeline, run_live, run_script,
+};
+use ilc::stack::{GateArgs, LoadedStack};
+use ilc_language::Embedder;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn stack() -> anyhow::Result<LoadedStack> {
+    LoadedStack::load(
+        &root().join("assets/policy"),
+        &root().join("assets/behavior"),
+        None,
+    )
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("ilc-live-{name}-{}", std::process::id()))
+}
+
+#[test]
+fn scripts_parse_and_bad_lines_are_named() {
+    let script =
+        parse_script("# comment\n0 walk forward\n\n1.5   turn left for 3 steps \n").unwrap();
+    assert_eq!(
+        script,
+        vec![
+            ScriptLine {
+                time: 0.0,
+                text: "walk forward".into()
+            },
+            ScriptLine {
+                time: 1.5,
+                text: "turn left for 3 steps".into()
+            },
+        ]
+    );
+    let error = parse_script("0 stop\nsoon walk forward\n").unwrap_err();
+    assert_eq!(error.line, 2);
+    assert!(error.to_string().contains("not a time"), "{error}");
+    assert_eq!(parse_script("2 stop\n1 walk forward").unwrap_err().line, 2);
+    assert_eq!(parse_script("-1 stop").unwrap_err().line, 1);
+}
+
+#[test]
+fn the_check_accepts_paraphrases_and_refuses_other_requests() -> anyhow::Result<()> {
+    let stack = stack()?;
+    let check = InstructionCheck::new(&stack.embedder)?;
+    let paraphrases = std::fs::read_to_string(root().join("assets/language/paraphrases.jsonl"))?;
+    for line in paraphrases.lines() {
+        let text = serde_json::from_str::<serde_json::Value>(line)?["text"]
+            .as_str()
+            .unwrap()
+            .to_string();
+        let embedding = stack.embedder.embed(&text)?;
+        assert!(
+            check.check_embedding(&embedding).is_ok(),
+            "{text:?}: {:?}",
+            check.nearest(&embedding)
+        );
+    }
+    for text in [
+        "what is the capital of France",
+        "please make me a cup of coffee",
+        "the stock market fell sharply today",
+        "sing a song about the ocean",
+    ] {
+        let embedding = stack.embedder.embed(text)?;
+        assert!(
+            matches!(
+                check.check_embedding(&embedding),
+                Err(Refusal::NotLocomotion { .. })
+            ),
+            "{text:?}: {:?}",
+            check.nearest(&embedding)
+        );
+    }
+    assert_eq!(InstructionCheck::check_text("   "), Err(Refusal::Empty));
+    assert!(matches!(
+        InstructionCheck::check_text(&"walk ".repeat(60)),
+        Err(Refusal::TooLong { chars: 299 })
+    ));
+    Ok(())
+}
+
+#[test]
+fn a_scripted_run_records_switches_refusals_and_plots() -> anyhow::Result<()> {
+    let stack = stack()?;
+    let check = InstructionCheck::new(&stack.embedder)?;
+    let script = parse_script(
+        "0.0 walk forward\n0.4 \n0.6 please make me a cup of coffee\n0.8 turn left\n0.8 walk backward\n",
+    )?;
+    let run = |seed| -> anyhow::Result<_> {
+        let mut session = LiveSession::new(&stack, &check, None, seed)?;
+        let mut refusals = Vec::new();
+        let mut ticks = 0;
+        run_script(
+            &mut session,
+            &stack.embedder,
+            &script,
+            1.2,
+            |_| ticks += 1,
+            |m| refusals.push(m.to_string()),
+        )?;
+        assert_eq!(ticks, 60, "1.2 s at 50 Hz");
+        Ok((session.finish(), refusals))
+    };
+    let (timeline, refusals) = run(3)?;
+    assert_eq!(refusals.len(), 2, "{refusals:?}");
+    let decisions: Vec<Decision> = timeline.interruptions.iter().map(|r| r.decision).collect();
+    assert_eq!(
+        decisions,
+        [
+            Decision::Switched,
+            Decision::Rejected,
+            Decision::Rejected,
+            Decision::Ignored,
+            Decision::Switched
+        ],
+        "{:#?}",
+        timeline.interruptions
+    );
+    let first = &timeline.interruptions[0];
+    assert_eq!((first.switch_time, first.deferred_ticks), (Some(0.0), 0));
+    assert!(first.embedding_ms.is_some_and(|ms| ms > 0.0));
+    assert!(
+        timeline.interruptions[3]
+            .message
+            .as_deref()
+            .unwrap()
+            .contains("replaced")
+    );
+    assert_eq!(timeline.ticks.len(), 60);
+    assert_eq!(timeline.ticks[10].instruction, Some(0));
+    assert_eq!(timeline.ticks[59].instruction, Some(4));
+    let kinds = |k: EventKind| timeline.events.iter().filter(|e| e.kind == k).count();
+    assert_eq!(kinds(EventKind::Received), 5);
+    assert_eq!(kinds(EventKind::Rejected), 2);
+    assert_eq!(kinds(EventKind::Switched), 2);
+    assert_eq!(timeline.fell, kinds(EventKind::Fell) > 0);
+    let json = serde_json::to_value(&timeline)?;
+    assert!(json["fell"].is_boolean());
+    assert_eq!(json["interruptions"][1]["decision"], "rejected");
+    assert!(json["interruptions"][0]["time"].is_number());
+
+    let (again, _) = run(3)?;
+    assert_eq!(
+        serde_json::to_value(&again.ticks)?,
+        serde_json::to_value(&timeline.ticks)?,
+        "same seed, same run"
+    );
+
+    let dir = out_dir("script");
+    std::fs::create_dir_all(&dir)?;
+    let plot = dir.join("plot.png");
+    plot_timeline(&timeline, "test", &plot)?;
+    assert!(std::fs::metadata(&plot)?.len() > 10_000);
+    Ok(())
+}
+
+#[test]
+fn lines_on_stdin_are_taken_in_by_the_live_mode() -> anyhow::Result<()> {
+    let stack = stack()?;
+    let check = InstructionCheck::new(&stack.embedder)?;
+    let mut session = LiveSession::new(&stack, &check, None, 5)?;
+    let typed = std::io::Cursor::new(b"walk forward\n\nturn right\n".to_vec());
+    let mut said = Vec::new();
+    run_live(
+        &mut session,
+        &stack.embedder,
+        typed,
+        LiveOptions {
+            realtime: false,
+            max_seconds: Some(10.0),
+        },
+        &AtomicBool::new(false),
+        |_| {},
+        |m| said.push(m.to_string()),
+    )?;
+    let timeline = session.finish();
+    let texts: Vec<&str> = timeline
+        .interruptions
+        .iter()
+        .map(|r| r.text.as_str())
+        .collect();
+    assert_eq!(texts, ["walk forward", "", "turn right"]);
+    assert_eq!(said.len(), 1, "the empty line is refused: {said:?}");
+    let last = &timeline.interruptions[2];
+    assert!(
+        matches!(last.decision, Decision::Switched | Decision::Ignored),
+        "{last:?}"
+    );
+    assert!(last.embedding_ms.is_some());
+    assert!(
+        timeline.ticks.len() < 500,
+        "the end of the input ends the run once the lines are in"
+    );
+    Ok(())
+}
+
+#[test]
+fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
+    let stack = stack()?;
+    let check = InstructionCheck::new(&stack.embedder)?;
+    let gate_args = GateArgs {
+        detector: root().join("assets/detector/adversarial"),
+        threshold: Some(0.0),
+    };
+    // Threshold 0: every instruction looks unstable, so the gate defers it for good.
+    let gate = gate_args.gate(stack.embedder.model_id())?;
+    let mut session =
+        LiveSession::new(&stack, &check, Some(("detector".into(), Box::new(gate))), 1)?;
+    let script = parse_script("0.0 walk forward\n")?;
+    run_script(&mut session, &stack.embedder, &script, 0.5, |_| {}, |_| {})?;
+    let timeline = session.finish();
+    let record = &timeline.interruptions[0];
+    assert_eq!(record.decision, Decision::Pending);
+    assert_eq!(record.deferred_ticks, 25);
+    assert_eq!(timeline.ticks[24].instruction, None);
+    assert!(
+        timeline
+            .events
+            .iter()
+            .any(|e| e.kind == EventKind::Deferred)
+    );
+
+    let missing = GateArgs {
+        detector: root().join("assets/no-such-detector"),
+        threshold: None,
+    };
+    let Err(error) = missing.gate(stack.embedder.model_id()) else {
+        anyhow::bail!("a missing detector must be an error");
+    };
+    assert!(format!("{error:#}").contains("train_detector"), "{error:#}");
+    Ok(())
+}
