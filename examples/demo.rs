@@ -171,8 +171,8 @@ impl Run<'_> {
             serde_json::to_string_pretty(&timeline)?,
         )?;
         let title = match &timeline.gate {
-            Some(_) => "Cassie under language control, detector gate on",
-            None => "Cassie under language control, no gate",
+            Some(_) => "Cassie, detector gate",
+            None => "Cassie, no gate",
         };
         plot_timeline(&timeline, title, &out.join("plot.png"))?;
         if !frames.is_empty() {

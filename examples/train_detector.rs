@@ -3,6 +3,9 @@
 //!
 //! `cargo run --release --example train_detector -- --episodes 200 --out runs/detector`
 //!
+//! Dataset generation is resumable: episodes are saved in chunks under `<out>/dataset/`, and a
+//! rerun with the same `--out` (and the same stack and seed) continues where it stopped.
+//!
 //! Writes per classifier `<out>/<random|adversarial>/detector.{safetensors,json}` (threshold
 //! chosen for TPR > 99% on its own test set), `scores_<classifier>_on_<dataset>.csv`
 //! (`label,score`), `roc_<classifier>.png` and `summary.json`.
@@ -17,7 +20,7 @@ use ilc::stack::StackArgs;
 use ilc_behavior::demonstrations::STATE_DIM;
 use ilc_eval::Distribution;
 use ilc_interrupt::classifier::{DetectorConfig, save, train};
-use ilc_interrupt::dataset::{Example, balance, generate, split_by_episode};
+use ilc_interrupt::dataset::{Example, balance, generate_resumable, split_by_episode};
 use ilc_interrupt::roc::{auroc, roc_curve, threshold_for_tpr};
 use ilc_language::Embedder;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -28,6 +31,10 @@ struct Args {
     /// Recorded protocol episodes per distribution.
     #[arg(long, default_value_t = 200)]
     episodes: usize,
+    /// Episodes per saved dataset chunk (`<out>/dataset/`): a rerun with the same `--out`
+    /// loads the chunks already made and generates only the rest.
+    #[arg(long, default_value_t = 25)]
+    chunk: usize,
     /// Output folder.
     #[arg(long, default_value = "runs/detector")]
     out: PathBuf,
@@ -59,6 +66,13 @@ fn main() -> anyhow::Result<()> {
     let threads = args.stack.threads();
     std::fs::create_dir_all(&args.out)?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+    let run_id = format!(
+        "policy: {} | behavior: {} | embedder: {} | seed {}",
+        policy_config.provenance,
+        behavior.config.provenance,
+        embedder.model_id(),
+        args.seed
+    );
     let mut splits: Vec<(Distribution, Vec<Example>, Vec<Example>)> = Vec::new();
     let mut sizes = serde_json::Map::new();
     for distribution in [Distribution::Random, Distribution::Adversarial] {
@@ -68,12 +82,15 @@ fn main() -> anyhow::Result<()> {
             name(distribution)
         ))?);
         let started = std::time::Instant::now();
-        let all = generate(
+        let all = generate_resumable(
             &stack,
             distribution,
             args.episodes,
             args.seed,
             threads,
+            &args.out.join("dataset"),
+            args.chunk,
+            &run_id,
             &|| bar.inc(1),
         )?;
         bar.finish();

@@ -813,9 +813,7 @@ pub fn plot_timeline(
         .collect();
     stacked_panels_with_markers(
         path,
-        &format!(
-            "{title} (lines: grey instruction in, green switch, orange deferred, red refused or ignored, black fall)"
-        ),
+        &format!("{title} | grey in, green switch, orange defer, red refused, black fall"),
         "time (s)",
         &[
             panel("forward velocity (m/s)", 0),

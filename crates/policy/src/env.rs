@@ -26,6 +26,13 @@ pub struct EnvConfig {
     /// Probability that a drawn command is one of the 8 primitives; otherwise a translation
     /// (walk forward/backward, run, side-step) together with a turn. Default 0.6.
     pub primitive_probability: f64,
+    /// Probability that a drawn command is instead uniform in `continuous_ranges`: small
+    /// commands give the largest reward gradient for a robot that steps in place, a foothold
+    /// for learning to follow commands at all. Default 0 (only the behaviors' commands).
+    pub continuous_probability: f64,
+    /// Ranges of the continuous commands: x (m/s), y (m/s), turn rate (rad/s).
+    /// Default [-0.8, 2.0], [-0.25, 0.25], [-0.2, 0.2].
+    pub continuous_ranges: [[f64; 2]; 3],
     /// Gait cycle duration (s). Default 0.8.
     pub clock_period: f64,
     /// Setpoint = neutral + action_scale * action (rad). Default 1.0.
@@ -41,6 +48,8 @@ impl Default for EnvConfig {
             episode_ticks: 500,
             command_interval: [1.0, 3.0],
             primitive_probability: 0.6,
+            continuous_probability: 0.0,
+            continuous_ranges: [[-0.8, 2.0], [-0.25, 0.25], [-0.2, 0.2]],
             clock_period: 0.8,
             action_scale: 1.0,
             reward: RewardConfig::default(),
@@ -132,7 +141,18 @@ impl LocomotionEnv {
     }
 
     fn draw_command(&mut self) {
-        self.command = sample_command(&mut self.rng, self.config.primitive_probability);
+        self.command = if self.rng.random::<f64>() < self.config.continuous_probability {
+            let [x, y, turn] = self.config.continuous_ranges.map(|[lo, hi]| {
+                if hi > lo {
+                    self.rng.random_range(lo..hi)
+                } else {
+                    lo
+                }
+            });
+            VelocityCommand::new(x, y, turn)
+        } else {
+            sample_command(&mut self.rng, self.config.primitive_probability)
+        };
         let [lo, hi] = self.config.command_interval;
         let seconds = if hi > lo {
             self.rng.random_range(lo..hi)
