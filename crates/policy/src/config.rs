@@ -5,7 +5,7 @@ use ilc_sim::constants::NUM_MOTORS;
 use serde::{Deserialize, Serialize};
 
 use crate::PolicyError;
-use crate::observation::{ACTOR_OBS_DIM, ObsNormalizer};
+use crate::observation::{ACTOR_OBS_DIM, ObsNormalizer, VelocityObservation};
 
 /// Everything needed to run a trained [`crate::GruPolicy`]: `policy.json` beside
 /// `policy.safetensors`.
@@ -27,6 +27,9 @@ pub struct PolicyConfig {
     pub neutral_motor_positions: [f64; NUM_MOTORS],
     /// Observation normalisation (frozen at export).
     pub normalizer: ObsNormalizer,
+    /// How the pelvis velocities enter the observation (absent in older files: absolute).
+    #[serde(default)]
+    pub velocity_observation: VelocityObservation,
     /// The simulator configuration the policy was trained under (PD gains, rates, randomisation).
     pub sim: SimConfig,
     /// Free text: how these weights were produced.

@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::command::PRIMITIVES;
-use crate::observation::{actor_observation, critic_observation};
+use crate::observation::{VelocityObservation, actor_observation, critic_observation};
 use crate::reward::{RewardConfig, RewardInput, RewardTerms, terms};
 use crate::{PolicyError, VelocityCommand};
 
@@ -33,6 +33,8 @@ pub struct EnvConfig {
     /// Ranges of the continuous commands: x (m/s), y (m/s), turn rate (rad/s).
     /// Default [-0.8, 2.0], [-0.25, 0.25], [-0.2, 0.2].
     pub continuous_ranges: [[f64; 2]; 3],
+    /// How the actor sees the pelvis velocities. Default absolute.
+    pub velocity_observation: VelocityObservation,
     /// Gait cycle duration (s). Default 0.8.
     pub clock_period: f64,
     /// Setpoint = neutral + action_scale * action (rad). Default 1.0.
@@ -50,6 +52,7 @@ impl Default for EnvConfig {
             primitive_probability: 0.6,
             continuous_probability: 0.0,
             continuous_ranges: [[-0.8, 2.0], [-0.25, 0.25], [-0.2, 0.2]],
+            velocity_observation: VelocityObservation::Absolute,
             clock_period: 0.8,
             action_scale: 1.0,
             reward: RewardConfig::default(),
@@ -184,7 +187,13 @@ impl LocomotionEnv {
     /// [`PolicyError::NonFiniteInput`].
     pub fn observe(&self, actor: &mut Vec<f32>, critic: &mut Vec<f32>) -> Result<(), PolicyError> {
         let phase = self.phase();
-        actor_observation(actor, self.sim.measured_state(), phase, &self.command)?;
+        actor_observation(
+            actor,
+            self.sim.measured_state(),
+            phase,
+            &self.command,
+            self.config.velocity_observation,
+        )?;
         critic_observation(critic, self.sim.state(), phase, &self.command);
         Ok(())
     }

@@ -322,7 +322,13 @@ impl GruPolicy {
         }
         self.scratch.clear();
         for (state, phase, command) in inputs {
-            actor_observation(&mut self.scratch, state, *phase, command)?;
+            actor_observation(
+                &mut self.scratch,
+                state,
+                *phase,
+                command,
+                self.config.velocity_observation,
+            )?;
         }
         self.config.normalizer.normalize(&mut self.scratch);
         let obs = Tensor::from_slice(&self.scratch, (self.batch, ACTOR_OBS_DIM), &self.device)?;

@@ -60,6 +60,21 @@ fn push_clock_and_command(out: &mut Vec<f32>, phase: f64, command: &VelocityComm
     ]);
 }
 
+/// How the actor sees the pelvis velocities.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VelocityObservation {
+    /// As measured (the original observation).
+    #[default]
+    Absolute,
+    /// Relative to the command: forward and leftward velocity minus the commanded ones, body
+    /// yaw rate minus the commanded turn rate (the command itself is still observed, so no
+    /// information is lost). A policy that learned to hold still by driving its observed
+    /// velocity to zero then drives it to the command instead: the warm start that turns a
+    /// stepping-in-place policy into one that moves the commanded way.
+    RelativeToCommand,
+}
+
 /// Appends the actor observation (unnormalised) of `measured` to `out`.
 ///
 /// # Errors
@@ -69,9 +84,15 @@ pub fn actor_observation(
     measured: &CassieState,
     phase: f64,
     command: &VelocityCommand,
+    velocity: VelocityObservation,
 ) -> Result<(), PolicyError> {
     let start = out.len();
     push_state(out, measured);
+    if velocity == VelocityObservation::RelativeToCommand {
+        out[start + 6] -= command.turn_rate as f32;
+        out[start + 7] -= command.x_velocity as f32;
+        out[start + 8] -= command.y_velocity as f32;
+    }
     push_clock_and_command(out, phase, command);
     if let Some(k) = out[start..].iter().position(|v| !v.is_finite()) {
         out.truncate(start);
@@ -200,5 +221,44 @@ mod tests {
             let var = col.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / 20.0;
             assert!((norm.mean[j] - mean).abs() < 1e-9 && (norm.var[j] - var).abs() < 1e-6);
         }
+    }
+
+    #[test]
+    fn relative_velocities_subtract_the_command_and_nothing_else() {
+        use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
+        let model = CassieModel::embedded().unwrap();
+        let mut sim = CassieSim::new(&model, SimConfig::nominal()).unwrap();
+        let state = sim.reset(3).unwrap().clone();
+        let command = VelocityCommand::new(0.8, -0.25, 0.2);
+        let (mut absolute, mut relative) = (Vec::new(), Vec::new());
+        actor_observation(
+            &mut absolute,
+            &state,
+            0.3,
+            &command,
+            VelocityObservation::Absolute,
+        )
+        .unwrap();
+        let mode = VelocityObservation::RelativeToCommand;
+        actor_observation(&mut relative, &state, 0.3, &command, mode).unwrap();
+        let difference: Vec<f32> = absolute.iter().zip(&relative).map(|(a, r)| a - r).collect();
+        for (k, d) in difference.iter().enumerate() {
+            let expected = match k {
+                6 => 0.2,
+                7 => 0.8,
+                8 => -0.25,
+                _ => 0.0,
+            };
+            assert!(
+                (d - expected).abs() < 1e-6,
+                "{k} ({}): {d}",
+                actor_field_name(k)
+            );
+        }
+        assert_eq!(
+            &relative[40..],
+            &[0.8, -0.25, 0.2],
+            "the command is still observed"
+        );
     }
 }

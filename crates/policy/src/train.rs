@@ -853,6 +853,7 @@ pub fn locomotion_policy_config(
         action_scale: config.env.action_scale,
         neutral_motor_positions: model.neutral_motor_positions(),
         normalizer: normalizer.clone(),
+        velocity_observation: config.env.velocity_observation,
         sim: config.env.sim.clone(),
         provenance,
     }
