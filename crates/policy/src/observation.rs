@@ -61,18 +61,24 @@ fn push_clock_and_command(out: &mut Vec<f32>, phase: f64, command: &VelocityComm
 }
 
 /// How the actor sees the pelvis velocities.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum VelocityObservation {
     /// As measured (the original observation).
     #[default]
     Absolute,
-    /// Relative to the command: forward and leftward velocity minus the commanded ones, body
-    /// yaw rate minus the commanded turn rate (the command itself is still observed, so no
-    /// information is lost). A policy that learned to hold still by driving its observed
-    /// velocity to zero then drives it to the command instead: the warm start that turns a
-    /// stepping-in-place policy into one that moves the commanded way.
-    RelativeToCommand,
+    /// Relative to the command: forward and leftward velocity minus the commanded ones, each
+    /// error saturated at `limit` m/s (the command itself is still observed;
+    /// the yaw rate stays absolute: offsetting it destabilised the stepping policy in a probe,
+    /// 2 of 3 runs fell even at a third of the command). A policy that
+    /// learned to hold still by driving its observed velocity to zero then drives it to the
+    /// command instead: the warm start that turns a stepping-in-place policy into one that
+    /// moves the commanded way. The saturation bounds the push a large command (run at 2 m/s)
+    /// gives such a policy; raising it is a curriculum from gentle to full pushes.
+    RelativeToCommand {
+        /// Saturation of the velocity errors (m/s).
+        limit: f64,
+    },
 }
 
 /// Appends the actor observation (unnormalised) of `measured` to `out`.
@@ -88,10 +94,13 @@ pub fn actor_observation(
 ) -> Result<(), PolicyError> {
     let start = out.len();
     push_state(out, measured);
-    if velocity == VelocityObservation::RelativeToCommand {
-        out[start + 6] -= command.turn_rate as f32;
-        out[start + 7] -= command.x_velocity as f32;
-        out[start + 8] -= command.y_velocity as f32;
+    if let VelocityObservation::RelativeToCommand { limit } = velocity {
+        let limit = limit as f32;
+        let relative = |measured: f32, commanded: f64| {
+            measured - (commanded as f32).clamp(measured - limit, measured + limit)
+        };
+        out[start + 7] = relative(out[start + 7], command.x_velocity);
+        out[start + 8] = relative(out[start + 8], command.y_velocity);
     }
     push_clock_and_command(out, phase, command);
     if let Some(k) = out[start..].iter().position(|v| !v.is_finite()) {
@@ -224,12 +233,17 @@ mod tests {
     }
 
     #[test]
-    fn relative_velocities_subtract_the_command_and_nothing_else() {
+    fn relative_velocities_subtract_the_saturated_command_and_nothing_else() {
         use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
         let model = CassieModel::embedded().unwrap();
         let mut sim = CassieSim::new(&model, SimConfig::nominal()).unwrap();
         let state = sim.reset(3).unwrap().clone();
-        let command = VelocityCommand::new(0.8, -0.25, 0.2);
+        // Forward error 0.8 saturates at 0.5, leftward is within the limit, turn stays absolute.
+        let command = VelocityCommand::new(
+            state.pelvis_linear_velocity_heading_frame[0] + 0.8,
+            state.pelvis_linear_velocity_heading_frame[1] - 0.25,
+            state.pelvis_angular_velocity_body[2] + 0.2,
+        );
         let (mut absolute, mut relative) = (Vec::new(), Vec::new());
         actor_observation(
             &mut absolute,
@@ -239,19 +253,17 @@ mod tests {
             VelocityObservation::Absolute,
         )
         .unwrap();
-        let mode = VelocityObservation::RelativeToCommand;
+        let mode = VelocityObservation::RelativeToCommand { limit: 0.5 };
         actor_observation(&mut relative, &state, 0.3, &command, mode).unwrap();
-        let difference: Vec<f32> = absolute.iter().zip(&relative).map(|(a, r)| a - r).collect();
-        for (k, d) in difference.iter().enumerate() {
+        for (k, (a, r)) in absolute.iter().zip(&relative).enumerate() {
             let expected = match k {
-                6 => 0.2,
-                7 => 0.8,
-                8 => -0.25,
-                _ => 0.0,
+                7 => -0.5,
+                8 => 0.25,
+                _ => *a,
             };
             assert!(
-                (d - expected).abs() < 1e-6,
-                "{k} ({}): {d}",
+                (r - expected).abs() < 1e-5,
+                "{k} ({}): {r}",
                 actor_field_name(k)
             );
         }
