@@ -387,7 +387,8 @@ impl<'a> LiveSession<'a> {
     }
 
     /// The embedding of instruction `index` is ready (`latency` since it arrived); it becomes
-    /// the pending interruption, replacing any other.
+    /// the pending interruption, replacing any other. An `index` that
+    /// [`LiveSession::receive`] never returned changes nothing.
     ///
     /// # Errors
     /// [`Refusal::Embedding`], [`Refusal::NotLocomotion`] (recorded; nothing changes).

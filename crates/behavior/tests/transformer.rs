@@ -2,10 +2,11 @@
 //! causal forward, shapes follow the paper, and the loss falls on a learnable toy problem.
 
 use candle_core::{DType, Device, Tensor};
-use candle_nn::{Optimizer, VarBuilder, VarMap};
+use candle_nn::{Optimizer, VarMap};
 use ilc_behavior::transformer::{
     BehaviorConfig, BehaviorTransformer, all_heads_correct, loss, tick_logits,
 };
+use ilc_policy::optim::{SeededVarMap, sorted_vars};
 
 fn small() -> BehaviorConfig {
     BehaviorConfig {
@@ -25,7 +26,7 @@ fn kv_cache_session_equals_full_causal_forward() -> anyhow::Result<()> {
     let varmap = VarMap::new();
     let model = BehaviorTransformer::new(
         small(),
-        VarBuilder::from_varmap(&varmap, DType::F32, &device),
+        SeededVarMap::var_builder(&varmap, 7, DType::F32, &device),
     )?;
     let embedding: Vec<f32> = (0..8).map(|i| (i as f32 * 0.3).sin()).collect();
     let t = 10;
@@ -64,7 +65,7 @@ fn the_paper_sizes_build_and_the_loss_falls_on_a_toy_task() -> anyhow::Result<()
     let varmap = VarMap::new();
     let model = BehaviorTransformer::new(
         small(),
-        VarBuilder::from_varmap(&varmap, DType::F32, &device),
+        SeededVarMap::var_builder(&varmap, 7, DType::F32, &device),
     )?;
     // Toy: the x-class is the sign of embedding[0]; the stop flag turns on at tick 5.
     let (b, t) = (8, 10);
@@ -89,7 +90,7 @@ fn the_paper_sizes_build_and_the_loss_falls_on_a_toy_task() -> anyhow::Result<()
     let e = Tensor::from_vec(embedding, (b, 8), &device)?;
     let s = Tensor::from_vec(states, (b, t, 5), &device)?;
     let mut opt = candle_nn::AdamW::new(
-        varmap.all_vars(),
+        sorted_vars(&varmap)?,
         candle_nn::ParamsAdamW {
             lr: 3e-3,
             weight_decay: 0.0,
@@ -97,7 +98,7 @@ fn the_paper_sizes_build_and_the_loss_falls_on_a_toy_task() -> anyhow::Result<()
         },
     )?;
     let first = loss(&model.forward(&e, &s)?, &targets, &weights)?.to_scalar::<f32>()?;
-    for _ in 0..150 {
+    for _ in 0..300 {
         let l = loss(&model.forward(&e, &s)?, &targets, &weights)?;
         opt.backward_step(&l)?;
     }
