@@ -681,6 +681,10 @@ pub fn run_script(
     Ok(())
 }
 
+/// Ticks [`run_live`] still runs after the end of its input while an instruction is pending
+/// (1 s at 50 Hz).
+pub const EOF_GRACE_TICKS: u32 = 50;
+
 /// How [`run_live`] paces and ends.
 #[derive(Debug, Clone, Copy)]
 pub struct LiveOptions {
@@ -694,7 +698,8 @@ pub struct LiveOptions {
 /// robot moves: each line is checked, embedded off the control thread by an
 /// [`EmbeddingWorker`] (the robot keeps its behavior meanwhile) and becomes an interruption.
 /// Ends at `stop` (Ctrl-C), at `max_seconds`, or at the end of `input` (Ctrl-D) once every
-/// received line's embedding is back. `on_tick` sees the session after every tick, `say` gets
+/// received line's embedding is back and the last one is switched to (or
+/// [`EOF_GRACE_TICKS`] have passed while the gate defers it). `on_tick` sees the session after every tick, `say` gets
 /// refusals.
 ///
 /// # Errors
@@ -723,6 +728,9 @@ pub fn run_live(
         let worker = EmbeddingWorker::spawn(scope, embedder);
         let mut awaiting = 0usize;
         let mut input_open = true;
+        // Ticks since the input ended with every embedding back: a pending instruction gets
+        // this long to be switched to (a gate may defer it for good).
+        let mut grace = 0u32;
         let mut deadline = Instant::now();
         loop {
             loop {
@@ -749,7 +757,12 @@ pub fn run_live(
                 }
             }
             let out_of_time = options.max_seconds.is_some_and(|m| session.time() >= m);
-            let input_done = !input_open && awaiting == 0 && !session.interrupter.is_pending();
+            if !input_open && awaiting == 0 {
+                grace += 1;
+            }
+            let input_done = !input_open
+                && awaiting == 0
+                && (!session.interrupter.is_pending() || grace > EOF_GRACE_TICKS);
             if stop.load(std::sync::atomic::Ordering::Relaxed) || out_of_time || input_done {
                 return Ok(());
             }

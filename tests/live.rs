@@ -234,6 +234,30 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
             .any(|e| e.kind == EventKind::Deferred)
     );
 
+    // Live: the end of the input still ends a run whose last instruction the gate defers.
+    let gate = gate_args.gate(stack.embedder.model_id())?;
+    let mut session =
+        LiveSession::new(&stack, &check, Some(("detector".into(), Box::new(gate))), 1)?;
+    run_live(
+        &mut session,
+        &stack.embedder,
+        std::io::Cursor::new(b"walk forward\n".to_vec()),
+        LiveOptions {
+            realtime: false,
+            max_seconds: Some(20.0),
+        },
+        &AtomicBool::new(false),
+        |_| {},
+        |_| {},
+    )?;
+    let timeline = session.finish();
+    assert_eq!(timeline.interruptions[0].decision, Decision::Pending);
+    assert!(
+        timeline.ticks.len() <= ilc::live::EOF_GRACE_TICKS as usize + 10,
+        "{} ticks",
+        timeline.ticks.len()
+    );
+
     let missing = GateArgs {
         detector: root().join("assets/no-such-detector"),
         threshold: None,
