@@ -33,6 +33,10 @@ struct Args {
     /// Threads (default: every core).
     #[arg(long)]
     threads: Option<usize>,
+    /// Physics rate (Hz): the paper's 2 kHz by default; the policy's training rate (e.g. 1000)
+    /// separates its own quality from the effect of the deployment rate.
+    #[arg(long, default_value_t = 2000.0)]
+    physics_hz: f64,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -40,7 +44,7 @@ fn main() -> anyhow::Result<()> {
     anyhow::ensure!(args.episodes > 0, "--episodes must be at least 1");
     let policy_config = PolicyConfig::load(&args.policy.join("policy.json"))?;
     let mut sim_config = policy_config.sim.clone();
-    sim_config.physics_rate_hz = 2000.0;
+    sim_config.physics_rate_hz = args.physics_hz;
     sim_config.control_rate_hz = 50.0;
     let model = CassieModel::embedded()?;
     let mut specs = Vec::new();
