@@ -74,11 +74,12 @@ fn plot_curve(csv: &std::path::Path, png: &std::path::Path) -> anyhow::Result<()
                 series: vec![series("mean_episode_length")],
             },
             Panel {
-                y_label: "reward terms",
+                y_label: "reward terms, forward-velocity slope",
                 series: vec![
                     series("velocity_tracking"),
                     series("turn_rate_tracking"),
                     series("swing_foot_velocity"),
+                    series("forward_velocity_slope"),
                     series("orientation"),
                     series("swing_foot_force"),
                     series("stance_foot_speed"),

@@ -90,6 +90,9 @@ pub struct StepOutcome {
     pub timeout: bool,
     /// Length (ticks) and return of the episode that ended, when `done`.
     pub episode: Option<(u64, f64)>,
+    /// Commanded and measured forward velocity of the tick (m/s), for the tracking slope of
+    /// the learning curve; `None` for a failed tick or an environment without velocities.
+    pub forward_velocity: Option<(f64, f64)>,
 }
 
 /// One training environment.
@@ -209,6 +212,7 @@ impl LocomotionEnv {
             std::array::from_fn(|i| self.neutral[i] + scale * action[i]);
         let dt = self.sim.control_dt();
         let result = self.sim.step(&targets);
+        let mut forward_velocity = None;
         let (reward, reward_terms, failed) = match result {
             Ok(state) => {
                 let foot_velocity_world: [[f64; 3]; 2] = std::array::from_fn(|f| {
@@ -228,6 +232,10 @@ impl LocomotionEnv {
                 if state.fallen() {
                     (0.0, RewardTerms::default(), true)
                 } else {
+                    forward_velocity = Some((
+                        self.command.x_velocity,
+                        state.pelvis_linear_velocity_heading_frame[0],
+                    ));
                     let t = terms(&input, &self.config.reward);
                     (t.total(&self.config.reward), t, false)
                 }
@@ -258,6 +266,7 @@ impl LocomotionEnv {
             done,
             timeout,
             episode,
+            forward_velocity,
         })
     }
 }

@@ -180,6 +180,11 @@ pub struct IterationStats {
     pub mean_episode_length: f64,
     /// Mean of each reward term, [`TERM_NAMES`] order.
     pub term_means: [f64; TERM_NAMES.len()],
+    /// Least-squares slope of measured on commanded forward velocity over the iteration's
+    /// ticks: 0 for a robot that ignores its commands, 1 for one that tracks them (the tracking
+    /// reward alone cannot tell tracking from standing still once falls count as zero). NaN
+    /// when the commands did not vary.
+    pub forward_velocity_slope: f64,
     /// Mean approx-KL over updates.
     pub approx_kl: f64,
     /// Mean clip fraction.
@@ -206,7 +211,7 @@ impl IterationStats {
             h.push(',');
             h.push_str(name);
         }
-        h.push_str(",approx_kl,clip_fraction,explained_variance,entropy,value_loss,policy_loss,learning_rate");
+        h.push_str(",forward_velocity_slope,approx_kl,clip_fraction,explained_variance,entropy,value_loss,policy_loss,learning_rate");
         h
     }
 
@@ -231,7 +236,8 @@ impl IterationStats {
             r.push_str(&format!(",{v:.5}"));
         }
         r.push_str(&format!(
-            ",{:.5},{:.4},{:.4},{:.4},{:.5},{:.5},{:.2e}",
+            ",{:.4},{:.5},{:.4},{:.4},{:.4},{:.5},{:.5},{:.2e}",
+            self.forward_velocity_slope,
             self.approx_kl,
             self.clip_fraction,
             self.explained_variance,
@@ -452,6 +458,8 @@ impl<E: TrainEnv> Trainer<E> {
         let mut stats = IterationStats::default();
         let mut returns_sum = 0.0;
         let mut lengths_sum = 0.0;
+        // Sums for the slope of measured on commanded forward velocity: n, c, v, cc, cv.
+        let mut slope_sums = [0.0f64; 5];
         let log_std: Vec<f32> = self.log_std.as_tensor().to_vec1::<f32>()?;
         let std: Vec<f32> = log_std.iter().map(|l| l.exp()).collect();
         let log_norm: f32 =
@@ -522,6 +530,11 @@ impl<E: TrainEnv> Trainer<E> {
                 for (m, v) in stats.term_means.iter_mut().zip(outcome.terms.values()) {
                     *m += v;
                 }
+                if let Some((c, v)) = outcome.forward_velocity {
+                    for (sum, x) in slope_sums.iter_mut().zip([1.0, c, v, c * c, c * v]) {
+                        *sum += x;
+                    }
+                }
                 if let Some((length, ret)) = outcome.episode {
                     stats.episodes += 1;
                     stats.failures += u64::from(!outcome.timeout);
@@ -550,6 +563,13 @@ impl<E: TrainEnv> Trainer<E> {
         for m in &mut stats.term_means {
             *m /= samples;
         }
+        let [n, c, v, cc, cv] = slope_sums;
+        let command_variance = cc / n - (c / n).powi(2);
+        stats.forward_velocity_slope = if n > 1.0 && command_variance > 1e-12 {
+            (cv / n - (c / n) * (v / n)) / command_variance
+        } else {
+            f64::NAN
+        };
         if stats.episodes > 0 {
             stats.mean_episode_return = returns_sum / stats.episodes as f64;
             stats.mean_episode_length = lengths_sum / stats.episodes as f64;

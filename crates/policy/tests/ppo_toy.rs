@@ -62,6 +62,7 @@ impl TrainEnv for RememberTheSign {
             done,
             timeout: done,
             episode,
+            forward_velocity: None,
         })
     }
 }
@@ -92,7 +93,12 @@ fn ppo_learns_to_remember_the_sign() -> anyhow::Result<()> {
         },
         envs,
     )?;
-    let first = trainer.iterate()?.mean_reward;
+    let first_stats = trainer.iterate()?;
+    assert!(
+        first_stats.forward_velocity_slope.is_nan(),
+        "an environment without velocities has no tracking slope"
+    );
+    let first = first_stats.mean_reward;
     let mut last = 0.0;
     for _ in 0..40 {
         last = trainer.iterate()?.mean_reward;

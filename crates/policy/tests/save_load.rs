@@ -36,7 +36,12 @@ fn exported_policy_reloads_and_acts_identically() -> anyhow::Result<()> {
     let model = CassieModel::embedded()?;
     let config = small_config();
     let mut trainer = locomotion_trainer(&model, &config)?;
-    trainer.iterate()?;
+    let stats = trainer.iterate()?;
+    assert!(
+        stats.forward_velocity_slope.is_finite(),
+        "the robots were given different forward commands: {}",
+        stats.forward_velocity_slope
+    );
     let dir = tempdir("policy_roundtrip");
     let policy_config =
         locomotion_policy_config(&model, &config, trainer.actor_normalizer(), "test".into());
