@@ -7,9 +7,13 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Parser;
+use ilc_policy::LocomotionPolicy;
 use ilc_policy::PolicyConfig;
 use ilc_policy::command::PRIMITIVES;
-use ilc_policy::evaluation::{EpisodeKind, EpisodeSpec, run_episodes, summarize_primitive};
+use ilc_policy::evaluation::{
+    EpisodeKind, EpisodeSpec, load_gru, run_episodes, summarize_primitive,
+};
+use ilc_policy::footstep::{FootstepConfig, FootstepController};
 use ilc_sim::CassieModel;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -37,6 +41,13 @@ struct Args {
     /// separates its own quality from the effect of the deployment rate.
     #[arg(long, default_value_t = 2000.0)]
     physics_hz: f64,
+    /// Evaluate the model-based footstep controller (the distillation teacher) instead of a
+    /// policy; the simulator configuration is still read from `--policy`'s policy.json.
+    #[arg(long)]
+    teacher: bool,
+    /// JSON file with the teacher's gains (`FootstepConfig`; absent fields keep their defaults).
+    #[arg(long, requires = "teacher")]
+    teacher_config: Option<PathBuf>,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -47,6 +58,14 @@ fn main() -> anyhow::Result<()> {
     sim_config.physics_rate_hz = args.physics_hz;
     sim_config.control_rate_hz = 50.0;
     let model = CassieModel::embedded()?;
+    let teacher_config: FootstepConfig = match &args.teacher_config {
+        Some(path) => serde_json::from_str(
+            &std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?,
+        )
+        .with_context(|| format!("parsing {} as a footstep controller config", path.display()))?,
+        None => FootstepConfig::default(),
+    };
     let mut specs = Vec::new();
     for (p, _) in PRIMITIVES.iter().enumerate() {
         for k in 0..args.episodes {
@@ -77,7 +96,16 @@ fn main() -> anyhow::Result<()> {
     let results = run_episodes(
         &model,
         &sim_config,
-        &args.policy,
+        &|| -> Result<Box<dyn LocomotionPolicy>, ilc_policy::PolicyError> {
+            if args.teacher {
+                Ok(Box::new(FootstepController::new(
+                    teacher_config.clone(),
+                    model.neutral_motor_positions(),
+                )))
+            } else {
+                load_gru(&args.policy)
+            }
+        },
         &specs,
         threads,
         args.trajectories.is_some(),

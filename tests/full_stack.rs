@@ -11,7 +11,7 @@ use ilc_behavior::training::{BehaviorTrainConfig, BehaviorTrainer, TrainedBehavi
 use ilc_behavior::transformer::BehaviorConfig;
 use ilc_language::{Device, Embedder, ModelSource};
 use ilc_policy::GruPolicy;
-use ilc_policy::evaluation::{EpisodeKind, EpisodeSpec, run_episodes};
+use ilc_policy::evaluation::{EpisodeKind, EpisodeSpec, load_gru, run_episodes};
 use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
 
 fn policy_dir() -> std::path::PathBuf {
@@ -36,7 +36,7 @@ fn acceptance_evaluation_runs_on_the_shipped_policy() -> anyhow::Result<()> {
     let results = run_episodes(
         &model,
         &SimConfig::default(),
-        &policy_dir(),
+        &|| load_gru(&policy_dir()),
         &specs,
         2,
         true,

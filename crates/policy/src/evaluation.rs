@@ -102,7 +102,7 @@ pub fn schedule_for(spec: &EpisodeSpec) -> Vec<(f64, VelocityCommand)> {
 /// Simulator or policy errors (an unstable simulation ends the episode as a fall instead).
 pub fn run_episode(
     sim: &mut CassieSim,
-    policy: &mut GruPolicy,
+    policy: &mut dyn LocomotionPolicy,
     spec: EpisodeSpec,
     record: bool,
 ) -> Result<EpisodeResult, PolicyError> {
@@ -135,7 +135,7 @@ pub type ScheduleOutcome = (Option<f64>, [f64; 3], Vec<TrajectoryRow>);
 /// Simulator or policy errors (an unstable simulation ends the run as a fall instead).
 pub fn run_schedule(
     sim: &mut CassieSim,
-    policy: &mut GruPolicy,
+    policy: &mut dyn LocomotionPolicy,
     seed: u64,
     schedule: &[(f64, VelocityCommand)],
     seconds: f64,
@@ -157,8 +157,13 @@ pub fn run_schedule(
             .rev()
             .find(|(start, _)| *start <= time + 1e-9)
             .map_or(VelocityCommand::STOP, |(_, c)| *c);
-        let phase = policy.config().phase_at(sim.state().time);
-        let targets = policy.act(sim.measured_state(), phase, &command)?;
+        let phase = (sim.state().time / policy.clock_period()).rem_euclid(1.0);
+        let observed = if policy.reads_true_state() {
+            sim.state()
+        } else {
+            sim.measured_state()
+        };
+        let targets = policy.act(observed, phase, &command)?;
         let fell = match sim.step(&targets) {
             Ok(state) => state.fallen(),
             Err(ilc_sim::SimError::Unstable { .. }) => true,
@@ -218,15 +223,26 @@ fn row(
     }
 }
 
+/// A maker of one policy per evaluation thread.
+pub type PolicyFactory<'a> = dyn Fn() -> Result<Box<dyn LocomotionPolicy>, PolicyError> + Sync + 'a;
+
+/// Loads the GRU policy of `dir` (a [`PolicyFactory`] body).
+///
+/// # Errors
+/// Loading errors.
+pub fn load_gru(dir: &Path) -> Result<Box<dyn LocomotionPolicy>, PolicyError> {
+    Ok(Box::new(GruPolicy::load(dir)?))
+}
+
 /// Runs `specs` on `threads` threads, each with its own simulation (under `sim_config`) and a
-/// policy loaded from `policy_dir`. Results come back in `specs` order.
+/// policy from `make_policy`. Results come back in `specs` order.
 ///
 /// # Errors
 /// Loading, simulator or policy errors.
 pub fn run_episodes(
     model: &CassieModel,
     sim_config: &SimConfig,
-    policy_dir: &Path,
+    make_policy: &PolicyFactory<'_>,
     specs: &[EpisodeSpec],
     threads: usize,
     record: bool,
@@ -235,14 +251,9 @@ pub fn run_episodes(
     ilc_sim::parallel::map_indices(
         specs.len(),
         threads,
-        || {
-            Ok((
-                CassieSim::new(model, sim_config.clone())?,
-                GruPolicy::load(policy_dir)?,
-            ))
-        },
+        || Ok((CassieSim::new(model, sim_config.clone())?, make_policy()?)),
         |(sim, policy), k| {
-            let result = run_episode(sim, policy, specs[k], record)?;
+            let result = run_episode(sim, policy.as_mut(), specs[k], record)?;
             on_done();
             Ok(result)
         },

@@ -11,9 +11,11 @@
 
 pub mod command;
 mod config;
+pub mod distill;
 pub mod env;
 mod error;
 pub mod evaluation;
+pub mod footstep;
 pub mod network;
 pub mod observation;
 pub mod optim;
@@ -48,4 +50,9 @@ pub trait LocomotionPolicy {
     ) -> Result<[f64; NUM_MOTORS], PolicyError>;
     /// Duration of one gait cycle (s); `phase = (time / period) mod 1`.
     fn clock_period(&self) -> f64;
+    /// Whether [`LocomotionPolicy::act`] wants the simulator's true state rather than the
+    /// sensors' (a privileged teacher such as [`footstep::FootstepController`]).
+    fn reads_true_state(&self) -> bool {
+        false
+    }
 }

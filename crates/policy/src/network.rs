@@ -153,6 +153,23 @@ impl Actor {
     }
 }
 
+/// `hidden` (one `[batch, hidden_dim]` tensor per layer) with row `index` zeroed: a new
+/// episode of that robot only.
+///
+/// # Errors
+/// candle errors.
+pub fn clear_hidden_row(hidden: &[Tensor], index: usize) -> candle_core::Result<Vec<Tensor>> {
+    let Some(first) = hidden.first() else {
+        return Ok(Vec::new());
+    };
+    let batch = first.dim(0)?;
+    let mask: Vec<f32> = (0..batch)
+        .map(|i| if i == index { 0.0 } else { 1.0 })
+        .collect();
+    let mask = Tensor::from_vec(mask, (batch, 1), first.device())?;
+    hidden.iter().map(|h| h.broadcast_mul(&mask)).collect()
+}
+
 /// The critic: an MLP with ELU activations on the privileged observation.
 pub struct Critic {
     layers: Vec<Linear>,
@@ -294,15 +311,7 @@ impl GruPolicy {
     /// # Errors
     /// candle errors.
     pub fn reset_index(&mut self, index: usize) -> Result<(), PolicyError> {
-        let mask: Vec<f32> = (0..self.batch)
-            .map(|i| if i == index { 0.0 } else { 1.0 })
-            .collect();
-        let mask = Tensor::from_vec(mask, (self.batch, 1), &self.device)?;
-        self.hidden = self
-            .hidden
-            .iter()
-            .map(|h| h.broadcast_mul(&mask))
-            .collect::<candle_core::Result<_>>()?;
+        self.hidden = clear_hidden_row(&self.hidden, index)?;
         Ok(())
     }
 

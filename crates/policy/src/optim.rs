@@ -164,3 +164,38 @@ pub fn sorted_vars(varmap: &VarMap) -> candle_core::Result<Vec<Var>> {
     named.sort_by(|a, b| a.0.cmp(b.0));
     Ok(named.into_iter().map(|(_, v)| v.clone()).collect())
 }
+
+/// Sets every variable of `varmap` from the safetensors file at `path`, checking each shape.
+///
+/// # Errors
+/// [`crate::PolicyError::Weights`] for an unreadable file, [`crate::PolicyError::Shape`] naming
+/// the first missing or misshapen tensor.
+pub fn load_into_varmap(
+    varmap: &VarMap,
+    path: &std::path::Path,
+    device: &Device,
+) -> Result<(), crate::PolicyError> {
+    let tensors =
+        candle_core::safetensors::load(path, device).map_err(|e| crate::PolicyError::Weights {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+    let data = varmap
+        .data()
+        .lock()
+        .map_err(|_| crate::PolicyError::InvalidTrainConfig("variable map poisoned".into()))?;
+    for (name, var) in data.iter() {
+        match tensors.get(name) {
+            Some(t) if t.dims() == var.dims() => var.set(t)?,
+            other => {
+                return Err(crate::PolicyError::Shape {
+                    path: path.display().to_string(),
+                    name: name.clone(),
+                    expected: var.dims().to_vec(),
+                    found: other.map_or("nothing (missing)".into(), |t| format!("{:?}", t.dims())),
+                });
+            }
+        }
+    }
+    Ok(())
+}

@@ -688,34 +688,11 @@ impl<E: TrainEnv> Trainer<E> {
                 ),
             });
         }
-        let weights = dir.join("checkpoint.safetensors");
-        let tensors = candle_core::safetensors::load(&weights, &self.device).map_err(|e| {
-            PolicyError::Weights {
-                path: weights.display().to_string(),
-                message: e.to_string(),
-            }
-        })?;
-        let data = self
-            .varmap
-            .data()
-            .lock()
-            .map_err(|_| PolicyError::InvalidTrainConfig("variable map poisoned".into()))?;
-        for (name, var) in data.iter() {
-            let found = tensors.get(name);
-            match found {
-                Some(t) if t.dims() == var.dims() => var.set(t)?,
-                other => {
-                    return Err(PolicyError::Shape {
-                        path: weights.display().to_string(),
-                        name: name.clone(),
-                        expected: var.dims().to_vec(),
-                        found: other
-                            .map_or("nothing (missing)".into(), |t| format!("{:?}", t.dims())),
-                    });
-                }
-            }
-        }
-        drop(data);
+        crate::optim::load_into_varmap(
+            &self.varmap,
+            &dir.join("checkpoint.safetensors"),
+            &self.device,
+        )?;
         self.actor_normalizer = meta.actor_normalizer;
         self.critic_normalizer = meta.critic_normalizer;
         self.progress = meta.progress;

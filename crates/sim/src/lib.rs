@@ -14,6 +14,7 @@
 pub mod config;
 pub mod constants;
 mod error;
+pub mod kinematics;
 pub mod math;
 pub mod parallel;
 mod state;
@@ -69,6 +70,7 @@ struct CassieIds {
     passive_dof: [usize; NUM_PASSIVE],
     pelvis_qpos: usize,
     pelvis_dof: usize,
+    pelvis_body: usize,
     floor_geom: usize,
     foot_geoms: [usize; 2],
     stand_key: usize,
@@ -155,6 +157,7 @@ impl CassieModel {
             passive_dof,
             pelvis_qpos: model.jnt_qposadr()[pelvis] as usize,
             pelvis_dof: model.jnt_dofadr()[pelvis] as usize,
+            pelvis_body: id_of(&model, MjtObjBase::mjOBJ_BODY, "body", "pelvis")?,
             floor_geom: geom(FLOOR_GEOM)?,
             foot_geoms: [geom(FOOT_GEOMS[0])?, geom(FOOT_GEOMS[1])?],
             stand_key: id_of(&model, MjtObjBase::mjOBJ_KEY, "keyframe", STAND_KEYFRAME)?,
@@ -488,6 +491,7 @@ impl CassieSim {
         let (foot_force, non_foot) = self.read_contacts();
         let geom_xpos = self.data.geom_xpos();
         let foot_position_world = ids.foot_geoms.map(|g| geom_xpos[g]);
+        let center_of_mass_world = self.data.subtree_com()[ids.pelvis_body];
 
         let threshold = self.config.contact.force_threshold;
         let foot_contact = foot_force.map(|f| f > threshold);
@@ -552,6 +556,7 @@ impl CassieSim {
             foot_contact,
             foot_force,
             foot_position_world,
+            center_of_mass_world,
             touchdown,
             footsteps_since_mark: footsteps,
             motor_torques: torques,
@@ -628,6 +633,7 @@ fn empty_state() -> CassieState {
         foot_contact: [false; 2],
         foot_force: [0.0; 2],
         foot_position_world: [[0.0; 3]; 2],
+        center_of_mass_world: [0.0; 3],
         touchdown: [false; 2],
         footsteps_since_mark: 0,
         motor_torques: [0.0; NUM_MOTORS],

@@ -61,6 +61,44 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
+/// Rotation matrix (row-major `m[row][col]`) of a unit quaternion: `world = m * body`.
+pub fn quat_to_matrix(q: [f64; 4]) -> [[f64; 3]; 3] {
+    let [w, x, y, z] = q;
+    [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ]
+}
+
+/// `m * v`.
+pub fn mat_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|r| m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2])
+}
+
+/// `mᵀ * v` (the inverse rotation).
+pub fn mat_t_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|c| m[0][c] * v[0] + m[1][c] * v[1] + m[2][c] * v[2])
+}
+
+/// Roll and pitch (rad, intrinsic z-y-x convention: `q = yaw * pitch * roll`) of a quaternion.
+pub fn roll_pitch_of(q: [f64; 4]) -> (f64, f64) {
+    let m = quat_to_matrix(q);
+    (m[2][1].atan2(m[2][2]), (-m[2][0]).clamp(-1.0, 1.0).asin())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -71,6 +71,8 @@ pub struct CassieState {
     pub foot_force: [f64; 2],
     /// Centre of each foot's collision capsule in the world frame (m), left then right.
     pub foot_position_world: [[f64; 3]; 2],
+    /// Centre of mass of the whole robot, world frame (m).
+    pub center_of_mass_world: [f64; 3],
     /// Whether each foot touched down during this tick (a footstep event).
     pub touchdown: [bool; 2],
     /// Footsteps (touchdowns of either foot) since the last [`crate::CassieSim::mark_footsteps`].
