@@ -51,7 +51,7 @@ pub struct FootstepConfig {
     pub forward_velocity_gain: f64,
     /// Lateral step-placement gain on the velocity error (s).
     pub lateral_velocity_gain: f64,
-    /// Integral gain of the forward step offset (1/s... m per (m/s) per s).
+    /// Integral gain of the forward step offset (m of offset per m/s of error per s).
     pub forward_integral_gain: f64,
     /// Multiplier of the forward placement (compensates the swing leg's tracking lag).
     pub forward_placement_scale: f64,
@@ -59,9 +59,10 @@ pub struct FootstepConfig {
     pub lateral_step_scale: f64,
     /// Multiplier of the lateral placement (compensates the swing leg's tracking lag).
     pub lateral_placement_scale: f64,
-    /// Hip yaw per (rad/s) of commanded turn rate and second of step (rad per rad).
+    /// Swing hip yaw as a multiple of the heading change the turn rate asks for over half a step
+    /// (`yaw = turn_gain * turn_rate * step_time / 2`).
     pub turn_gain: f64,
-    /// Integral gain of the hip yaw on the turn-rate error.
+    /// Integral gain of the hip yaw on the turn-rate error (rad per rad/s per s).
     pub turn_integral_gain: f64,
     /// Bound of the forward step offset integrator (m) and of the yaw integrator (rad).
     pub integrator_limit: f64,

@@ -6,8 +6,11 @@
 //! - [`GruPolicy`]: the trained network in candle, loaded from `policy.safetensors` +
 //!   `policy.json` (see [`PolicyConfig`]), with shape checks that name what does not match.
 //! - [`observation`]: the input vector, part by part with dimensions.
-//! - [`env`], [`reward`], [`ppo`], [`storage`], [`train`]: the training environment, reward
+//! - [`footstep`]: a model-based walking controller (capture-point footstep placement), the
+//!   teacher the shipped GRU is distilled from; [`distill`]: that DAgger distillation.
+//! - [`env`], [`reward`], [`ppo`], [`storage`], [`train`]: the PPO training environment, reward
 //!   terms, PPO maths, rollout storage and the runner.
+//! - [`evaluation`]: the acceptance evaluation of any [`LocomotionPolicy`].
 
 pub mod command;
 mod config;
