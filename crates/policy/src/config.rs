@@ -42,14 +42,7 @@ impl PolicyConfig {
     /// # Errors
     /// [`PolicyError::Io`] or [`PolicyError::Config`].
     pub fn load(path: &std::path::Path) -> Result<Self, PolicyError> {
-        let text = std::fs::read_to_string(path).map_err(|source| PolicyError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
-        let config: Self = serde_json::from_str(&text).map_err(|e| PolicyError::Config {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let config: Self = read_json(path)?;
         let bad = |message: String| PolicyError::Config {
             path: path.display().to_string(),
             message,
@@ -87,4 +80,21 @@ impl PolicyConfig {
     pub fn phase_at(&self, time: f64) -> f64 {
         (time / self.clock_period).rem_euclid(1.0)
     }
+}
+
+/// Reads the JSON file at `path` as a `T`.
+///
+/// # Errors
+/// [`PolicyError::Io`] (unreadable) or [`PolicyError::Config`] (not a valid `T`).
+pub(crate) fn read_json<T: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+) -> Result<T, PolicyError> {
+    let text = std::fs::read_to_string(path).map_err(|source| PolicyError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    serde_json::from_str(&text).map_err(|e| PolicyError::Config {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
 }

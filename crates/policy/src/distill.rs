@@ -21,11 +21,13 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::command::PRIMITIVES;
+use crate::config::read_json;
 use crate::footstep::{FootstepConfig, FootstepController};
 use crate::network::Actor;
 use crate::network::clear_hidden_row;
 use crate::observation::{ACTOR_OBS_DIM, ObsNormalizer, VelocityObservation, actor_observation};
 use crate::optim::{SeededVarMap, clip_grad_norm, load_into_varmap, sorted_vars};
+use crate::train::{save_tensors_atomically, write_atomically};
 use crate::{LocomotionPolicy, PolicyConfig, PolicyError, VelocityCommand};
 
 /// Smallest variance the frozen normaliser divides by (keeps near-constant inputs from being
@@ -560,15 +562,11 @@ impl Distiller {
         let config = self.policy_config(provenance).ok_or_else(|| {
             PolicyError::InvalidTrainConfig("nothing to save before the first iteration".into())
         })?;
-        let io = |path: &Path| {
-            let path = path.display().to_string();
-            move |source| PolicyError::Io { path, source }
-        };
-        std::fs::create_dir_all(dir).map_err(io(dir))?;
-        let weights = dir.join("policy.safetensors");
-        let tmp = dir.join("policy.safetensors.tmp");
-        candle_core::safetensors::save(&self.actor_tensors()?, &tmp)?;
-        std::fs::rename(&tmp, &weights).map_err(io(&weights))?;
+        std::fs::create_dir_all(dir).map_err(|source| PolicyError::Io {
+            path: dir.display().to_string(),
+            source,
+        })?;
+        save_tensors_atomically(&dir.join("policy.safetensors"), &self.actor_tensors()?)?;
         let json_error = |e: serde_json::Error| PolicyError::Config {
             path: dir.display().to_string(),
             message: e.to_string(),
@@ -579,21 +577,14 @@ impl Distiller {
             normalizer: self.normalizer.clone(),
             config: self.config.clone(),
         };
-        for (name, bytes) in [
-            (
-                "policy.json",
-                serde_json::to_vec_pretty(&config).map_err(json_error)?,
-            ),
-            (
-                "distill.json",
-                serde_json::to_vec_pretty(&checkpoint).map_err(json_error)?,
-            ),
-        ] {
-            let path = dir.join(name);
-            let tmp = dir.join(format!("{name}.tmp"));
-            std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
-            std::fs::rename(&tmp, &path).map_err(io(&path))?;
-        }
+        write_atomically(
+            &dir.join("policy.json"),
+            &serde_json::to_vec_pretty(&config).map_err(json_error)?,
+        )?;
+        write_atomically(
+            &dir.join("distill.json"),
+            &serde_json::to_vec_pretty(&checkpoint).map_err(json_error)?,
+        )?;
         Ok(())
     }
 
@@ -602,16 +593,7 @@ impl Distiller {
     /// # Errors
     /// [`PolicyError::Io`], [`PolicyError::Config`], [`PolicyError::Shape`].
     pub fn resume(&mut self, dir: &Path) -> Result<(), PolicyError> {
-        let path = dir.join("distill.json");
-        let text = std::fs::read_to_string(&path).map_err(|source| PolicyError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
-        let checkpoint: DistillCheckpoint =
-            serde_json::from_str(&text).map_err(|e| PolicyError::Config {
-                path: path.display().to_string(),
-                message: e.to_string(),
-            })?;
+        let checkpoint: DistillCheckpoint = read_json(&dir.join("distill.json"))?;
         load_into_varmap(&self.varmap, &dir.join("policy.safetensors"), &self.device)?;
         self.iteration = checkpoint.iteration;
         self.samples = checkpoint.samples;

@@ -282,7 +282,7 @@ struct CheckpointMeta {
     config: PpoConfig,
 }
 
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PolicyError> {
+pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PolicyError> {
     let tmp = path.with_extension("tmp");
     let io = |source| PolicyError::Io {
         path: path.display().to_string(),
@@ -292,7 +292,7 @@ fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PolicyError> {
     std::fs::rename(&tmp, path).map_err(io)
 }
 
-fn save_tensors_atomically(
+pub(crate) fn save_tensors_atomically(
     path: &Path,
     tensors: &HashMap<String, Tensor>,
 ) -> Result<(), PolicyError> {
@@ -670,15 +670,7 @@ impl<E: TrainEnv> Trainer<E> {
     /// [`PolicyError::Io`], [`PolicyError::Config`], [`PolicyError::Shape`].
     pub fn load_checkpoint(&mut self, dir: &Path) -> Result<(), PolicyError> {
         let meta_path = dir.join("checkpoint.json");
-        let text = std::fs::read_to_string(&meta_path).map_err(|source| PolicyError::Io {
-            path: meta_path.display().to_string(),
-            source,
-        })?;
-        let meta: CheckpointMeta =
-            serde_json::from_str(&text).map_err(|e| PolicyError::Config {
-                path: meta_path.display().to_string(),
-                message: e.to_string(),
-            })?;
+        let meta: CheckpointMeta = crate::config::read_json(&meta_path)?;
         if meta.dims != self.dims {
             return Err(PolicyError::Config {
                 path: meta_path.display().to_string(),
