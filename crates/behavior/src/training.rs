@@ -11,7 +11,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use candle_core::{DType, Device, Tensor};
-use candle_nn::{AdamW, Optimizer, ParamsAdamW, VarBuilder, VarMap};
+use candle_nn::{AdamW, Optimizer, VarBuilder, VarMap};
 use ilc_policy::optim::{SeededVarMap, sorted_vars};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
@@ -196,14 +196,7 @@ impl BehaviorTrainer {
             model_config.clone(),
             SeededVarMap::var_builder(&varmap, config.seed ^ 0x1417, DType::F32, &device),
         )?;
-        let optimizer = AdamW::new(
-            sorted_vars(&varmap)?,
-            ParamsAdamW {
-                lr: config.learning_rate,
-                weight_decay: 0.0,
-                ..ParamsAdamW::default()
-            },
-        )?;
+        let optimizer = ilc_policy::optim::adam(&varmap, config.learning_rate)?;
         Ok(Self {
             weights: BehaviorWeightsConfig {
                 model: model_config,

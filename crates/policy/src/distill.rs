@@ -13,7 +13,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use candle_core::{DType, Device, Tensor};
-use candle_nn::{AdamW, Optimizer, ParamsAdamW, VarMap};
+use candle_nn::{AdamW, Optimizer, VarMap};
 use ilc_sim::constants::NUM_MOTORS;
 use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
 use rand::{Rng, SeedableRng};
@@ -243,14 +243,7 @@ impl Distiller {
             NUM_MOTORS,
             vb.pp("actor"),
         )?;
-        let optimizer = AdamW::new(
-            sorted_vars(&varmap)?,
-            ParamsAdamW {
-                lr: config.learning_rate,
-                weight_decay: 0.0,
-                ..ParamsAdamW::default()
-            },
-        )?;
+        let optimizer = crate::optim::adam(&varmap, config.learning_rate)?;
         let neutral = model.neutral_motor_positions();
         let robots = (0..config.num_envs)
             .map(|k| {

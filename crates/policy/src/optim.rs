@@ -199,3 +199,19 @@ pub fn load_into_varmap(
     }
     Ok(())
 }
+
+/// Adam (no weight decay) over every variable of `varmap`, in name order (reproducible).
+///
+/// # Errors
+/// candle errors.
+pub fn adam(varmap: &VarMap, learning_rate: f64) -> candle_core::Result<candle_nn::AdamW> {
+    use candle_nn::Optimizer;
+    candle_nn::AdamW::new(
+        sorted_vars(varmap)?,
+        candle_nn::ParamsAdamW {
+            lr: learning_rate,
+            weight_decay: 0.0,
+            ..candle_nn::ParamsAdamW::default()
+        },
+    )
+}

@@ -10,7 +10,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use candle_core::{DType, Device, Tensor, Var};
-use candle_nn::{AdamW, Optimizer, ParamsAdamW, VarMap};
+use candle_nn::{AdamW, Optimizer, VarMap};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -358,14 +358,7 @@ impl<E: TrainEnv> Trainer<E> {
             .cloned()
             .ok_or_else(|| PolicyError::InvalidTrainConfig("log_std was not registered".into()))?;
         drop(log_std_tensor);
-        let optimizer = AdamW::new(
-            sorted_vars(&varmap)?,
-            ParamsAdamW {
-                lr: config.learning_rate,
-                weight_decay: 0.0,
-                ..ParamsAdamW::default()
-            },
-        )?;
+        let optimizer = crate::optim::adam(&varmap, config.learning_rate)?;
         let hidden = actor.zero_hidden(config.num_envs, &device)?;
         let storage = RolloutStorage::new(StorageShape {
             envs: config.num_envs,
