@@ -31,9 +31,12 @@ struct Args {
     /// Demonstrations per mini-batch.
     #[arg(long, default_value_t = 16)]
     batch_size: usize,
-    /// Adam learning rate.
+    /// Adam learning rate at the start.
     #[arg(long, default_value_t = 1e-4)]
     learning_rate: f64,
+    /// Share of the learning rate left at the last epoch (it falls linearly; 1 = constant).
+    #[arg(long, default_value_t = 1.0)]
+    final_learning_rate_fraction: f64,
     /// Embedder: a local model folder or a hub id (default: the installed all-MiniLM-L6-v2).
     #[arg(long)]
     model: Option<String>,
@@ -69,6 +72,7 @@ fn main() -> anyhow::Result<()> {
         epochs: args.epochs,
         batch_size: args.batch_size,
         learning_rate: args.learning_rate,
+        final_learning_rate_fraction: args.final_learning_rate_fraction,
         ..BehaviorTrainConfig::default()
     };
     let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
@@ -96,11 +100,12 @@ fn main() -> anyhow::Result<()> {
             stats.train_loss, stats.train_accuracy, stats.test_accuracy
         ));
         let provenance = format!(
-            "train_behavior on {} ({demos} demonstrations: {train} train / {test} test, policy: {policy}), embedder {}, epoch {}, lr {}, batch {}, seed {}",
+            "train_behavior on {} ({demos} demonstrations: {train} train / {test} test, policy: {policy}), embedder {}, epoch {}, lr {} falling linearly to {} of it, batch {}, seed {}",
             args.demos.display(),
             embedder.model_id(),
             stats.epoch,
             args.learning_rate,
+            args.final_learning_rate_fraction,
             args.batch_size,
             args.seed
         );

@@ -68,8 +68,11 @@ pub struct BehaviorTrainConfig {
     pub epochs: usize,
     /// Demonstrations per mini-batch.
     pub batch_size: usize,
-    /// Adam learning rate (the paper: 1e-4).
+    /// Adam learning rate at the start (the paper: 1e-4).
     pub learning_rate: f64,
+    /// The learning rate falls linearly over the `epochs` to this share of `learning_rate`
+    /// (1 keeps it constant).
+    pub final_learning_rate_fraction: f64,
     /// Gradient-norm clip.
     pub max_grad_norm: f64,
     /// Share of demonstrations held out for testing.
@@ -83,6 +86,7 @@ impl Default for BehaviorTrainConfig {
             epochs: 20,
             batch_size: 16,
             learning_rate: 1e-4,
+            final_learning_rate_fraction: 1.0,
             max_grad_norm: 1.0,
             test_fraction: 0.2,
         }
@@ -290,7 +294,14 @@ impl BehaviorTrainer {
         order.shuffle(&mut self.rng);
         let vars = sorted_vars(&self.varmap)?;
         let (mut loss_sum, mut batches) = (0.0, 0.0);
-        for chunk in order.chunks(self.config.batch_size.max(1)) {
+        let batch_size = self.config.batch_size.max(1);
+        let batches_per_epoch = order.len().div_ceil(batch_size) as f64;
+        let epochs = self.config.epochs.max(1) as f64;
+        for (k, chunk) in order.chunks(batch_size).enumerate() {
+            let progress = ((self.epoch as f64 + k as f64 / batches_per_epoch) / epochs).min(1.0);
+            let fraction = 1.0 - (1.0 - self.config.final_learning_rate_fraction) * progress;
+            self.optimizer
+                .set_learning_rate(self.config.learning_rate * fraction);
             let (e, s, t, w) = self.batch(chunk)?;
             let l = loss(&self.model.forward(&e, &s)?, &t, &w)?;
             let mut grads = l.backward()?;

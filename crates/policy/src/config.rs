@@ -5,6 +5,7 @@ use ilc_sim::constants::NUM_MOTORS;
 use serde::{Deserialize, Serialize};
 
 use crate::PolicyError;
+use crate::command::CommandRamp;
 use crate::observation::{ACTOR_OBS_DIM, ObsNormalizer, VelocityObservation};
 
 /// Everything needed to run a trained [`crate::GruPolicy`]: `policy.json` beside
@@ -30,6 +31,11 @@ pub struct PolicyConfig {
     /// How the pelvis velocities enter the observation (absent in older files: absolute).
     #[serde(default)]
     pub velocity_observation: VelocityObservation,
+    /// When present, the command enters the observation through this ramp (a policy distilled
+    /// from the footstep teacher sees the teacher's reference velocity); absent (PPO policies and
+    /// older files): the raw command.
+    #[serde(default)]
+    pub command_ramp: Option<CommandRamp>,
     /// The simulator configuration the policy was trained under (PD gains, rates, randomisation).
     pub sim: SimConfig,
     /// Free text: how these weights were produced.

@@ -360,18 +360,18 @@ impl Distiller {
                         );
                 }
                 let phase = (time / self.config.teacher.clock_period).rem_euclid(1.0);
-                actor_observation(
-                    &mut observations,
-                    robot.sim.measured_state(),
-                    phase,
-                    &robot.command,
-                    VelocityObservation::Absolute,
-                )?;
                 teacher_setpoints.push(robot.teacher.act(
                     robot.sim.state(),
                     phase,
                     &robot.command,
                 )?);
+                actor_observation(
+                    &mut observations,
+                    robot.sim.measured_state(),
+                    phase,
+                    &robot.teacher.reference(),
+                    VelocityObservation::Absolute,
+                )?;
             }
             raw_rows.extend_from_slice(&observations);
             let hidden_before = self.hidden_rows()?;
@@ -539,6 +539,7 @@ impl Distiller {
             neutral_motor_positions: self.neutral,
             normalizer: self.normalizer.clone()?,
             velocity_observation: VelocityObservation::Absolute,
+            command_ramp: Some(self.config.teacher.command_ramp),
             sim: self.config.sim.clone(),
             provenance,
         })

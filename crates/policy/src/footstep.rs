@@ -22,6 +22,7 @@ use ilc_sim::kinematics::{
 use ilc_sim::math::{mat_t_vec, mat_vec, quat_from_yaw, quat_to_matrix, roll_pitch_of, yaw_of};
 use serde::{Deserialize, Serialize};
 
+use crate::command::CommandRamp;
 use crate::{LocomotionPolicy, PolicyError, VelocityCommand};
 
 const GRAVITY: f64 = 9.81;
@@ -35,18 +36,21 @@ pub struct FootstepConfig {
     pub clock_period: f64,
     /// Control tick (s).
     pub control_dt: f64,
-    /// Stance hip-pitch-to-foot distance the swing foot is placed at (m).
+    /// Stance leg length (hip pitch to foot, m) the stance knee is set for.
     pub leg_length: f64,
     /// Swing-foot apex above the stance height (m).
     pub swing_height: f64,
+    /// How far below the stance foot the swing foot aims at touchdown (m): the swing foot
+    /// follows the ground, not a fixed leg length, so a sagging pelvis does not cut the step
+    /// short.
+    pub touchdown_depth: f64,
     /// Lateral distance between the feet of the periodic gait (m).
     pub step_width: f64,
-    /// The commands the gait can follow: forward velocity range (m/s), lateral speed (m/s),
-    /// turn rate (rad/s). A command beyond them is followed at the bound (running at 2 m/s
-    /// sustains about 1.7 m/s before the torso pitches over, so the bound is 1.5 m/s).
-    pub command_limits: ((f64, f64), f64, f64),
-    /// Acceleration bounds of the reference velocity: x, y (m/s²), turn (rad/s²).
-    pub max_acceleration: [f64; 3],
+    /// How the reference velocity follows the command: the commands the gait can follow
+    /// (forward range, lateral speed, turn rate; a command beyond them is followed at the bound:
+    /// running at 2 m/s sustains about 1.7 m/s before the torso pitches over, so the bound is
+    /// 1.5 m/s) and the acceleration bounds.
+    pub command_ramp: CommandRamp,
     /// Forward step-placement gain on the velocity error (s).
     pub forward_velocity_gain: f64,
     /// Lateral step-placement gain on the velocity error (s).
@@ -82,6 +86,9 @@ pub struct FootstepConfig {
     /// Integral gain of the stance hip pitch on the torso pitch (1/s), bounded by
     /// `integrator_limit`: removes the steady lean a shifted centre of mass causes.
     pub pitch_integral_gain: f64,
+    /// Integral gain of the stance knee on the pelvis height error (rad per m per s), bounded
+    /// by `integrator_limit`: removes the sag a heavier body or weaker motors cause.
+    pub height_integral_gain: f64,
     /// Pelvis height the stance knee holds (m).
     pub pelvis_height: f64,
     /// Extra knee flexion at mid-swing (rad, negative bends).
@@ -95,9 +102,12 @@ impl Default for FootstepConfig {
             control_dt: 0.02,
             leg_length: 0.92,
             swing_height: 0.10,
+            touchdown_depth: 0.0,
             step_width: 0.25,
-            command_limits: ((-1.0, 1.5), 0.35, 0.4),
-            max_acceleration: [0.5, 0.5, 0.5],
+            command_ramp: CommandRamp {
+                limits: ((-1.0, 1.5), 0.35, 0.4),
+                max_acceleration: [0.5, 0.5, 0.5],
+            },
             forward_velocity_gain: 0.3,
             lateral_velocity_gain: 0.1,
             forward_integral_gain: 0.3,
@@ -107,12 +117,13 @@ impl Default for FootstepConfig {
             turn_gain: 2.0,
             turn_integral_gain: 0.5,
             integrator_limit: 0.15,
-            max_forward_reach: 0.45,
+            max_forward_reach: 0.55,
             lateral_reach: (0.35, 0.12),
             pitch_gains: (3.0, 0.3, -0.35),
             roll_gains: (3.0, 0.3, 0.5),
             knee_gains: (0.9, 3.0, 0.3),
             pitch_integral_gain: 0.0,
+            height_integral_gain: 2.0,
             pelvis_height: 0.95,
             swing_knee_flexion: -0.3,
         }
@@ -125,10 +136,11 @@ impl Default for FootstepConfig {
 pub struct FootstepController {
     config: FootstepConfig,
     neutral: [f64; NUM_MOTORS],
-    reference: [f64; 3],
+    reference: VelocityCommand,
     forward_offset: f64,
     yaw_offset: f64,
     pitch_offset: f64,
+    height_offset: f64,
     stance: Option<usize>,
     liftoff: [[f64; 3]; 2],
 }
@@ -139,10 +151,11 @@ impl FootstepController {
         Self {
             config,
             neutral,
-            reference: [0.0; 3],
+            reference: VelocityCommand::STOP,
             forward_offset: 0.0,
             yaw_offset: 0.0,
             pitch_offset: 0.0,
+            height_offset: 0.0,
             stance: None,
             liftoff: [[0.0; 3]; 2],
         }
@@ -151,6 +164,12 @@ impl FootstepController {
     /// Its configuration.
     pub fn config(&self) -> &FootstepConfig {
         &self.config
+    }
+
+    /// The reference velocity it walked on at the last [`LocomotionPolicy::act`] (the command
+    /// after [`FootstepConfig::command_ramp`]).
+    pub fn reference(&self) -> VelocityCommand {
+        self.reference
     }
 }
 
@@ -164,10 +183,11 @@ fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 
 impl LocomotionPolicy for FootstepController {
     fn reset(&mut self) {
-        self.reference = [0.0; 3];
+        self.reference = VelocityCommand::STOP;
         self.forward_offset = 0.0;
         self.yaw_offset = 0.0;
         self.pitch_offset = 0.0;
+        self.height_offset = 0.0;
         self.stance = None;
     }
 
@@ -210,22 +230,12 @@ impl LocomotionPolicy for FootstepController {
             self.stance = Some(stance);
         }
 
-        let ((x_min, x_max), y_limit, turn_limit) = c.command_limits;
-        let target = [
-            command.x_velocity.clamp(x_min, x_max),
-            command.y_velocity.clamp(-y_limit, y_limit),
-            command.turn_rate.clamp(-turn_limit, turn_limit),
-        ];
-        for ((reference, target), acceleration) in self
-            .reference
-            .iter_mut()
-            .zip(target)
-            .zip(c.max_acceleration)
-        {
-            let bound = acceleration * dt;
-            *reference += (target - *reference).clamp(-bound, bound);
-        }
-        let [vx_ref, vy_ref, turn_ref] = self.reference;
+        c.command_ramp.advance(&mut self.reference, command, dt);
+        let VelocityCommand {
+            x_velocity: vx_ref,
+            y_velocity: vy_ref,
+            turn_rate: turn_ref,
+        } = self.reference;
 
         // Pendulum over the stance foot, heading frame.
         let com = to_heading(sub(state.center_of_mass_world, feet[stance]));
@@ -276,7 +286,8 @@ impl LocomotionPolicy for FootstepController {
         let swing_foot = [
             start[0] + (reach_x - start[0]) * blend,
             start[1] + (reach_y - start[1]) * blend,
-            -c.leg_length + c.swing_height * (std::f64::consts::PI * progress).sin(),
+            feet[stance][2] - hips[swing][2] - c.touchdown_depth
+                + c.swing_height * (std::f64::consts::PI * progress).sin(),
         ];
         self.yaw_offset = (self.yaw_offset + c.turn_integral_gain * dt * (turn_ref - angular[2]))
             .clamp(-c.integrator_limit, c.integrator_limit);
@@ -315,9 +326,13 @@ impl LocomotionPolicy for FootstepController {
             .clamp(-c.integrator_limit, c.integrator_limit);
         setpoints[o + 2] =
             q[o + 2] - kp_pitch * pitch - kd_pitch * angular[1] + pitch_offset - self.pitch_offset;
+        let height_error = c.pelvis_height - state.pelvis_height;
+        self.height_offset = (self.height_offset + c.height_integral_gain * dt * height_error)
+            .clamp(-c.integrator_limit, c.integrator_limit);
         setpoints[o + 3] = knee_of_length(c.leg_length)
             + knee_offset
-            + kp_height * (c.pelvis_height - state.pelvis_height)
+            + self.height_offset
+            + kp_height * height_error
             - kd_height * state.pelvis_linear_velocity_world[2];
         setpoints[o + 4] = STANDING_FOOT_JOINT + flat_foot_axis
             - foot_axis_angle(q[o + 2], q[o + 3], STANDING_FOOT_JOINT);

@@ -212,6 +212,8 @@ pub struct GruPolicy {
     actor: Actor,
     config: PolicyConfig,
     hidden: Vec<Tensor>,
+    /// Per robot: the command after [`PolicyConfig::command_ramp`] (unused without a ramp).
+    references: Vec<VelocityCommand>,
     device: Device,
     batch: usize,
     scratch: Vec<f32>,
@@ -285,6 +287,7 @@ impl GruPolicy {
             actor,
             config,
             hidden,
+            references: vec![VelocityCommand::STOP],
             device,
             batch: 1,
             scratch: Vec::new(),
@@ -303,6 +306,7 @@ impl GruPolicy {
     pub fn set_batch_size(&mut self, batch: usize) -> Result<(), PolicyError> {
         self.batch = batch;
         self.hidden = self.actor.zero_hidden(batch, &self.device)?;
+        self.references = vec![VelocityCommand::STOP; batch];
         Ok(())
     }
 
@@ -312,6 +316,9 @@ impl GruPolicy {
     /// candle errors.
     pub fn reset_index(&mut self, index: usize) -> Result<(), PolicyError> {
         self.hidden = clear_hidden_row(&self.hidden, index)?;
+        if let Some(reference) = self.references.get_mut(index) {
+            *reference = VelocityCommand::STOP;
+        }
         Ok(())
     }
 
@@ -330,12 +337,20 @@ impl GruPolicy {
             });
         }
         self.scratch.clear();
-        for (state, phase, command) in inputs {
+        let dt = 1.0 / self.config.sim.control_rate_hz;
+        for ((state, phase, command), reference) in inputs.iter().zip(&mut self.references) {
+            let observed_command = match &self.config.command_ramp {
+                Some(ramp) => {
+                    ramp.advance(reference, command, dt);
+                    *reference
+                }
+                None => *command,
+            };
             actor_observation(
                 &mut self.scratch,
                 state,
                 *phase,
-                command,
+                &observed_command,
                 self.config.velocity_observation,
             )?;
         }
@@ -367,6 +382,7 @@ impl LocomotionPolicy for GruPolicy {
         if let Ok(hidden) = self.actor.zero_hidden(self.batch, &self.device) {
             self.hidden = hidden;
         }
+        self.references = vec![VelocityCommand::STOP; self.batch];
     }
 
     fn act(

@@ -836,6 +836,7 @@ pub fn locomotion_policy_config(
         neutral_motor_positions: model.neutral_motor_positions(),
         normalizer: normalizer.clone(),
         velocity_observation: config.env.velocity_observation,
+        command_ramp: None,
         sim: config.env.sim.clone(),
         provenance,
     }

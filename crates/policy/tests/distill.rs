@@ -1,8 +1,9 @@
 //! A small DAgger run: the imitation loss falls, the same seed gives the same run, the saved
-//! student loads as a deployable `GruPolicy` and acts, and resuming restores it exactly.
+//! student loads as a deployable `GruPolicy` that sees the teacher's ramped command and acts,
+//! and resuming restores it exactly.
 
 use ilc_policy::distill::{DistillConfig, Distiller};
-use ilc_policy::{GruPolicy, LocomotionPolicy, VelocityCommand};
+use ilc_policy::{GruPolicy, LocomotionPolicy, PolicyConfig, VelocityCommand};
 use ilc_sim::{CassieModel, CassieSim, RobotSim};
 
 fn small() -> DistillConfig {
@@ -43,6 +44,28 @@ fn dagger_learns_is_reproducible_and_round_trips() {
         .act(&state, 0.25, &VelocityCommand::new(0.5, 0.0, 0.0))
         .unwrap();
     assert!(setpoints.iter().all(|v| v.is_finite()));
+
+    // The student's command input is the teacher's ramped reference: one tick after a step
+    // command it acts as a ramp-less twin does on the first increment of the ramp.
+    let ramp = distiller.config().teacher.command_ramp;
+    assert_eq!(policy.config().command_ramp, Some(ramp));
+    let tensors =
+        candle_core::safetensors::load(dir.join("policy.safetensors"), &candle_core::Device::Cpu)
+            .unwrap();
+    let raw_config = PolicyConfig {
+        command_ramp: None,
+        ..policy.config().clone()
+    };
+    let mut raw = GruPolicy::from_tensors(raw_config, tensors, "test").unwrap();
+    policy.reset();
+    let increment = ramp.max_acceleration[0] / distiller.config().sim.control_rate_hz;
+    assert_eq!(
+        policy
+            .act(&state, 0.25, &VelocityCommand::new(2.0, 0.0, 0.0))
+            .unwrap(),
+        raw.act(&state, 0.25, &VelocityCommand::new(increment, 0.0, 0.0))
+            .unwrap()
+    );
 
     let mut resumed = Distiller::new(&model, small()).unwrap();
     resumed.resume(&dir).unwrap();
