@@ -75,10 +75,11 @@ impl<'a> LanguageController<'a> {
     /// # Errors
     /// [`BehaviorError::Candle`] for an embedding of the wrong size.
     pub fn set_instruction(&mut self, embedding: &[f32]) -> Result<(), ControlError> {
+        let embedding = self.behavior.config.normalize_embedding(embedding);
         self.session = Some(
             self.behavior
                 .model
-                .session(embedding)
+                .session(&embedding)
                 .map_err(BehaviorError::from)?,
         );
         Ok(())

@@ -102,6 +102,15 @@ pub struct BehaviorWeightsConfig {
     pub state_mean: Vec<f32>,
     /// Per-dimension standard deviation of the state.
     pub state_std: Vec<f32>,
+    /// Per-dimension mean of the language embedding over the training split's instructions
+    /// (empty in older files: the embedding enters as it is).
+    #[serde(default)]
+    pub embedding_mean: Vec<f32>,
+    /// Per-dimension standard deviation of the language embedding (empty: none). Sentence
+    /// embeddings share a large common component and differ by a few hundredths per
+    /// dimension; standardised, the instruction is as loud in the token as the state is.
+    #[serde(default)]
+    pub embedding_std: Vec<f32>,
     /// Epochs trained.
     pub epochs: usize,
     /// How the weights were produced.
@@ -114,6 +123,22 @@ impl BehaviorWeightsConfig {
         for ((v, m), s) in state.iter_mut().zip(&self.state_mean).zip(&self.state_std) {
             *v = (*v - m) / s;
         }
+    }
+
+    /// The embedding as the transformer reads it (standardised with the training split's
+    /// statistics; unchanged for older weights without them).
+    pub fn normalize_embedding(&self, embedding: &[f32]) -> Vec<f32> {
+        if self.embedding_mean.len() != embedding.len()
+            || self.embedding_std.len() != embedding.len()
+        {
+            return embedding.to_vec();
+        }
+        embedding
+            .iter()
+            .zip(&self.embedding_mean)
+            .zip(&self.embedding_std)
+            .map(|((v, m), s)| (v - m) / s)
+            .collect()
     }
 
     /// Checks that an embedder of `id` and `dim` matches the one the weights were trained with.
@@ -194,6 +219,7 @@ impl BehaviorTrainer {
         let test = usable[..n_test].to_vec();
         let train = usable[n_test..].to_vec();
         let (state_mean, state_std) = state_statistics(&dataset, &train);
+        let (embedding_mean, embedding_std) = embedding_statistics(&dataset, &train, &embeddings);
         let device = Device::Cpu;
         let varmap = VarMap::new();
         let model = BehaviorTransformer::new(
@@ -206,6 +232,8 @@ impl BehaviorTrainer {
                 model: model_config,
                 state_mean,
                 state_std,
+                embedding_mean,
+                embedding_std,
                 epochs: 0,
                 provenance: String::new(),
             },
@@ -245,7 +273,10 @@ impl BehaviorTrainer {
         let mut weights = vec![0f32; b * longest];
         for (row, &k) in demos.iter().enumerate() {
             let demo = &self.dataset.index.demos[k];
-            embedding.extend_from_slice(&self.embeddings[&demo.instruction]);
+            embedding.extend(
+                self.weights
+                    .normalize_embedding(&self.embeddings[&demo.instruction]),
+            );
             for t in 0..demo.length {
                 let tick = demo.offset + t;
                 let dst = &mut states
@@ -371,6 +402,38 @@ fn state_statistics(dataset: &Dataset, demos: &[usize]) -> (Vec<f32>, Vec<f32>) 
         .iter()
         .zip(&mean)
         .map(|(q, m)| ((q / n.max(1.0) - m * m).max(0.0).sqrt().max(1e-3)) as f32)
+        .collect();
+    (mean.into_iter().map(|m| m as f32).collect(), std)
+}
+
+/// Per-dimension mean and standard deviation (floored at 1e-4) of the embeddings of the
+/// distinct instructions of `demos`.
+fn embedding_statistics(
+    dataset: &Dataset,
+    demos: &[usize],
+    embeddings: &HashMap<String, Vec<f32>>,
+) -> (Vec<f32>, Vec<f32>) {
+    let mut texts: Vec<&str> = demos
+        .iter()
+        .map(|&k| dataset.index.demos[k].instruction.as_str())
+        .collect();
+    texts.sort_unstable();
+    texts.dedup();
+    let vectors: Vec<&Vec<f32>> = texts.iter().filter_map(|t| embeddings.get(*t)).collect();
+    let dim = vectors.first().map_or(0, |v| v.len());
+    let n = vectors.len().max(1) as f64;
+    let mean: Vec<f64> = (0..dim)
+        .map(|j| vectors.iter().map(|v| v[j] as f64).sum::<f64>() / n)
+        .collect();
+    let std = (0..dim)
+        .map(|j| {
+            let variance = vectors
+                .iter()
+                .map(|v| (v[j] as f64 - mean[j]).powi(2))
+                .sum::<f64>()
+                / n;
+            variance.sqrt().max(1e-4) as f32
+        })
         .collect();
     (mean.into_iter().map(|m| m as f32).collect(), std)
 }

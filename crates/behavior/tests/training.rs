@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use ilc_behavior::demonstrations::{Dataset, DatasetIndex, DemoEntry, STATE_DIM};
 use ilc_behavior::grammar::Category;
 use ilc_behavior::training::{
-    BehaviorError, BehaviorTrainConfig, BehaviorTrainer, TrainedBehavior,
+    BehaviorError, BehaviorTrainConfig, BehaviorTrainer, BehaviorWeightsConfig, TrainedBehavior,
 };
 use ilc_behavior::transformer::BehaviorConfig;
 
@@ -113,6 +113,22 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
     trainer.save(&dir, "test")?;
     let loaded = TrainedBehavior::load(&dir)?;
     assert_eq!(loaded.config.epochs, 31);
+    // The embedding is standardised with the training split's statistics, saved with the
+    // weights; older files without them pass the embedding through unchanged.
+    assert_eq!(loaded.config.embedding_std.len(), 4);
+    let centred = loaded
+        .config
+        .normalize_embedding(&loaded.config.embedding_mean);
+    assert!(centred.iter().all(|v| v.abs() < 1e-6), "{centred:?}");
+    let legacy = BehaviorWeightsConfig {
+        embedding_mean: Vec::new(),
+        embedding_std: Vec::new(),
+        ..loaded.config.clone()
+    };
+    assert_eq!(
+        legacy.normalize_embedding(&[0.1, 0.2, 0.3, 0.4]),
+        vec![0.1, 0.2, 0.3, 0.4]
+    );
     assert!(loaded.config.check_embedder("toy-embedder", 4).is_ok());
     assert!(matches!(
         loaded
