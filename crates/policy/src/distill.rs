@@ -9,7 +9,6 @@
 //! data (its observations also fix the normaliser) and later ones visit the states the
 //! student's own mistakes lead to.
 
-use std::collections::HashMap;
 use std::path::Path;
 
 use candle_core::{DType, Device, Tensor};
@@ -26,7 +25,7 @@ use crate::footstep::{FootstepConfig, FootstepController};
 use crate::network::Actor;
 use crate::network::clear_hidden_row;
 use crate::observation::{ACTOR_OBS_DIM, ObsNormalizer, VelocityObservation, actor_observation};
-use crate::optim::{SeededVarMap, clip_grad_norm, load_into_varmap, sorted_vars};
+use crate::optim::{SeededVarMap, clip_grad_norm, load_into_varmap, sorted_vars, varmap_tensors};
 use crate::train::{save_tensors_atomically, write_atomically};
 use crate::{LocomotionPolicy, PolicyConfig, PolicyError, VelocityCommand};
 
@@ -514,18 +513,6 @@ impl Distiller {
         Ok(loss_sum / self.config.updates_per_iteration.max(1) as f64)
     }
 
-    fn actor_tensors(&self) -> Result<HashMap<String, Tensor>, PolicyError> {
-        let data = self
-            .varmap
-            .data()
-            .lock()
-            .map_err(|_| PolicyError::InvalidTrainConfig("variable map poisoned".into()))?;
-        Ok(data
-            .iter()
-            .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
-            .collect())
-    }
-
     /// The deployable policy's configuration (`None` before the first iteration fixed the
     /// normaliser).
     pub fn policy_config(&self, provenance: String) -> Option<PolicyConfig> {
@@ -560,7 +547,10 @@ impl Distiller {
             path: dir.display().to_string(),
             source,
         })?;
-        save_tensors_atomically(&dir.join("policy.safetensors"), &self.actor_tensors()?)?;
+        save_tensors_atomically(
+            &dir.join("policy.safetensors"),
+            &varmap_tensors(&self.varmap, |_| true)?,
+        )?;
         let json_error = |e: serde_json::Error| PolicyError::Config {
             path: dir.display().to_string(),
             message: e.to_string(),

@@ -165,6 +165,26 @@ pub fn sorted_vars(varmap: &VarMap) -> candle_core::Result<Vec<Var>> {
     Ok(named.into_iter().map(|(_, v)| v.clone()).collect())
 }
 
+/// The current values of the variables of `varmap` whose names pass `keep`, by name (for
+/// saving weights and checkpoints).
+///
+/// # Errors
+/// [`crate::PolicyError::InvalidTrainConfig`] if the map's lock is poisoned.
+pub fn varmap_tensors(
+    varmap: &VarMap,
+    keep: impl Fn(&str) -> bool,
+) -> Result<std::collections::HashMap<String, Tensor>, crate::PolicyError> {
+    let data = varmap
+        .data()
+        .lock()
+        .map_err(|_| crate::PolicyError::InvalidTrainConfig("variable map poisoned".into()))?;
+    Ok(data
+        .iter()
+        .filter(|(k, _)| keep(k))
+        .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
+        .collect())
+}
+
 /// Sets every variable of `varmap` from the safetensors file at `path`, checking each shape.
 ///
 /// # Errors

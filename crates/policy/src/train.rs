@@ -20,7 +20,7 @@ use crate::PolicyError;
 use crate::env::StepOutcome;
 use crate::network::{Actor, Critic};
 use crate::observation::ObsNormalizer;
-use crate::optim::{SeededVarMap, sorted_vars};
+use crate::optim::{SeededVarMap, sorted_vars, varmap_tensors};
 use crate::ppo::{
     approx_kl, clip_fraction, clipped_surrogate_loss, explained_variance, gae, gaussian_entropy,
     gaussian_log_prob,
@@ -640,7 +640,7 @@ impl<E: TrainEnv> Trainer<E> {
             path: dir.display().to_string(),
             source,
         })?;
-        let tensors = self.named_tensors(|_| true)?;
+        let tensors = varmap_tensors(&self.varmap, |_| true)?;
         save_tensors_atomically(&dir.join("checkpoint.safetensors"), &tensors)?;
         let meta = CheckpointMeta {
             progress: self.progress.clone(),
@@ -686,28 +686,12 @@ impl<E: TrainEnv> Trainer<E> {
         Ok(())
     }
 
-    fn named_tensors(
-        &self,
-        keep: impl Fn(&str) -> bool,
-    ) -> Result<HashMap<String, Tensor>, PolicyError> {
-        let data = self
-            .varmap
-            .data()
-            .lock()
-            .map_err(|_| PolicyError::InvalidTrainConfig("variable map poisoned".into()))?;
-        Ok(data
-            .iter()
-            .filter(|(k, _)| keep(k))
-            .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
-            .collect())
-    }
-
     /// The actor's tensors (`actor.*`), for export as a deployable policy.
     ///
     /// # Errors
     /// candle errors.
     pub fn actor_tensors(&self) -> Result<HashMap<String, Tensor>, PolicyError> {
-        self.named_tensors(|k| k.starts_with("actor."))
+        varmap_tensors(&self.varmap, |k| k.starts_with("actor."))
     }
 
     /// Writes a deployable policy (`policy.safetensors` + `policy.json`) into `dir`, atomically.
