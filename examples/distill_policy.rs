@@ -104,14 +104,8 @@ fn plot_curve(csv: &Path, png: &Path) -> anyhow::Result<()> {
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    let config: DistillConfig = match &args.config {
-        Some(path) => serde_json::from_str(
-            &std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?,
-        )
-        .with_context(|| format!("parsing {} as a distillation config", path.display()))?,
-        None => DistillConfig::default(),
-    };
+    let config: DistillConfig =
+        ilc::config_or_default(args.config.as_deref(), "a distillation config")?;
     let model = CassieModel::embedded()?;
     let mut distiller = Distiller::new(&model, config)?;
     let csv = args.out.join("learning_curve.csv");

@@ -58,14 +58,10 @@ fn main() -> anyhow::Result<()> {
     sim_config.physics_rate_hz = args.physics_hz;
     sim_config.control_rate_hz = 50.0;
     let model = CassieModel::embedded()?;
-    let teacher_config: FootstepConfig = match &args.teacher_config {
-        Some(path) => serde_json::from_str(
-            &std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?,
-        )
-        .with_context(|| format!("parsing {} as a footstep controller config", path.display()))?,
-        None => FootstepConfig::default(),
-    };
+    let teacher_config: FootstepConfig = ilc::config_or_default(
+        args.teacher_config.as_deref(),
+        "a footstep controller config",
+    )?;
     let mut specs = Vec::new();
     for (p, _) in PRIMITIVES.iter().enumerate() {
         for k in 0..args.episodes {

@@ -91,14 +91,8 @@ fn plot_curve(csv: &std::path::Path, png: &std::path::Path) -> anyhow::Result<()
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    let config: LocomotionTrainConfig = match &args.config {
-        Some(path) => serde_json::from_str(
-            &std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?,
-        )
-        .with_context(|| format!("parsing {}", path.display()))?,
-        None => LocomotionTrainConfig::default(),
-    };
+    let config: LocomotionTrainConfig =
+        ilc::config_or_default(args.config.as_deref(), "a locomotion training config")?;
     std::fs::create_dir_all(&args.out)?;
     let model = CassieModel::embedded()?;
     let mut trainer = locomotion_trainer(&model, &config)?;
