@@ -31,6 +31,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 /// The default scenario.
 const DEFAULT_SCRIPT: &str = include_str!("../configs/demo.script");
+/// The gate's threshold on P(unstable) in the default scenario unless `--threshold` is given.
+/// The detector's stored threshold (TPR 99 % on its test set, FPR 60 %) defers the scenario's
+/// interruption for all of the 6 s that follow; at 0.1 it defers it until the state allows.
+const DEFAULT_SCENARIO_THRESHOLD: f32 = 0.1;
 
 #[derive(Parser)]
 struct Args {
@@ -67,6 +71,7 @@ struct Run<'a> {
     stack: &'a LoadedStack,
     check: &'a InstructionCheck,
     args: &'a Args,
+    gate: GateArgs,
 }
 
 type Frames = Vec<(Vec<ilc_sim::Shape>, [f64; 3], String)>;
@@ -75,8 +80,8 @@ impl Run<'_> {
     fn session(&self, gate: bool) -> anyhow::Result<LiveSession<'_>> {
         let gate = if gate {
             let embedder_id = self.stack.embedder.model_id();
-            let g = self.args.gate.gate(embedder_id)?;
-            let name = format!("detector {}", self.args.gate.detector.display());
+            let g = self.gate.gate(embedder_id)?;
+            let name = format!("detector {}", self.gate.detector.display());
             Some((name, Box::new(g) as Box<dyn ilc_eval::Gate>))
         } else {
             None
@@ -228,10 +233,11 @@ fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let stack = args.stack.load()?;
     let check = InstructionCheck::new(&stack.embedder)?;
-    let run = Run {
+    let mut run = Run {
         stack: &stack,
         check: &check,
         args: &args,
+        gate: args.gate.clone(),
     };
     if args.live {
         run.live(&args.out)?;
@@ -244,7 +250,10 @@ fn main() -> anyhow::Result<()> {
         return Ok(());
     }
     let script = parse_script(DEFAULT_SCRIPT)?;
-    println!("default scenario (configs/demo.script), first without the gate, then with it");
+    let threshold = *run.gate.threshold.get_or_insert(DEFAULT_SCENARIO_THRESHOLD);
+    println!(
+        "default scenario (configs/demo.script), first without the gate, then with it (threshold {threshold})"
+    );
     let without = run.scripted(&script, false, &args.out.join("without_gate"))?;
     if args.no_gate {
         return Ok(());

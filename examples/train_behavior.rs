@@ -3,19 +3,25 @@
 //! `cargo run --release --example train_behavior -- --demos runs/demos --out runs/behavior [--epochs 20]`
 //!
 //! Writes `accuracy.csv` and `accuracy.png` (per-epoch train and test accuracy, the paper's
-//! Fig. 2b) and, after every epoch, `behavior.safetensors` + `behavior.json` (atomically).
+//! Fig. 2b, and test accuracy per category) and, after every epoch, `behavior.safetensors` +
+//! `behavior.json` (atomically).
 
-use std::collections::HashMap;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Parser;
 use ilc::plot::{Panel, Series, stacked_panels};
 use ilc_behavior::demonstrations::{Dataset, STATE_DIM};
-use ilc_behavior::training::{BehaviorTrainConfig, BehaviorTrainer};
+use ilc_behavior::grammar::Category;
+use ilc_behavior::training::{
+    BehaviorTrainConfig, BehaviorTrainer, ProbeExample, WordingEmbeddings,
+};
 use ilc_behavior::transformer::BehaviorConfig;
+use ilc_behavior::{augment, generator};
 use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
 use indicatif::{ProgressBar, ProgressStyle};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 
 #[derive(Parser)]
 struct Args {
@@ -40,13 +46,34 @@ struct Args {
     /// Embedder: a local model folder or a hub id (default: the installed all-MiniLM-L6-v2).
     #[arg(long)]
     model: Option<String>,
-    /// Seed of the split and batch order.
+    /// Wordings per instruction (its own and surface variants of the same meaning: politeness,
+    /// number words, connectives); training draws one per demonstration and batch. 1 = none.
+    #[arg(long, default_value_t = 8)]
+    wordings: usize,
+    /// Grammar instructions (each in one random wording) for the program probe on the
+    /// instruction encoder: every primitive and constrained command, compositions drawn for
+    /// the rest. 0 = no probe.
+    #[arg(long, default_value_t = 20000)]
+    probe_instructions: usize,
+    /// Weight of the probe's loss.
+    #[arg(long, default_value_t = 1.0)]
+    probe_weight: f64,
+    /// Probe examples per optimiser step.
+    #[arg(long, default_value_t = 64)]
+    probe_batch: usize,
+    /// Only redraw `OUT/accuracy.png` from `OUT/accuracy.csv` (e.g. of a run that was stopped).
+    #[arg(long)]
+    replot: bool,
+    /// Seed of the split, batch order and wordings.
     #[arg(long, default_value_t = 3)]
     seed: u64,
 }
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
+    if args.replot {
+        return plot_accuracy(&args.out);
+    }
     let dataset = Dataset::load(&args.demos)?;
     let source = match &args.model {
         Some(m) => ModelSource::parse(m)?,
@@ -61,9 +88,23 @@ fn main() -> anyhow::Result<()> {
         .collect();
     texts.sort_unstable();
     texts.dedup();
-    let vectors = embedder.embed_batch(&texts)?;
-    let embeddings: HashMap<String, Vec<f32>> =
-        texts.iter().map(|t| t.to_string()).zip(vectors).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(args.seed ^ 0x3bd5);
+    let wordings: Vec<Vec<String>> = texts
+        .iter()
+        .map(|t| augment::wordings(t, args.wordings.max(1), &mut rng))
+        .collect();
+    let flat: Vec<&str> = wordings.iter().flatten().map(String::as_str).collect();
+    eprintln!(
+        "embedding {} wordings of {} instructions",
+        flat.len(),
+        texts.len()
+    );
+    let mut vectors = embedder.embed_batch(&flat)?.into_iter();
+    let embeddings: WordingEmbeddings = texts
+        .iter()
+        .zip(&wordings)
+        .map(|(t, w)| (t.to_string(), vectors.by_ref().take(w.len()).collect()))
+        .collect();
     let demos = dataset.index.demos.len();
     let policy = dataset.index.policy.clone();
     let model = BehaviorConfig::paper(embedder.dim(), embedder.model_id(), STATE_DIM);
@@ -73,25 +114,42 @@ fn main() -> anyhow::Result<()> {
         batch_size: args.batch_size,
         learning_rate: args.learning_rate,
         final_learning_rate_fraction: args.final_learning_rate_fraction,
+        probe_weight: args.probe_weight,
+        probe_batch: args.probe_batch,
         ..BehaviorTrainConfig::default()
     };
     let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
+    if args.probe_instructions > 0 {
+        let probe = probe_examples(&embedder, args.probe_instructions, &mut rng)?;
+        let (kept, held_out) = trainer.set_program_probe(probe);
+        eprintln!("program probe: {kept} training and {held_out} held-out instructions");
+    }
     let (train, test) = trainer.split_sizes();
     std::fs::create_dir_all(&args.out)?;
     let csv_path = args.out.join("accuracy.csv");
     let mut csv = std::fs::File::create(&csv_path)?;
-    writeln!(csv, "epoch,train_loss,train_accuracy,test_accuracy,seconds")?;
+    writeln!(
+        csv,
+        "epoch,train_loss,train_accuracy,test_accuracy,test_primitive,test_constrained,test_composition,probe_accuracy,seconds"
+    )?;
     let bar = ProgressBar::new(args.epochs as u64);
     bar.set_style(ProgressStyle::with_template(
         "{elapsed_precise} [{bar:30}] epoch {pos}/{len} ({eta}) {msg}",
     )?);
-    let mut curve = Vec::new();
     for _ in 0..args.epochs {
         let stats = trainer.epoch()?;
         writeln!(
             csv,
-            "{},{:.5},{:.5},{:.5},{:.1}",
-            stats.epoch, stats.train_loss, stats.train_accuracy, stats.test_accuracy, stats.seconds
+            "{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.1}",
+            stats.epoch,
+            stats.train_loss,
+            stats.train_accuracy,
+            stats.test_accuracy,
+            stats.test_accuracy_by_category[0],
+            stats.test_accuracy_by_category[1],
+            stats.test_accuracy_by_category[2],
+            stats.probe_accuracy,
+            stats.seconds
         )?;
         csv.flush()?;
         bar.inc(1);
@@ -100,27 +158,88 @@ fn main() -> anyhow::Result<()> {
             stats.train_loss, stats.train_accuracy, stats.test_accuracy
         ));
         let provenance = format!(
-            "train_behavior on {} ({demos} demonstrations: {train} train / {test} test, policy: {policy}), embedder {}, epoch {}, lr {} falling linearly to {} of it, batch {}, seed {}",
+            "train_behavior on {} ({demos} demonstrations: {train} train / {test} test, policy: {policy}), embedder {}, epoch {}, lr {} falling linearly to {} of it, batch {}, {} wordings per instruction, program probe on {} instructions at weight {}, seed {}",
             args.demos.display(),
             embedder.model_id(),
             stats.epoch,
             args.learning_rate,
             args.final_learning_rate_fraction,
             args.batch_size,
+            args.wordings,
+            args.probe_instructions,
+            args.probe_weight,
             args.seed
         );
         trainer.save(&args.out, &provenance)?;
-        curve.push(stats);
+        plot_accuracy(&args.out)?;
     }
     bar.finish();
-    let points = |f: fn(&ilc_behavior::training::EpochStats) -> f64| {
-        curve
-            .iter()
-            .map(|s| (s.epoch as f64, f(s)))
-            .collect::<Vec<_>>()
+    println!("weights and curves in {}", args.out.display());
+    Ok(())
+}
+
+/// `count` grammar instructions for the program probe, each in one random wording, embedded.
+fn probe_examples(
+    embedder: &impl Embedder,
+    count: usize,
+    rng: &mut ChaCha8Rng,
+) -> anyhow::Result<Vec<ProbeExample>> {
+    let mut instructions: Vec<&str> = [Category::Primitive, Category::Constrained]
+        .iter()
+        .flat_map(|&c| generator::instructions(c).iter().map(String::as_str))
+        .collect();
+    while instructions.len() < count {
+        instructions.push(generator::sample(Category::Composition, rng));
+    }
+    let wordings: Vec<String> = instructions
+        .iter()
+        .map(|i| augment::variant(i, rng))
+        .collect();
+    let texts: Vec<&str> = wordings.iter().map(String::as_str).collect();
+    let bar = ProgressBar::new(texts.len() as u64);
+    bar.set_style(ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:30}] embedding probe instructions {pos}/{len}",
+    )?);
+    let mut embeddings = Vec::with_capacity(texts.len());
+    for chunk in texts.chunks(256) {
+        embeddings.extend(embedder.embed_batch(chunk)?);
+        bar.inc(chunk.len() as u64);
+    }
+    bar.finish_and_clear();
+    instructions
+        .iter()
+        .zip(embeddings)
+        .map(|(i, embedding)| {
+            Ok(ProbeExample {
+                instruction: i.to_string(),
+                embedding,
+                program: ilc_behavior::parse(i)?,
+            })
+        })
+        .collect()
+}
+
+/// Draws `dir/accuracy.png` from `dir/accuracy.csv`: train and test accuracy per epoch, and the
+/// test accuracy per category.
+fn plot_accuracy(dir: &Path) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(dir.join("accuracy.csv"))?;
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let column = |c: usize| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter(|r| r.len() > c && r[c].is_finite())
+            .map(|r| (r[0], r[c]))
+            .collect()
     };
     stacked_panels(
-        &args.out.join("accuracy.png"),
+        &dir.join("accuracy.png"),
         "Behavior transformer: accuracy (all four heads right)",
         "epoch",
         &[Panel {
@@ -128,15 +247,29 @@ fn main() -> anyhow::Result<()> {
             series: vec![
                 Series {
                     label: "train",
-                    points: points(|s| s.train_accuracy),
+                    points: column(2),
                 },
                 Series {
                     label: "test",
-                    points: points(|s| s.test_accuracy),
+                    points: column(3),
+                },
+                Series {
+                    label: "test: primitives",
+                    points: column(4),
+                },
+                Series {
+                    label: "test: constrained",
+                    points: column(5),
+                },
+                Series {
+                    label: "test: compositions",
+                    points: column(6),
+                },
+                Series {
+                    label: "program probe (held-out instructions)",
+                    points: column(7),
                 },
             ],
         }],
-    )?;
-    println!("weights and curves in {}", args.out.display());
-    Ok(())
+    )
 }

@@ -17,7 +17,7 @@ use anyhow::Context;
 use clap::Parser;
 use ilc::plot::{Panel, Series, stacked_panels};
 use ilc::stack::StackArgs;
-use ilc_behavior::demonstrations::STATE_DIM;
+use ilc_behavior::demonstrations::ROBOT_STATE_DIM;
 use ilc_eval::Distribution;
 use ilc_interrupt::classifier::{DetectorConfig, save, train};
 use ilc_interrupt::dataset::{Example, balance, generate_resumable, split_by_episode};
@@ -127,7 +127,7 @@ fn main() -> anyhow::Result<()> {
         let config = DetectorConfig {
             embedding_dim: embedder.dim(),
             embedder_id: embedder.model_id().to_string(),
-            state_dim: STATE_DIM,
+            state_dim: ROBOT_STATE_DIM,
             state_mean: vec![],
             state_std: vec![],
             threshold: 0.5,

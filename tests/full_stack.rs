@@ -83,7 +83,7 @@ fn language_controller_switches_instructions_at_50_hz() -> anyhow::Result<()> {
     let embeddings = texts
         .iter()
         .map(|t| t.to_string())
-        .zip(vectors.clone())
+        .zip(vectors.iter().map(|v| vec![v.clone()]))
         .collect();
     let small = BehaviorConfig {
         part_dim: 32,

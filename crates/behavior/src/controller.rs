@@ -45,6 +45,7 @@ pub struct LanguageController<'a> {
     behavior: &'a TrainedBehavior,
     policy: GruPolicy,
     session: Option<BehaviorSession<'a>>,
+    footsteps_since_instruction: u32,
     scratch: Vec<f32>,
 }
 
@@ -55,6 +56,7 @@ impl<'a> LanguageController<'a> {
             behavior,
             policy,
             session: None,
+            footsteps_since_instruction: 0,
             scratch: Vec::with_capacity(64),
         }
     }
@@ -82,6 +84,7 @@ impl<'a> LanguageController<'a> {
                 .session(&embedding)
                 .map_err(BehaviorError::from)?,
         );
+        self.footsteps_since_instruction = 0;
         Ok(())
     }
 
@@ -101,7 +104,13 @@ impl<'a> LanguageController<'a> {
         };
         self.scratch.clear();
         let phase = self.policy.config().phase_at(sim.state().time);
-        push_behavior_state(&mut self.scratch, sim.measured_state(), phase);
+        push_behavior_state(
+            &mut self.scratch,
+            sim.measured_state(),
+            phase,
+            self.footsteps_since_instruction,
+            session.ticks() as u32,
+        );
         self.behavior.config.normalize(&mut self.scratch);
         let prediction = session.step(&self.scratch).map_err(BehaviorError::from)?;
         let command = if prediction.stop {
@@ -134,6 +143,8 @@ impl<'a> LanguageController<'a> {
             Err(SimError::Unstable { .. }) => true,
             Err(e) => return Err(e.into()),
         };
+        self.footsteps_since_instruction +=
+            sim.state().touchdown.iter().filter(|&&t| t).count() as u32;
         Ok(TickReport {
             prediction: None,
             command,

@@ -18,19 +18,27 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::grammar::{CONTEXT_TICKS, Category};
+use crate::grammar::{CONTEXT_TICKS, Category, TICKS_PER_SECOND};
 use crate::{Oracle, generator, parse};
 
-/// Values per tick of the transformer's robot state: the policy's 38 proprioceptive values,
-/// the two foot-contact flags (for counting steps) and the gait clock (sin, cos).
-pub const STATE_DIM: usize = 42;
+/// Values per tick of the robot state: the policy's 38 proprioceptive values, the two
+/// foot-contact flags and the gait clock (sin, cos). The interruption detector reads this.
+pub const ROBOT_STATE_DIM: usize = 42;
+/// Values per tick of the transformer's state: the robot state, the footsteps since the
+/// instruction (capped at [`FOOTSTEP_COUNT_CAP`]) and the seconds since it (capped at the
+/// context's 6 s): the odometer and the clock that "for N steps" and "for N seconds" need, as
+/// plain numbers (the sinusoidal position code makes "later than N seconds" a hard function).
+pub const STATE_DIM: usize = ROBOT_STATE_DIM + 2;
+/// Largest footstep count the transformer's state reports: twice the grammar's 6 steps, more
+/// than any finite program takes; an unconstrained command's count saturates here.
+pub const FOOTSTEP_COUNT_CAP: u32 = 16;
 /// Ticks of random primitive commands before the instruction (2 s).
 pub const WARMUP_TICKS: u32 = 100;
 /// Ticks recorded after a finite program has finished (the stop flag on), 0.5 s.
 pub const TAIL_TICKS: u32 = 25;
 
-/// Appends the transformer's state of one tick.
-pub fn push_behavior_state(out: &mut Vec<f32>, state: &CassieState, phase: f64) {
+/// Appends the robot state of one tick ([`ROBOT_STATE_DIM`] values).
+pub fn push_robot_state(out: &mut Vec<f32>, state: &CassieState, phase: f64) {
     push_state(out, state);
     out.extend(
         state
@@ -40,6 +48,22 @@ pub fn push_behavior_state(out: &mut Vec<f32>, state: &CassieState, phase: f64) 
     );
     let angle = std::f64::consts::TAU * phase;
     out.extend([angle.sin() as f32, angle.cos() as f32]);
+}
+
+/// Appends the transformer's state of one tick ([`STATE_DIM`] values): the robot state,
+/// `footsteps_since_instruction` (the sim's touchdown events since the instruction arrived)
+/// and `ticks_since_instruction` as seconds.
+pub fn push_behavior_state(
+    out: &mut Vec<f32>,
+    state: &CassieState,
+    phase: f64,
+    footsteps_since_instruction: u32,
+    ticks_since_instruction: u32,
+) {
+    push_robot_state(out, state, phase);
+    out.push(footsteps_since_instruction.min(FOOTSTEP_COUNT_CAP) as f32);
+    let ticks = ticks_since_instruction.min(CONTEXT_TICKS - 1);
+    out.push(ticks as f32 / TICKS_PER_SECOND as f32);
 }
 
 /// One recorded demonstration.
@@ -123,10 +147,17 @@ fn record_one(
     let mut targets_out = Vec::new();
     let mut finished_for = 0;
     let mut ticks = 0;
+    let mut footsteps_since_instruction = 0;
     while !fell && ticks < CONTEXT_TICKS && finished_for < TAIL_TICKS {
         let target = oracle.target();
         let phase = policy.config().phase_at(sim.state().time);
-        push_behavior_state(&mut states, sim.measured_state(), phase);
+        push_behavior_state(
+            &mut states,
+            sim.measured_state(),
+            phase,
+            footsteps_since_instruction,
+            ticks,
+        );
         targets_out.extend([
             target.classes[0],
             target.classes[1],
@@ -146,6 +177,7 @@ fn record_one(
         fell = step_fell(sim, &setpoints)?;
         let footsteps = sim.state().touchdown.iter().filter(|&&t| t).count() as u32;
         oracle.advance(footsteps);
+        footsteps_since_instruction += footsteps;
         if target.stop {
             finished_for += 1;
         }

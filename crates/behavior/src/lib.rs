@@ -3,9 +3,11 @@
 //! that enumerates and samples the grammar per category; and the [`Oracle`] that, tick by tick
 //! on a live rollout, says what the velocity command and the stop flag should be.
 //!
-//! The behavior transformer, demonstrations and 50 Hz inference are the rest of the behavior
-//! issue and are not here yet.
+//! Beside them: annotated [`demonstrations`], the behavior [`transformer`] and its
+//! [`training`], the 50 Hz language [`controller`] (transformer + locomotion policy) and the
+//! [`generalization`] evaluation on paraphrases.
 
+pub mod augment;
 pub mod controller;
 pub mod demonstrations;
 mod error;
@@ -14,6 +16,7 @@ pub mod generator;
 pub mod grammar;
 mod oracle;
 mod parser;
+pub mod probe;
 pub mod training;
 pub mod transformer;
 

@@ -1,7 +1,11 @@
 //! Training the behavior transformer on demonstrations: 80:20 split by demonstration, state
 //! normalisation from the training split, padded mini-batches, cross-entropy over the four heads,
 //! Adam (1e-4 in the paper) with gradient-norm clipping, per-epoch train/test accuracy (share of
-//! ticks where all four heads are right), atomic checkpoints.
+//! ticks where all four heads are right; on the test split also per category), atomic
+//! checkpoints. Each instruction may come with several wordings of the same meaning (see
+//! [`crate::augment`]): training draws one per demonstration and batch, accuracy is measured on
+//! the instruction's own wording. Optionally, a [`crate::probe::ProgramProbe`] on the
+//! instruction encoder learns what many more instructions mean than the demonstrations hold.
 //!
 //! Saved weights: `behavior.safetensors` + `behavior.json` ([`BehaviorWeightsConfig`]), which
 //! records the embedder the transformer was trained with; loading it with an embedder of another
@@ -13,12 +17,14 @@ use std::path::Path;
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{AdamW, Optimizer, VarBuilder, VarMap};
 use ilc_policy::optim::{SeededVarMap, sorted_vars};
-use rand::SeedableRng;
 use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::demonstrations::{Dataset, STATE_DIM};
+use crate::grammar::{Category, Program};
+use crate::probe::{self, ProgramProbe};
 use crate::transformer::{BehaviorConfig, BehaviorTransformer, all_heads_correct, loss};
 
 /// Errors of training and loading the behavior transformer.
@@ -77,6 +83,10 @@ pub struct BehaviorTrainConfig {
     pub max_grad_norm: f64,
     /// Share of demonstrations held out for testing.
     pub test_fraction: f64,
+    /// Weight of the program probe's loss (when probe examples are given).
+    pub probe_weight: f64,
+    /// Probe examples per optimiser step.
+    pub probe_batch: usize,
 }
 
 impl Default for BehaviorTrainConfig {
@@ -89,6 +99,8 @@ impl Default for BehaviorTrainConfig {
             final_learning_rate_fraction: 1.0,
             max_grad_norm: 1.0,
             test_fraction: 0.2,
+            probe_weight: 1.0,
+            probe_batch: 64,
         }
     }
 }
@@ -169,21 +181,78 @@ pub struct EpochStats {
     pub train_accuracy: f64,
     /// Test accuracy.
     pub test_accuracy: f64,
+    /// Test accuracy per category, in [`Category::ALL`] order (NaN for a category without
+    /// test demonstrations).
+    pub test_accuracy_by_category: [f64; 3],
+    /// Program-probe accuracy (all heads right) on its held-out instructions (NaN without a
+    /// probe).
+    pub probe_accuracy: f64,
     /// Wall time of the epoch (s).
     pub seconds: f64,
 }
 
-/// A trainer over a dataset with one embedding per instruction.
+/// An instruction for the program probe: a wording, its embedding and the program of the
+/// grammar instruction it words.
+#[derive(Debug, Clone)]
+pub struct ProbeExample {
+    /// The grammar instruction.
+    pub instruction: String,
+    /// The embedding of one of its wordings.
+    pub embedding: Vec<f32>,
+    /// What it means.
+    pub program: Program,
+}
+
+/// Probe examples ready for batches: standardised embeddings and targets.
+#[derive(Default)]
+struct ProbeSet {
+    embeddings: Vec<f32>,
+    targets: Vec<u32>,
+}
+
+impl ProbeSet {
+    fn len(&self) -> usize {
+        self.targets.len() / probe::HEADS
+    }
+
+    fn push(&mut self, embedding: Vec<f32>, program: &Program) {
+        self.embeddings.extend(embedding);
+        self.targets
+            .extend(probe::targets(program).iter().map(|&c| c as u32));
+    }
+
+    /// Rows `rows` as `([n, dim] embeddings, [n, HEADS] targets)`.
+    fn batch(&self, rows: &[usize], dim: usize) -> candle_core::Result<(Tensor, Tensor)> {
+        let mut e = Vec::with_capacity(rows.len() * dim);
+        let mut t = Vec::with_capacity(rows.len() * probe::HEADS);
+        for &r in rows {
+            e.extend_from_slice(&self.embeddings[r * dim..(r + 1) * dim]);
+            t.extend_from_slice(&self.targets[r * probe::HEADS..(r + 1) * probe::HEADS]);
+        }
+        Ok((
+            Tensor::from_vec(e, (rows.len(), dim), &Device::Cpu)?,
+            Tensor::from_vec(t, (rows.len(), probe::HEADS), &Device::Cpu)?,
+        ))
+    }
+}
+
+/// Embeddings of each instruction's wordings, the instruction's own wording first.
+pub type WordingEmbeddings = HashMap<String, Vec<Vec<f32>>>;
+
+/// A trainer over a dataset with the embeddings of each instruction's wordings.
 pub struct BehaviorTrainer {
     config: BehaviorTrainConfig,
     weights: BehaviorWeightsConfig,
     varmap: VarMap,
     model: BehaviorTransformer,
+    probe: ProgramProbe,
+    probe_train: ProbeSet,
+    probe_test: ProbeSet,
     optimizer: AdamW,
     train: Vec<usize>,
     test: Vec<usize>,
     dataset: Dataset,
-    embeddings: HashMap<String, Vec<f32>>,
+    embeddings: WordingEmbeddings,
     rng: ChaCha8Rng,
     epoch: usize,
 }
@@ -198,7 +267,7 @@ impl BehaviorTrainer {
         config: BehaviorTrainConfig,
         model_config: BehaviorConfig,
         dataset: Dataset,
-        embeddings: HashMap<String, Vec<f32>>,
+        embeddings: WordingEmbeddings,
     ) -> Result<Self, BehaviorError> {
         let mut usable: Vec<usize> = (0..dataset.index.demos.len())
             .filter(|&k| dataset.index.demos[k].length > 0)
@@ -208,7 +277,7 @@ impl BehaviorTrainer {
         }
         for k in &usable {
             let text = &dataset.index.demos[*k].instruction;
-            if !embeddings.contains_key(text) {
+            if embeddings.get(text).is_none_or(|w| w.is_empty()) {
                 return Err(BehaviorError::MissingEmbedding(text.clone()));
             }
         }
@@ -222,10 +291,9 @@ impl BehaviorTrainer {
         let (embedding_mean, embedding_std) = embedding_statistics(&dataset, &train, &embeddings);
         let device = Device::Cpu;
         let varmap = VarMap::new();
-        let model = BehaviorTransformer::new(
-            model_config.clone(),
-            SeededVarMap::var_builder(&varmap, config.seed ^ 0x1417, DType::F32, &device),
-        )?;
+        let vb = SeededVarMap::var_builder(&varmap, config.seed ^ 0x1417, DType::F32, &device);
+        let model = BehaviorTransformer::new(model_config.clone(), vb.clone())?;
+        let probe = ProgramProbe::new(model_config.part_dim, vb.pp("program_probe"))?;
         let optimizer = ilc_policy::optim::adam(&varmap, config.learning_rate)?;
         Ok(Self {
             weights: BehaviorWeightsConfig {
@@ -240,6 +308,9 @@ impl BehaviorTrainer {
             config,
             varmap,
             model,
+            probe,
+            probe_train: ProbeSet::default(),
+            probe_test: ProbeSet::default(),
             optimizer,
             train,
             test,
@@ -250,14 +321,68 @@ impl BehaviorTrainer {
         })
     }
 
+    /// Gives the program probe its instructions: those of the test split's demonstrations are
+    /// dropped (the test measures instructions the network has not been taught), a tenth of the
+    /// rest (by instruction) is held out to measure the probe. Returns the (train, held-out)
+    /// example counts.
+    pub fn set_program_probe(&mut self, examples: Vec<ProbeExample>) -> (usize, usize) {
+        let tested: std::collections::HashSet<&str> = self
+            .test
+            .iter()
+            .map(|&k| self.dataset.index.demos[k].instruction.as_str())
+            .collect();
+        let (mut train, mut held_out) = (ProbeSet::default(), ProbeSet::default());
+        for example in examples {
+            if tested.contains(example.instruction.as_str()) {
+                continue;
+            }
+            let held = example
+                .instruction
+                .bytes()
+                .fold(0u32, |h, b| h.wrapping_mul(31).wrapping_add(b as u32))
+                .is_multiple_of(10);
+            let set = if held { &mut held_out } else { &mut train };
+            set.push(
+                self.weights.normalize_embedding(&example.embedding),
+                &example.program,
+            );
+        }
+        self.probe_train = train;
+        self.probe_test = held_out;
+        (self.probe_train.len(), self.probe_test.len())
+    }
+
+    fn probe_accuracy(&self) -> Result<f64, BehaviorError> {
+        let n = self.probe_test.len();
+        if n == 0 {
+            return Ok(f64::NAN);
+        }
+        let rows: Vec<usize> = (0..n).collect();
+        let mut correct = 0.0;
+        for chunk in rows.chunks(512) {
+            let (e, t) = self
+                .probe_test
+                .batch(chunk, self.weights.model.embedding_dim)?;
+            let encoded = self.model.encode_instruction(&e)?;
+            correct += self
+                .probe
+                .all_heads_correct(&encoded, &t)?
+                .sum_all()?
+                .to_scalar::<f32>()? as f64;
+        }
+        Ok(correct / n as f64)
+    }
+
     /// Demonstrations in the (train, test) splits.
     pub fn split_sizes(&self) -> (usize, usize) {
         (self.train.len(), self.test.len())
     }
 
+    /// The padded batch of `demos`, demonstration `demos[i]` read with wording `wordings[i]`.
     fn batch(
         &self,
         demos: &[usize],
+        wordings: &[usize],
     ) -> Result<(Tensor, Tensor, [Tensor; 4], Tensor), BehaviorError> {
         let device = Device::Cpu;
         let longest = demos
@@ -271,11 +396,11 @@ impl BehaviorTrainer {
         let mut states = vec![0f32; b * longest * STATE_DIM];
         let mut targets = vec![vec![0u32; b * longest]; 4];
         let mut weights = vec![0f32; b * longest];
-        for (row, &k) in demos.iter().enumerate() {
+        for (row, (&k, &wording)) in demos.iter().zip(wordings).enumerate() {
             let demo = &self.dataset.index.demos[k];
             embedding.extend(
                 self.weights
-                    .normalize_embedding(&self.embeddings[&demo.instruction]),
+                    .normalize_embedding(&self.embeddings[&demo.instruction][wording]),
             );
             for t in 0..demo.length {
                 let tick = demo.offset + t;
@@ -301,18 +426,37 @@ impl BehaviorTrainer {
         ))
     }
 
-    fn accuracy(&self, demos: &[usize]) -> Result<f64, BehaviorError> {
-        let (mut correct, mut total) = (0.0, 0.0);
+    /// Accuracy over `demos` read with their own wording: overall and per category.
+    fn accuracy(&self, demos: &[usize]) -> Result<(f64, [f64; 3]), BehaviorError> {
+        let mut correct = [0.0; 3];
+        let mut total = [0.0; 3];
         for chunk in demos.chunks(self.config.batch_size.max(1)) {
-            let (e, s, t, w) = self.batch(chunk)?;
+            let (e, s, t, w) = self.batch(chunk, &vec![0; chunk.len()])?;
             let logits = self.model.forward(&e, &s)?;
-            correct += all_heads_correct(&logits, &t)?
+            let per_demo = all_heads_correct(&logits, &t)?
                 .mul(&w)?
-                .sum_all()?
-                .to_scalar::<f32>()? as f64;
-            total += w.sum_all()?.to_scalar::<f32>()? as f64;
+                .sum(1)?
+                .to_vec1::<f32>()?;
+            let lengths = w.sum(1)?.to_vec1::<f32>()?;
+            for ((&k, c), n) in chunk.iter().zip(per_demo).zip(lengths) {
+                let category = self.dataset.index.demos[k].category;
+                let slot = Category::ALL
+                    .iter()
+                    .position(|&x| x == category)
+                    .unwrap_or(0);
+                correct[slot] += c as f64;
+                total[slot] += n as f64;
+            }
         }
-        Ok(correct / total.max(1.0))
+        let overall = correct.iter().sum::<f64>() / total.iter().sum::<f64>().max(1.0);
+        let by_category = std::array::from_fn(|i| {
+            if total[i] > 0.0 {
+                correct[i] / total[i]
+            } else {
+                f64::NAN
+            }
+        });
+        Ok((overall, by_category))
     }
 
     /// One epoch over the training split; then train and test accuracy.
@@ -333,8 +477,25 @@ impl BehaviorTrainer {
             let fraction = 1.0 - (1.0 - self.config.final_learning_rate_fraction) * progress;
             self.optimizer
                 .set_learning_rate(self.config.learning_rate * fraction);
-            let (e, s, t, w) = self.batch(chunk)?;
-            let l = loss(&self.model.forward(&e, &s)?, &t, &w)?;
+            let wordings: Vec<usize> = chunk
+                .iter()
+                .map(|&k| {
+                    let count = self.embeddings[&self.dataset.index.demos[k].instruction].len();
+                    self.rng.random_range(0..count)
+                })
+                .collect();
+            let (e, s, t, w) = self.batch(chunk, &wordings)?;
+            let mut l = loss(&self.model.forward(&e, &s)?, &t, &w)?;
+            if self.probe_train.len() > 0 && self.config.probe_weight > 0.0 {
+                let rows: Vec<usize> = (0..self.config.probe_batch.max(1))
+                    .map(|_| self.rng.random_range(0..self.probe_train.len()))
+                    .collect();
+                let (pe, pt) = self
+                    .probe_train
+                    .batch(&rows, self.weights.model.embedding_dim)?;
+                let probe_loss = self.probe.loss(&self.model.encode_instruction(&pe)?, &pt)?;
+                l = (l + probe_loss.affine(self.config.probe_weight, 0.0)?)?;
+            }
             let mut grads = l.backward()?;
             ilc_policy::optim::clip_grad_norm(&mut grads, &vars, self.config.max_grad_norm)?;
             self.optimizer.step(&grads)?;
@@ -343,11 +504,14 @@ impl BehaviorTrainer {
         }
         self.epoch += 1;
         self.weights.epochs = self.epoch;
+        let (test_accuracy, test_accuracy_by_category) = self.accuracy(&self.test)?;
         Ok(EpochStats {
             epoch: self.epoch,
             train_loss: loss_sum / batches,
-            train_accuracy: self.accuracy(&self.train)?,
-            test_accuracy: self.accuracy(&self.test)?,
+            train_accuracy: self.accuracy(&self.train)?.0,
+            test_accuracy,
+            test_accuracy_by_category,
+            probe_accuracy: self.probe_accuracy()?,
             seconds: started.elapsed().as_secs_f64(),
         })
     }
@@ -406,12 +570,12 @@ fn state_statistics(dataset: &Dataset, demos: &[usize]) -> (Vec<f32>, Vec<f32>) 
     (mean.into_iter().map(|m| m as f32).collect(), std)
 }
 
-/// Per-dimension mean and standard deviation (floored at 1e-4) of the embeddings of the
-/// distinct instructions of `demos`.
+/// Per-dimension mean and standard deviation (floored at 1e-4) of the embeddings of every
+/// wording of the distinct instructions of `demos`.
 fn embedding_statistics(
     dataset: &Dataset,
     demos: &[usize],
-    embeddings: &HashMap<String, Vec<f32>>,
+    embeddings: &WordingEmbeddings,
 ) -> (Vec<f32>, Vec<f32>) {
     let mut texts: Vec<&str> = demos
         .iter()
@@ -419,7 +583,11 @@ fn embedding_statistics(
         .collect();
     texts.sort_unstable();
     texts.dedup();
-    let vectors: Vec<&Vec<f32>> = texts.iter().filter_map(|t| embeddings.get(*t)).collect();
+    let vectors: Vec<&Vec<f32>> = texts
+        .iter()
+        .filter_map(|t| embeddings.get(*t))
+        .flatten()
+        .collect();
     let dim = vectors.first().map_or(0, |v| v.len());
     let n = vectors.len().max(1) as f64;
     let mean: Vec<f64> = (0..dim)
@@ -468,7 +636,11 @@ impl TrainedBehavior {
         {
             return Err(BehaviorError::Config {
                 path: json.display().to_string(),
-                message: format!("state size is not {STATE_DIM}"),
+                message: format!(
+                    "state size {} is not this version's {STATE_DIM} (robot state, footsteps and seconds since the instruction); \
+                     retrain with train_behavior on demonstrations from generate_demos",
+                    config.model.state_dim
+                ),
             });
         }
         let weights = dir.join("behavior.safetensors");

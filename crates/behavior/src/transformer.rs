@@ -242,6 +242,15 @@ impl BehaviorTransformer {
         &self.config
     }
 
+    /// The language part of the tokens: `embedding` `[B, embedding_dim]` (standardised) to
+    /// `[B, part_dim]`.
+    ///
+    /// # Errors
+    /// candle shape errors.
+    pub fn encode_instruction(&self, embedding: &Tensor) -> candle_core::Result<Tensor> {
+        self.embedding_encoder.forward(embedding)
+    }
+
     fn tokens(
         &self,
         encoded_embedding: &Tensor,
@@ -279,7 +288,7 @@ impl BehaviorTransformer {
     /// candle shape errors.
     pub fn forward(&self, embedding: &Tensor, states: &Tensor) -> candle_core::Result<HeadLogits> {
         let t = states.dim(1)?;
-        let encoded = self.embedding_encoder.forward(embedding)?;
+        let encoded = self.encode_instruction(embedding)?;
         let mut x = self.tokens(&encoded, states, 0)?;
         let mask = causal_mask(t, &self.device)?;
         for block in &self.blocks {
@@ -306,7 +315,7 @@ impl BehaviorTransformer {
         let e = Tensor::from_slice(embedding, (1, embedding.len()), &self.device)?;
         Ok(BehaviorSession {
             model: self,
-            encoded: self.embedding_encoder.forward(&e)?,
+            encoded: self.encode_instruction(&e)?,
             cache: vec![None; self.blocks.len()],
             ticks: 0,
         })

@@ -1,5 +1,6 @@
-//! Demonstrations with a (untrained, exported) policy: equal categories, labels that follow the
-//! oracle, reproducibility, and a save/load round trip that detects inconsistent files.
+//! Demonstrations with the shipped policy: equal categories, labels that follow the
+//! oracle, a footstep count that follows the touchdowns and a clock since the instruction,
+//! reproducibility, and a save/load round trip that detects inconsistent files.
 
 use ilc_behavior::demonstrations::{Dataset, STATE_DIM, generate};
 use ilc_behavior::grammar::Category;
@@ -47,6 +48,34 @@ fn demonstrations_are_balanced_labelled_and_reproducible() -> anyhow::Result<()>
             demo.instruction
         );
         assert_eq!(first[3], 0, "the stop flag starts off");
+        let column = |c: usize| -> Vec<f32> {
+            (0..demo.length)
+                .map(|t| a.states[(demo.offset + t) * STATE_DIM + c])
+                .collect()
+        };
+        let footsteps = column(STATE_DIM - 2);
+        let seconds = column(STATE_DIM - 1);
+        assert!(
+            seconds
+                .iter()
+                .enumerate()
+                .all(|(t, &s)| (s - t as f32 / 50.0).abs() < 1e-6),
+            "the clock counts seconds since the instruction"
+        );
+        assert_eq!(footsteps[0], 0.0, "no footsteps at the instruction");
+        assert!(
+            footsteps
+                .windows(2)
+                .all(|w| w[1] == w[0] || w[1] == w[0] + 1.0),
+            "the footstep count rises by touchdowns: {footsteps:?}"
+        );
+        if demo.length >= 100 {
+            assert!(
+                footsteps[demo.length - 1] >= 2.0,
+                "a robot that walks 2 s makes footsteps: {}",
+                demo.instruction
+            );
+        }
         let last = &a.targets[(demo.offset + demo.length - 1) * 4..(demo.offset + demo.length) * 4];
         if program.is_finite() && !demo.fell {
             assert_eq!(

@@ -53,9 +53,16 @@ fn sampling_is_reproducible() {
 }
 
 #[test]
-fn the_paraphrase_set_is_new_language_with_canonical_meanings() {
+fn the_paraphrase_sets_are_new_language_with_canonical_meanings() {
+    for file in ["paraphrases.jsonl", "paraphrases_heldout.jsonl"] {
+        check_paraphrase_set(file);
+    }
+}
+
+fn check_paraphrase_set(file: &str) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../assets/language/paraphrases.jsonl");
+        .join("../../assets/language")
+        .join(file);
     let text = std::fs::read_to_string(path).expect("paraphrase set");
     let mut categories = std::collections::HashSet::new();
     for line in text.lines().filter(|l| !l.trim().is_empty()) {

@@ -4,17 +4,19 @@
 use std::collections::HashMap;
 
 use ilc_behavior::demonstrations::{Dataset, DatasetIndex, DemoEntry, STATE_DIM};
+use ilc_behavior::generator;
 use ilc_behavior::grammar::Category;
 use ilc_behavior::training::{
-    BehaviorError, BehaviorTrainConfig, BehaviorTrainer, BehaviorWeightsConfig, TrainedBehavior,
+    BehaviorError, BehaviorTrainConfig, BehaviorTrainer, BehaviorWeightsConfig, ProbeExample,
+    TrainedBehavior, WordingEmbeddings,
 };
 use ilc_behavior::transformer::BehaviorConfig;
 
 /// Two instructions: "walk forward" (x class 2) and "walk backward" (x class 0); the stop flag
 /// turns on after tick 8 of each 12-tick demonstration, which state feature 0 signals (as the
 /// real state's progress features signal a finished behavior), so every target is learnable
-/// from the inputs.
-fn synthetic() -> (Dataset, HashMap<String, Vec<f32>>) {
+/// from the inputs. "walk forward" comes in two wordings (nearby embeddings).
+fn synthetic() -> (Dataset, WordingEmbeddings) {
     let mut demos = Vec::new();
     let mut states = Vec::new();
     let mut targets = Vec::new();
@@ -53,8 +55,11 @@ fn synthetic() -> (Dataset, HashMap<String, Vec<f32>>) {
         wall_seconds: 0.0,
     };
     let embeddings = HashMap::from([
-        ("walk forward".to_string(), vec![1.0, 0.0, 0.5, 0.0]),
-        ("walk backward".to_string(), vec![-1.0, 0.0, 0.5, 1.0]),
+        (
+            "walk forward".to_string(),
+            vec![vec![1.0, 0.0, 0.5, 0.0], vec![0.9, 0.1, 0.5, 0.0]],
+        ),
+        ("walk backward".to_string(), vec![vec![-1.0, 0.0, 0.5, 1.0]]),
     ]);
     (
         Dataset {
@@ -108,6 +113,15 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
         "{first:?} -> {last:?}"
     );
     assert!(last.test_accuracy > 0.9, "{last:?}");
+    assert_eq!(
+        last.test_accuracy_by_category[0], last.test_accuracy,
+        "every test demonstration is a primitive"
+    );
+    assert!(
+        last.test_accuracy_by_category[1..]
+            .iter()
+            .all(|a| a.is_nan())
+    );
 
     let dir = std::env::temp_dir().join(format!("ilc-behavior-{}", std::process::id()));
     trainer.save(&dir, "test")?;
@@ -141,5 +155,55 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
         TrainedBehavior::load(&dir),
         Err(BehaviorError::Config { .. })
     ));
+    Ok(())
+}
+
+#[test]
+fn the_program_probe_skips_tested_instructions_and_is_measured() -> anyhow::Result<()> {
+    let (dataset, embeddings) = synthetic();
+    let model = BehaviorConfig {
+        part_dim: 16,
+        encoder_hidden: 32,
+        layers: 1,
+        heads: 2,
+        feed_forward: 32,
+        ..BehaviorConfig::paper(4, "toy-embedder", STATE_DIM)
+    };
+    let config = BehaviorTrainConfig {
+        epochs: 1,
+        batch_size: 4,
+        ..BehaviorTrainConfig::default()
+    };
+    let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
+    assert!(
+        trainer.epoch()?.probe_accuracy.is_nan(),
+        "no probe, no figure"
+    );
+    let instructions = generator::instructions(Category::Composition);
+    let mut examples: Vec<ProbeExample> = instructions[..40]
+        .iter()
+        .enumerate()
+        .map(|(k, i)| {
+            Ok(ProbeExample {
+                instruction: i.clone(),
+                embedding: (0..4).map(|j| ((k * 4 + j) as f32).sin()).collect(),
+                program: ilc_behavior::parse(i)?,
+            })
+        })
+        .collect::<Result<_, ilc_behavior::ParseError>>()?;
+    examples.push(ProbeExample {
+        instruction: "walk forward".into(),
+        embedding: vec![1.0, 0.0, 0.5, 0.0],
+        program: ilc_behavior::parse("walk forward")?,
+    });
+    let (train, held_out) = trainer.set_program_probe(examples);
+    assert_eq!(
+        train + held_out,
+        40,
+        "an instruction of the test split is not taught"
+    );
+    assert!(train > held_out && held_out > 0, "{train} / {held_out}");
+    let accuracy = trainer.epoch()?.probe_accuracy;
+    assert!((0.0..=1.0).contains(&accuracy), "{accuracy}");
     Ok(())
 }

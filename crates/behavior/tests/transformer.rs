@@ -45,11 +45,32 @@ fn kv_cache_session_equals_full_causal_forward() -> anyhow::Result<()> {
             assert!(diff < 1e-4, "tick {tick}: {diff}");
         }
     }
-    // Past the context the session slides instead of growing.
-    for tick in 0..20 {
-        session.step(&states[(tick % t) * 5..(tick % t) * 5 + 5])?;
+    // Past the context the session slides: two sessions whose first ticks differ forget the
+    // difference once every layer's cached keys postdate it (layers x context ticks).
+    let mut other = model.session(&embedding)?;
+    let context = small().context;
+    let state_at = |tick: usize| &states[(tick % t) * 5..(tick % t) * 5 + 5];
+    let mut gap_early = 0.0;
+    let mut gap_late = 0.0;
+    for tick in 0..(small().layers + 1) * context {
+        let a = session.step_logits(state_at(tick + t))?;
+        let b = if tick < 3 {
+            other.step_logits(&[9.0; 5])?
+        } else {
+            other.step_logits(state_at(tick + t))?
+        };
+        let gap = a.x.sub(&b.x)?.abs()?.max_all()?.to_scalar::<f32>()?;
+        if tick == context - 1 {
+            gap_early = gap;
+        }
+        gap_late = gap;
     }
-    assert_eq!(session.ticks(), 30);
+    assert!(
+        gap_early > 1e-3,
+        "within the context the first ticks matter"
+    );
+    assert!(gap_late < 1e-5, "past it they are forgotten: {gap_late}");
+    assert_eq!(session.ticks(), t + 3 * context);
     assert!(
         model.session(&[0.0; 3]).is_err(),
         "a wrong embedding size is refused"

@@ -1,7 +1,7 @@
 //! One interruption episode.
 
 use ilc_behavior::controller::LanguageController;
-use ilc_behavior::demonstrations::push_behavior_state;
+use ilc_behavior::demonstrations::{ROBOT_STATE_DIM, push_robot_state};
 use ilc_behavior::{Oracle, generator, parse};
 use ilc_language::Embedder;
 use ilc_sim::{CassieSim, CassieState, RobotSim};
@@ -258,9 +258,9 @@ pub fn run_episode(
             onset = tick;
         }
         let state_features = record.then(|| {
-            let mut v = Vec::with_capacity(42);
+            let mut v = Vec::with_capacity(ROBOT_STATE_DIM);
             let phase = controller.policy().config().phase_at(sim.state().time);
-            push_behavior_state(&mut v, sim.measured_state(), phase);
+            push_robot_state(&mut v, sim.measured_state(), phase);
             v
         });
         let report = controller.tick(sim)?;

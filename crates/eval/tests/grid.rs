@@ -36,7 +36,7 @@ fn untrained_behavior(embedder: &dyn Embedder, dir: &Path) -> anyhow::Result<Tra
         states: vec![0.5; 12 * STATE_DIM],
         targets: [2, 1, 1, 0].repeat(12),
     };
-    let embeddings = HashMap::from([(text.to_string(), embedder.embed(text)?)]);
+    let embeddings = HashMap::from([(text.to_string(), vec![embedder.embed(text)?])]);
     let model = BehaviorConfig {
         part_dim: 32,
         encoder_hidden: 64,

@@ -251,6 +251,7 @@ pub fn stable_bce_with_logits(logits: &Tensor, targets: &Tensor) -> candle_core:
 /// returns it with the per-epoch mean loss.
 ///
 /// # Errors
+/// [`DetectorError::Size`] for an example whose state is not `config.state_dim` long,
 /// [`DetectorError::MissingEmbedding`] or candle errors.
 pub fn train(
     mut config: DetectorConfig,
@@ -260,6 +261,13 @@ pub fn train(
     learning_rate: f64,
     seed: u64,
 ) -> Result<(Detector, VarMap, Vec<f64>), DetectorError> {
+    if let Some(e) = train.iter().find(|e| e.state.len() != config.state_dim) {
+        return Err(DetectorError::Size {
+            what: "example state (the detector's state_dim)",
+            expected: config.state_dim,
+            got: e.state.len(),
+        });
+    }
     let (mean, std) = state_statistics(train, config.state_dim);
     config.state_mean = mean;
     config.state_std = std;

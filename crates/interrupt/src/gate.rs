@@ -3,7 +3,7 @@
 //! command and re-classify at every tick with the current state. (An instruction that arrives
 //! while one is pending replaces it; the protocol counts the replaced one as ignored.)
 
-use ilc_behavior::demonstrations::push_behavior_state;
+use ilc_behavior::demonstrations::{ROBOT_STATE_DIM, push_robot_state};
 use ilc_eval::{Gate, GateDecision};
 use ilc_sim::CassieState;
 
@@ -22,7 +22,7 @@ impl DetectorGate {
         Self {
             detector,
             threshold,
-            scratch: Vec::with_capacity(42),
+            scratch: Vec::with_capacity(ROBOT_STATE_DIM),
         }
     }
 }
@@ -36,7 +36,7 @@ impl Gate for DetectorGate {
         _waited_ticks: u32,
     ) -> GateDecision {
         self.scratch.clear();
-        push_behavior_state(&mut self.scratch, state, phase);
+        push_robot_state(&mut self.scratch, state, phase);
         match self.detector.probability(embedding, &self.scratch) {
             Ok(p) if p < self.threshold => GateDecision::Switch,
             Ok(_) => GateDecision::Wait,

@@ -128,6 +128,17 @@ fn detector_learns_a_separable_rule_and_reloads() -> anyhow::Result<()> {
         threshold: 0.5,
         provenance: "test".into(),
     };
+    let wrong_size = DetectorConfig {
+        state_dim: 44,
+        ..config.clone()
+    };
+    assert!(
+        matches!(
+            train(wrong_size, &examples, &embeddings, 1, 1e-3, 2),
+            Err(ilc_interrupt::classifier::DetectorError::Size { .. })
+        ),
+        "states of another size are an error, not a panic"
+    );
     let (detector, varmap, losses) = train(config, &examples, &embeddings, 30, 1e-3, 2)?;
     assert!(
         losses.last().expect("epochs") < &(losses[0] * 0.5),
