@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::Parser;
-use ilc::plot::{Panel, Series, stacked_panels};
+use ilc::plot::{Panel, Series, read_numeric_csv, stacked_panels};
 use ilc_policy::distill::{DistillConfig, DistillStats, Distiller};
 use ilc_sim::CassieModel;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -48,16 +48,7 @@ fn row(s: &DistillStats) -> String {
 }
 
 fn plot_curve(csv: &Path, png: &Path) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(csv)?;
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
+    let rows = read_numeric_csv(csv)?;
     let points = |f: &dyn Fn(&[f64]) -> f64| -> Vec<(f64, f64)> {
         rows.iter()
             .map(|r| (r[1] / 1e3, f(r)))

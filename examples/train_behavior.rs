@@ -10,7 +10,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
-use ilc::plot::{Panel, Series, stacked_panels};
+use ilc::plot::{Panel, Series, read_numeric_csv, stacked_panels};
 use ilc_behavior::demonstrations::{Dataset, STATE_DIM};
 use ilc_behavior::grammar::Category;
 use ilc_behavior::training::{
@@ -222,16 +222,7 @@ fn probe_examples(
 /// Draws `dir/accuracy.png` from `dir/accuracy.csv`: train and test accuracy per epoch, and the
 /// test accuracy per category.
 fn plot_accuracy(dir: &Path) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(dir.join("accuracy.csv"))?;
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
+    let rows = read_numeric_csv(&dir.join("accuracy.csv"))?;
     let column = |c: usize| -> Vec<(f64, f64)> {
         rows.iter()
             .filter(|r| r.len() > c && r[c].is_finite())

@@ -4,6 +4,23 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
+/// The rows of a numeric CSV file with a header line (a cell that is not a number reads as NaN).
+///
+/// # Errors
+/// The file cannot be read.
+pub fn read_numeric_csv(path: &Path) -> std::io::Result<Vec<Vec<f64>>> {
+    let text = std::fs::read_to_string(path)?;
+    Ok(text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect())
+}
+
 /// One named series of (x, y) points.
 pub struct Series<'a> {
     /// Legend label.

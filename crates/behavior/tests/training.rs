@@ -71,18 +71,22 @@ fn synthetic() -> (Dataset, WordingEmbeddings) {
     )
 }
 
-#[test]
-fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
-    let (dataset, embeddings) = synthetic();
-    let model = BehaviorConfig {
+/// A small transformer for the 4-d toy embeddings.
+fn toy_model() -> BehaviorConfig {
+    BehaviorConfig {
         part_dim: 16,
         encoder_hidden: 32,
         layers: 1,
         heads: 2,
         feed_forward: 32,
-        context: 300,
         ..BehaviorConfig::paper(4, "toy-embedder", STATE_DIM)
-    };
+    }
+}
+
+#[test]
+fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
+    let (dataset, embeddings) = synthetic();
+    let model = toy_model();
     let config = BehaviorTrainConfig {
         epochs: 1,
         batch_size: 4,
@@ -105,7 +109,7 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
         "same seed, same initialisation and training"
     );
     let mut last = first.clone();
-    for _ in 0..30 {
+    for _ in 0..60 {
         last = trainer.epoch()?;
     }
     assert!(
@@ -126,7 +130,7 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
     let dir = std::env::temp_dir().join(format!("ilc-behavior-{}", std::process::id()));
     trainer.save(&dir, "test")?;
     let loaded = TrainedBehavior::load(&dir)?;
-    assert_eq!(loaded.config.epochs, 31);
+    assert_eq!(loaded.config.epochs, 61);
     // The embedding is standardised with the training split's statistics, saved with the
     // weights; older files without them pass the embedding through unchanged.
     assert_eq!(loaded.config.embedding_std.len(), 4);
@@ -161,14 +165,7 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
 #[test]
 fn the_program_probe_skips_tested_instructions_and_is_measured() -> anyhow::Result<()> {
     let (dataset, embeddings) = synthetic();
-    let model = BehaviorConfig {
-        part_dim: 16,
-        encoder_hidden: 32,
-        layers: 1,
-        heads: 2,
-        feed_forward: 32,
-        ..BehaviorConfig::paper(4, "toy-embedder", STATE_DIM)
-    };
+    let model = toy_model();
     let config = BehaviorTrainConfig {
         epochs: 1,
         batch_size: 4,
