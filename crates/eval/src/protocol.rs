@@ -78,7 +78,7 @@ pub struct InterruptionRecord {
 pub struct TickRecord {
     /// Tick since the episode start.
     pub tick: u32,
-    /// The transformer's state features of the measured state (42 values).
+    /// The robot state of the measured state (`ROBOT_STATE_DIM` values), as the detector reads it.
     pub state: Vec<f32>,
     /// Index into the episode's instructions of the active one (0 = the first instruction).
     pub active: usize,
