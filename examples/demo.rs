@@ -32,9 +32,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 /// The default scenario.
 const DEFAULT_SCRIPT: &str = include_str!("../configs/demo.script");
 /// The gate's threshold on P(unstable) in the default scenario unless `--threshold` is given.
-/// The detector's stored threshold (TPR 99 % on its test set, FPR 60 %) defers the scenario's
-/// interruption for all of the 6 s that follow; at 0.1 it defers it until the state allows.
-const DEFAULT_SCENARIO_THRESHOLD: f32 = 0.1;
+/// The detector's stored threshold (TPR 99 % on its test set, FPR 52 %) defers nearly every
+/// interruption; at 0.5 the scenario's reversal is deferred until the state allows it.
+const DEFAULT_SCENARIO_THRESHOLD: f32 = 0.5;
 
 #[derive(Parser)]
 struct Args {
@@ -58,7 +58,7 @@ struct Args {
     #[arg(long, default_value = "runs/demo")]
     out: PathBuf,
     /// Seed of the robot's randomised start and dynamics.
-    #[arg(long, default_value_t = 7)]
+    #[arg(long, default_value_t = 3)]
     seed: u64,
     #[command(flatten)]
     stack: StackArgs,

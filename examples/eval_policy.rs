@@ -48,6 +48,10 @@ struct Args {
     /// JSON file with the teacher's gains (`FootstepConfig`; absent fields keep their defaults).
     #[arg(long, requires = "teacher")]
     teacher_config: Option<PathBuf>,
+    /// Evaluate only these episode kinds (primitive ids and `switch`, comma-separated); the
+    /// others are left out of the run and of the report. Default: all.
+    #[arg(long, value_delimiter = ',')]
+    only: Vec<String>,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -62,8 +66,19 @@ fn main() -> anyhow::Result<()> {
         args.teacher_config.as_deref(),
         "a footstep controller config",
     )?;
+    for name in &args.only {
+        anyhow::ensure!(
+            name == "switch" || PRIMITIVES.iter().any(|(id, _)| id == name),
+            "--only names an unknown episode kind {name:?}: use primitive ids ({}) or switch",
+            PRIMITIVES.map(|(id, _)| id).join(", ")
+        );
+    }
+    let selected = |name: &str| args.only.is_empty() || args.only.iter().any(|n| n == name);
     let mut specs = Vec::new();
-    for (p, _) in PRIMITIVES.iter().enumerate() {
+    for (p, (name, _)) in PRIMITIVES.iter().enumerate() {
+        if !selected(name) {
+            continue;
+        }
         for k in 0..args.episodes {
             specs.push(EpisodeSpec {
                 kind: EpisodeKind::Primitive(p),
@@ -72,7 +87,7 @@ fn main() -> anyhow::Result<()> {
             });
         }
     }
-    for k in 0..args.episodes {
+    for k in 0..if selected("switch") { args.episodes } else { 0 } {
         specs.push(EpisodeSpec {
             kind: EpisodeKind::Switching,
             seed: args.seed.wrapping_add(99 << 32 | k as u64),
@@ -110,6 +125,7 @@ fn main() -> anyhow::Result<()> {
     bar.finish();
 
     let primitives: Vec<_> = (0..PRIMITIVES.len())
+        .filter(|&p| selected(PRIMITIVES[p].0))
         .map(|p| {
             let mine: Vec<_> = results
                 .iter()
@@ -122,8 +138,9 @@ fn main() -> anyhow::Result<()> {
         .iter()
         .filter(|r| r.spec.kind == EpisodeKind::Switching)
         .collect();
-    let switching_survival =
-        switching.iter().filter(|r| r.fall_time.is_none()).count() as f64 / switching.len() as f64;
+    let switching_survival = (!switching.is_empty()).then(|| {
+        switching.iter().filter(|r| r.fall_time.is_none()).count() as f64 / switching.len() as f64
+    });
     if let Some(dir) = &args.trajectories {
         std::fs::create_dir_all(dir)?;
         let mut counters = vec![0usize; PRIMITIVES.len() + 1];
@@ -182,11 +199,13 @@ fn main() -> anyhow::Result<()> {
             p.turn_rate_error
         );
     }
-    println!(
-        "switching survival {:.1}% over {} episodes; figures in {}",
-        100.0 * switching_survival,
-        switching.len(),
-        args.json.display()
-    );
+    if let Some(survival) = switching_survival {
+        println!(
+            "switching survival {:.1}% over {} episodes",
+            100.0 * survival,
+            switching.len()
+        );
+    }
+    println!("figures in {}", args.json.display());
     Ok(())
 }

@@ -9,6 +9,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use anyhow::Context;
 use clap::Parser;
 use ilc::plot::{Panel, Series, read_numeric_csv, stacked_panels};
 use ilc_behavior::demonstrations::{Dataset, STATE_DIM};
@@ -61,6 +62,14 @@ struct Args {
     /// Probe examples per optimiser step.
     #[arg(long, default_value_t = 64)]
     probe_batch: usize,
+    /// Loss weight of the ticks after a demonstration's first change of target (1 = plain
+    /// cross-entropy).
+    #[arg(long, default_value_t = 1.0)]
+    switch_weight: f64,
+    /// Start from the weights of an earlier run (a folder with behavior.{safetensors,json} of
+    /// the same sizes and embedder) instead of a fresh initialisation.
+    #[arg(long)]
+    init: Option<PathBuf>,
     /// Only redraw `OUT/accuracy.png` from `OUT/accuracy.csv` (e.g. of a run that was stopped).
     #[arg(long)]
     replot: bool,
@@ -116,9 +125,15 @@ fn main() -> anyhow::Result<()> {
         final_learning_rate_fraction: args.final_learning_rate_fraction,
         probe_weight: args.probe_weight,
         probe_batch: args.probe_batch,
+        switch_weight: args.switch_weight,
         ..BehaviorTrainConfig::default()
     };
     let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
+    if let Some(init) = &args.init {
+        trainer
+            .init_from(init)
+            .with_context(|| format!("starting from the weights in {}", init.display()))?;
+    }
     if args.probe_instructions > 0 {
         let probe = probe_examples(&embedder, args.probe_instructions, &mut rng)?;
         let (kept, held_out) = trainer.set_program_probe(probe);
@@ -158,7 +173,7 @@ fn main() -> anyhow::Result<()> {
             stats.train_loss, stats.train_accuracy, stats.test_accuracy
         ));
         let provenance = format!(
-            "train_behavior on {} ({demos} demonstrations: {train} train / {test} test, policy: {policy}), embedder {}, epoch {}, lr {} falling linearly to {} of it, batch {}, {} wordings per instruction, program probe on {} instructions at weight {}, seed {}",
+            "train_behavior on {} ({demos} demonstrations: {train} train / {test} test, policy: {policy}), embedder {}, epoch {}, lr {} falling linearly to {} of it, batch {}, {} wordings per instruction, program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
             args.demos.display(),
             embedder.model_id(),
             stats.epoch,
@@ -168,6 +183,12 @@ fn main() -> anyhow::Result<()> {
             args.wordings,
             args.probe_instructions,
             args.probe_weight,
+            args.switch_weight,
+            args.init
+                .as_ref()
+                .map_or("a fresh initialisation".to_string(), |p| p
+                    .display()
+                    .to_string()),
             args.seed
         );
         trainer.save(&args.out, &provenance)?;

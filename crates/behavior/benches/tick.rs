@@ -1,6 +1,10 @@
 //! One full 50 Hz tick of the language stack without physics, single thread: the behavior
 //! transformer's incremental step (paper sizes: 384-d tokens, 3 layers, 8 heads, FF 1024, KV
 //! cache) plus the GRU policy's step. Prints p50 and p99 over ticks 0..300 of a command.
+//!
+//! `memory_floor/read_transformer_weights` reads as many f32 values as the transformer has
+//! parameters, once per iteration: a batch-1 step multiplies every weight once, so no
+//! implementation of the step on this core can be faster than streaming its weights.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -61,5 +65,32 @@ fn full_tick(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, full_tick);
+fn memory_floor(c: &mut Criterion) {
+    let varmap = VarMap::new();
+    let config = BehaviorConfig::paper(384, "sentence-transformers/all-MiniLM-L6-v2", STATE_DIM);
+    BehaviorTransformer::new(
+        config,
+        VarBuilder::from_varmap(&varmap, DType::F32, &Device::Cpu),
+    )
+    .expect("transformer");
+    let parameters: usize = varmap.all_vars().iter().map(|v| v.elem_count()).sum();
+    let weights: Vec<f32> = (0..parameters).map(|i| (i % 7) as f32).collect();
+    println!(
+        "transformer parameters: {parameters} ({:.1} MB in f32)",
+        parameters as f64 * 4e-6
+    );
+    c.bench_function("memory_floor/read_transformer_weights", |b| {
+        b.iter(|| {
+            let mut lanes = [0f32; 64];
+            for chunk in black_box(&weights).chunks_exact(64) {
+                for (lane, value) in lanes.iter_mut().zip(chunk) {
+                    *lane += value;
+                }
+            }
+            black_box(lanes)
+        });
+    });
+}
+
+criterion_group!(benches, full_tick, memory_floor);
 criterion_main!(benches);

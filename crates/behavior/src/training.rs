@@ -87,6 +87,11 @@ pub struct BehaviorTrainConfig {
     pub probe_weight: f64,
     /// Probe examples per optimiser step.
     pub probe_batch: usize,
+    /// Loss weight of the ticks after a demonstration's first change of target (later segments
+    /// and the stop ticks), relative to 1 for the first segment. A model that never switches is
+    /// right on the first segments, which are most ticks; weighting the rest pushes training out
+    /// of that solution. Accuracy is always counted unweighted.
+    pub switch_weight: f64,
 }
 
 impl Default for BehaviorTrainConfig {
@@ -101,6 +106,7 @@ impl Default for BehaviorTrainConfig {
             test_fraction: 0.2,
             probe_weight: 1.0,
             probe_batch: 64,
+            switch_weight: 1.0,
         }
     }
 }
@@ -130,6 +136,22 @@ pub struct BehaviorWeightsConfig {
 }
 
 impl BehaviorWeightsConfig {
+    /// Reads a `behavior.json`.
+    ///
+    /// # Errors
+    /// [`BehaviorError::Io`] when it cannot be read, [`BehaviorError::Config`] when it does not
+    /// parse.
+    pub fn read(json: &Path) -> Result<Self, BehaviorError> {
+        let text = std::fs::read_to_string(json).map_err(|source| BehaviorError::Io {
+            path: json.display().to_string(),
+            source,
+        })?;
+        serde_json::from_str(&text).map_err(|e| BehaviorError::Config {
+            path: json.display().to_string(),
+            message: e.to_string(),
+        })
+    }
+
     /// Normalises one tick's state in place.
     pub fn normalize(&self, state: &mut [f32]) {
         for ((v, m), s) in state.iter_mut().zip(&self.state_mean).zip(&self.state_std) {
@@ -321,6 +343,28 @@ impl BehaviorTrainer {
         })
     }
 
+    /// Starts from the weights (transformer and program probe) of an earlier run's
+    /// `behavior.safetensors` in `dir`, trained with the same sizes and embedder.
+    ///
+    /// # Errors
+    /// [`BehaviorError::Config`] when `dir`'s `behavior.json` has other sizes or another
+    /// embedder; I/O and candle errors (a missing or mis-shaped tensor is named).
+    pub fn init_from(&mut self, dir: &Path) -> Result<(), BehaviorError> {
+        let json = dir.join("behavior.json");
+        let earlier = BehaviorWeightsConfig::read(&json)?;
+        if earlier.model != self.weights.model {
+            return Err(BehaviorError::Config {
+                path: json.display().to_string(),
+                message: format!(
+                    "its model {:?} differs from this run's {:?}: start from weights of the same sizes and embedder",
+                    earlier.model, self.weights.model
+                ),
+            });
+        }
+        self.varmap.load(dir.join("behavior.safetensors"))?;
+        Ok(())
+    }
+
     /// Gives the program probe its instructions: those of the test split's demonstrations are
     /// dropped (the test measures instructions the network has not been taught), a tenth of the
     /// rest (by instruction) is held out to measure the probe. Returns the (train, held-out)
@@ -378,11 +422,13 @@ impl BehaviorTrainer {
         (self.train.len(), self.test.len())
     }
 
-    /// The padded batch of `demos`, demonstration `demos[i]` read with wording `wordings[i]`.
+    /// The padded batch of `demos`, demonstration `demos[i]` read with wording `wordings[i]`;
+    /// its tick weights are 0 on padding, 1 on a first segment and `switch_weight` after it.
     fn batch(
         &self,
         demos: &[usize],
         wordings: &[usize],
+        switch_weight: f32,
     ) -> Result<(Tensor, Tensor, [Tensor; 4], Tensor), BehaviorError> {
         let device = Device::Cpu;
         let longest = demos
@@ -402,8 +448,11 @@ impl BehaviorTrainer {
                 self.weights
                     .normalize_embedding(&self.embeddings[&demo.instruction][wording]),
             );
+            let first_target = &self.dataset.targets[demo.offset * 4..demo.offset * 4 + 4];
+            let mut switched = false;
             for t in 0..demo.length {
                 let tick = demo.offset + t;
+                switched |= self.dataset.targets[tick * 4..tick * 4 + 4] != *first_target;
                 let dst = &mut states
                     [(row * longest + t) * STATE_DIM..(row * longest + t + 1) * STATE_DIM];
                 dst.copy_from_slice(&self.dataset.states[tick * STATE_DIM..(tick + 1) * STATE_DIM]);
@@ -411,7 +460,7 @@ impl BehaviorTrainer {
                 for (h, target) in targets.iter_mut().enumerate() {
                     target[row * longest + t] = self.dataset.targets[tick * 4 + h] as u32;
                 }
-                weights[row * longest + t] = 1.0;
+                weights[row * longest + t] = if switched { switch_weight } else { 1.0 };
             }
         }
         let [x, y, turn, stop] = targets
@@ -431,7 +480,7 @@ impl BehaviorTrainer {
         let mut correct = [0.0; 3];
         let mut total = [0.0; 3];
         for chunk in demos.chunks(self.config.batch_size.max(1)) {
-            let (e, s, t, w) = self.batch(chunk, &vec![0; chunk.len()])?;
+            let (e, s, t, w) = self.batch(chunk, &vec![0; chunk.len()], 1.0)?;
             let logits = self.model.forward(&e, &s)?;
             let per_demo = all_heads_correct(&logits, &t)?
                 .mul(&w)?
@@ -484,7 +533,7 @@ impl BehaviorTrainer {
                     self.rng.random_range(0..count)
                 })
                 .collect();
-            let (e, s, t, w) = self.batch(chunk, &wordings)?;
+            let (e, s, t, w) = self.batch(chunk, &wordings, self.config.switch_weight as f32)?;
             let mut l = loss(&self.model.forward(&e, &s)?, &t, &w)?;
             if self.probe_train.len() > 0 && self.config.probe_weight > 0.0 {
                 let rows: Vec<usize> = (0..self.config.probe_batch.max(1))
@@ -621,15 +670,7 @@ impl TrainedBehavior {
     /// [`BehaviorError::Io`], [`BehaviorError::Config`], candle errors naming a misshapen tensor.
     pub fn load(dir: &Path) -> Result<Self, BehaviorError> {
         let json = dir.join("behavior.json");
-        let text = std::fs::read_to_string(&json).map_err(|source| BehaviorError::Io {
-            path: json.display().to_string(),
-            source,
-        })?;
-        let config: BehaviorWeightsConfig =
-            serde_json::from_str(&text).map_err(|e| BehaviorError::Config {
-                path: json.display().to_string(),
-                message: e.to_string(),
-            })?;
+        let config = BehaviorWeightsConfig::read(&json)?;
         if config.state_mean.len() != STATE_DIM
             || config.state_std.len() != STATE_DIM
             || config.model.state_dim != STATE_DIM

@@ -99,7 +99,12 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
         dataset.clone(),
         embeddings.clone(),
     )?;
-    let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
+    let mut trainer = BehaviorTrainer::new(
+        config.clone(),
+        model.clone(),
+        dataset.clone(),
+        embeddings.clone(),
+    )?;
     assert_eq!(trainer.split_sizes(), (16, 4), "80:20 by demonstration");
     let first = trainer.epoch()?;
     let twin_first = twin.epoch()?;
@@ -153,6 +158,25 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
             .config
             .check_embedder("sentence-transformers/all-MiniLM-L6-v2", 384),
         Err(BehaviorError::EmbedderMismatch { .. })
+    ));
+    // Starting from saved weights: with a zero learning rate an epoch changes nothing, so the
+    // accuracy is the saved model's; other sizes are refused.
+    let frozen = BehaviorTrainConfig {
+        learning_rate: 0.0,
+        ..config.clone()
+    };
+    let mut resumed =
+        BehaviorTrainer::new(frozen, model.clone(), dataset.clone(), embeddings.clone())?;
+    resumed.init_from(&dir)?;
+    assert_eq!(resumed.epoch()?.test_accuracy, last.test_accuracy);
+    let wider = BehaviorConfig {
+        feed_forward: 48,
+        ..model
+    };
+    let mut other = BehaviorTrainer::new(config, wider, dataset, embeddings)?;
+    assert!(matches!(
+        other.init_from(&dir),
+        Err(BehaviorError::Config { .. })
     ));
     std::fs::write(dir.join("behavior.json"), "{}")?;
     assert!(matches!(
