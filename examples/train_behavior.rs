@@ -35,9 +35,14 @@ struct Args {
     /// Epochs.
     #[arg(long, default_value_t = 20)]
     epochs: usize,
-    /// Demonstrations per mini-batch.
+    /// Demonstrations (or, with `--attention-ticks`, windows) per mini-batch.
     #[arg(long, default_value_t = 16)]
     batch_size: usize,
+    /// Attend to the last this many ticks only, at 50 Hz as in training, and train on random
+    /// windows of that length (0: every tick since the command, the paper's; accuracy is
+    /// measured on whole demonstrations either way).
+    #[arg(long, default_value_t = 0)]
+    attention_ticks: usize,
     /// Adam learning rate at the start.
     #[arg(long, default_value_t = 1e-4)]
     learning_rate: f64,
@@ -116,7 +121,10 @@ fn main() -> anyhow::Result<()> {
         .collect();
     let demos = dataset.index.demos.len();
     let policy = dataset.index.policy.clone();
-    let model = BehaviorConfig::paper(embedder.dim(), embedder.model_id(), STATE_DIM);
+    let model = BehaviorConfig {
+        attention_ticks: (args.attention_ticks > 0).then_some(args.attention_ticks),
+        ..BehaviorConfig::paper(embedder.dim(), embedder.model_id(), STATE_DIM)
+    };
     let config = BehaviorTrainConfig {
         seed: args.seed,
         epochs: args.epochs,
@@ -173,13 +181,14 @@ fn main() -> anyhow::Result<()> {
             stats.train_loss, stats.train_accuracy, stats.test_accuracy
         ));
         let provenance = format!(
-            "train_behavior on {} ({demos} demonstrations: {train} train / {test} test, policy: {policy}), embedder {}, epoch {}, lr {} falling linearly to {} of it, batch {}, {} wordings per instruction, program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
+            "train_behavior on {} ({demos} demonstrations: {train} train / {test} test, policy: {policy}), embedder {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), {} wordings per instruction, program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
             args.demos.display(),
             embedder.model_id(),
             stats.epoch,
             args.learning_rate,
             args.final_learning_rate_fraction,
             args.batch_size,
+            args.attention_ticks,
             args.wordings,
             args.probe_instructions,
             args.probe_weight,

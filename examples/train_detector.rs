@@ -8,7 +8,10 @@
 //!
 //! Writes per classifier `<out>/<random|adversarial>/detector.{safetensors,json}` (threshold
 //! chosen for TPR > 99% on its own test set), `scores_<classifier>_on_<dataset>.csv`
-//! (`label,score`), `roc_<classifier>.png` and `summary.json`.
+//! (`label,score`), `roc_<classifier>.png` and `summary.json`. The summary also measures each
+//! classifier where the gate uses it: on the state at the tick each test interruption took
+//! effect (`at_switch`: AUROC, and the shares of unstable and stable switches its threshold
+//! defers).
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -51,6 +54,16 @@ struct Args {
     stack: StackArgs,
 }
 
+/// One distribution's examples: the balanced train and test sides, and the test side's
+/// examples at the tick each instruction took effect (unbalanced: every interruption of the
+/// test episodes), the decisions a gate actually makes.
+struct Split {
+    distribution: Distribution,
+    train: Vec<Example>,
+    test: Vec<Example>,
+    at_switch: Vec<Example>,
+}
+
 fn name(d: Distribution) -> &'static str {
     match d {
         Distribution::Random => "random",
@@ -73,7 +86,7 @@ fn main() -> anyhow::Result<()> {
         embedder.model_id(),
         args.seed
     );
-    let mut splits: Vec<(Distribution, Vec<Example>, Vec<Example>)> = Vec::new();
+    let mut splits: Vec<Split> = Vec::new();
     let mut sizes = serde_json::Map::new();
     for distribution in [Distribution::Random, Distribution::Adversarial] {
         let bar = ProgressBar::new(args.episodes as u64);
@@ -96,17 +109,39 @@ fn main() -> anyhow::Result<()> {
         bar.finish();
         let raw = all.len();
         let unstable = all.iter().filter(|e| e.unstable).count();
-        let balanced = balance(all, &mut rng);
-        let (train_set, test_set) = split_by_episode(balanced, 0.2, &mut rng);
+        let (raw_train, raw_test) = split_by_episode(all, 0.2, &mut rng);
+        let at_switch: Vec<Example> = raw_test.iter().filter(|e| e.at_switch).cloned().collect();
+        let train_set = balance(raw_train, &mut rng);
+        let test_set = balance(raw_test, &mut rng);
         sizes.insert(
             name(distribution).into(),
-            serde_json::json!({ "episodes": args.episodes, "raw_examples": raw, "unstable_examples": unstable, "train": train_set.len(), "test": test_set.len(), "seconds": started.elapsed().as_secs_f64() }),
+            serde_json::json!({
+                "episodes": args.episodes,
+                "raw_examples": raw,
+                "unstable_examples": unstable,
+                "train": train_set.len(),
+                "test": test_set.len(),
+                "test_at_switch": at_switch.len(),
+                "test_at_switch_unstable": at_switch.iter().filter(|e| e.unstable).count(),
+                "seconds": started.elapsed().as_secs_f64()
+            }),
         );
-        splits.push((distribution, train_set, test_set));
+        splits.push(Split {
+            distribution,
+            train: train_set,
+            test: test_set,
+            at_switch,
+        });
     }
     let mut texts: Vec<&str> = splits
         .iter()
-        .flat_map(|(_, a, b)| a.iter().chain(b))
+        .flat_map(|split| {
+            split
+                .train
+                .iter()
+                .chain(&split.test)
+                .chain(&split.at_switch)
+        })
         .map(|e| e.instruction.as_str())
         .collect();
     texts.sort_unstable();
@@ -118,7 +153,13 @@ fn main() -> anyhow::Result<()> {
         .collect();
 
     let mut table = serde_json::Map::new();
-    for (classifier, train_set, own_test) in &splits {
+    for Split {
+        distribution: classifier,
+        train: train_set,
+        test: own_test,
+        ..
+    } in &splits
+    {
         anyhow::ensure!(
             train_set.iter().any(|e| e.unstable),
             "no unstable {} examples: run more episodes",
@@ -160,8 +201,35 @@ fn main() -> anyhow::Result<()> {
         );
         save(&varmap, &final_config, &args.out.join(name(*classifier)))?;
         let mut row = serde_json::Map::new();
+        let mut at_switch_row = serde_json::Map::new();
         let mut roc_series = Vec::new();
-        for (dataset, _, test_set) in &splits {
+        for Split {
+            distribution: dataset,
+            test: test_set,
+            at_switch,
+            ..
+        } in &splits
+        {
+            let scores = detector.score(at_switch, &embeddings)?;
+            let labels: Vec<bool> = at_switch.iter().map(|e| e.unstable).collect();
+            let deferred = |unstable: bool| {
+                let (n, hit) = labels
+                    .iter()
+                    .zip(&scores)
+                    .filter(|(l, _)| **l == unstable)
+                    .fold((0usize, 0usize), |(n, hit), (_, s)| {
+                        (n + 1, hit + usize::from(*s >= threshold.threshold))
+                    });
+                hit as f64 / n.max(1) as f64
+            };
+            at_switch_row.insert(
+                name(*dataset).into(),
+                serde_json::json!({
+                    "auroc": auroc(&labels, &scores),
+                    "tpr_at_threshold": deferred(true),
+                    "fpr_at_threshold": deferred(false),
+                }),
+            );
             let scores = detector.score(test_set, &embeddings)?;
             let labels: Vec<bool> = test_set.iter().map(|e| e.unstable).collect();
             let mut csv = String::from("label,score\n");
@@ -199,7 +267,14 @@ fn main() -> anyhow::Result<()> {
         )?;
         table.insert(
             name(*classifier).into(),
-            serde_json::json!({ "auroc": row, "threshold": threshold.threshold, "tpr": threshold.tpr, "fpr": threshold.fpr, "final_loss": losses.last() }),
+            serde_json::json!({
+                "auroc": row,
+                "at_switch": at_switch_row,
+                "threshold": threshold.threshold,
+                "tpr": threshold.tpr,
+                "fpr": threshold.fpr,
+                "final_loss": losses.last()
+            }),
         );
     }
     let summary = serde_json::json!({ "datasets": sizes, "classifiers": table });

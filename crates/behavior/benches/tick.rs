@@ -1,6 +1,7 @@
 //! One full 50 Hz tick of the language stack without physics, single thread: the behavior
 //! transformer's incremental step (paper sizes: 384-d tokens, 3 layers, 8 heads, FF 1024, KV
-//! cache) plus the GRU policy's step. Prints p50 and p99 over ticks 0..300 of a command.
+//! cache) plus the GRU policy's step. Prints p50 and p99 over ticks 0..300 of a command, for
+//! the paper's attention over every tick since the command and for a 25-tick attention span.
 //!
 //! `memory_floor/read_transformer_weights` reads as many f32 values as the transformer has
 //! parameters, once per iteration: a batch-1 step multiplies every weight once, so no
@@ -18,13 +19,6 @@ use ilc_policy::{GruPolicy, LocomotionPolicy, VelocityCommand};
 use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
 
 fn full_tick(c: &mut Criterion) {
-    let varmap = VarMap::new();
-    let config = BehaviorConfig::paper(384, "sentence-transformers/all-MiniLM-L6-v2", STATE_DIM);
-    let transformer = BehaviorTransformer::new(
-        config,
-        VarBuilder::from_varmap(&varmap, DType::F32, &Device::Cpu),
-    )
-    .expect("transformer");
     let policy_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/policy");
     let mut policy = GruPolicy::load(&policy_dir).expect("shipped policy");
     let model = CassieModel::embedded().expect("model");
@@ -33,35 +27,52 @@ fn full_tick(c: &mut Criterion) {
     let embedding = vec![0.05f32; 384];
     let features = vec![0.1f32; STATE_DIM];
     let command = VelocityCommand::new(0.8, 0.0, 0.0);
-
-    let mut samples = Vec::new();
-    c.bench_function("transformer_step_plus_policy_step", |b| {
-        b.iter_custom(|iters| {
-            let mut total = Duration::ZERO;
-            let mut session = transformer.session(&embedding).expect("session");
-            for k in 0..iters {
-                if k % 300 == 0 {
-                    session = transformer.session(&embedding).expect("session");
+    for (name, attention_ticks) in [
+        ("transformer_step_plus_policy_step", None),
+        (
+            "transformer_step_plus_policy_step/attention_25_ticks",
+            Some(25),
+        ),
+    ] {
+        let varmap = VarMap::new();
+        let config = BehaviorConfig {
+            attention_ticks,
+            ..BehaviorConfig::paper(384, "sentence-transformers/all-MiniLM-L6-v2", STATE_DIM)
+        };
+        let transformer = BehaviorTransformer::new(
+            config,
+            VarBuilder::from_varmap(&varmap, DType::F32, &Device::Cpu),
+        )
+        .expect("transformer");
+        let mut samples = Vec::new();
+        c.bench_function(name, |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                let mut session = transformer.session(&embedding).expect("session");
+                for k in 0..iters {
+                    if k % 300 == 0 {
+                        session = transformer.session(&embedding).expect("session");
+                    }
+                    let start = Instant::now();
+                    black_box(session.step(black_box(&features)).expect("step"));
+                    black_box(policy.act(black_box(&state), 0.3, &command).expect("act"));
+                    let elapsed = start.elapsed();
+                    samples.push(elapsed);
+                    total += elapsed;
                 }
-                let start = Instant::now();
-                black_box(session.step(black_box(&features)).expect("step"));
-                black_box(policy.act(black_box(&state), 0.3, &command).expect("act"));
-                let elapsed = start.elapsed();
-                samples.push(elapsed);
-                total += elapsed;
-            }
-            total
+                total
+            });
         });
-    });
-    samples.sort();
-    if !samples.is_empty() {
-        let p = |q: f64| samples[((samples.len() - 1) as f64 * q) as usize];
-        println!(
-            "full tick over {} ticks: p50 {:?}, p99 {:?}",
-            samples.len(),
-            p(0.5),
-            p(0.99)
-        );
+        samples.sort();
+        if !samples.is_empty() {
+            let p = |q: f64| samples[((samples.len() - 1) as f64 * q) as usize];
+            println!(
+                "{name}: full tick over {} ticks: p50 {:?}, p99 {:?}",
+                samples.len(),
+                p(0.5),
+                p(0.99)
+            );
+        }
     }
 }
 

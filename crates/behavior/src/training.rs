@@ -72,7 +72,7 @@ pub struct BehaviorTrainConfig {
     pub seed: u64,
     /// Epochs.
     pub epochs: usize,
-    /// Demonstrations per mini-batch.
+    /// Demonstrations (or, for a model with an attention span, windows) per mini-batch.
     pub batch_size: usize,
     /// Adam learning rate at the start (the paper: 1e-4).
     pub learning_rate: f64,
@@ -258,6 +258,23 @@ impl ProbeSet {
     }
 }
 
+/// Ticks `start..start + len` of demonstration `demo` of the dataset.
+#[derive(Debug, Clone, Copy)]
+struct Piece {
+    demo: usize,
+    start: usize,
+    len: usize,
+}
+
+/// A padded training batch (shapes in [`BehaviorTrainer::batch`]).
+struct Batch {
+    embedding: Tensor,
+    states: Tensor,
+    positions: Tensor,
+    targets: [Tensor; 4],
+    weights: Tensor,
+}
+
 /// Embeddings of each instruction's wordings, the instruction's own wording first.
 pub type WordingEmbeddings = HashMap<String, Vec<Vec<f32>>>;
 
@@ -422,71 +439,114 @@ impl BehaviorTrainer {
         (self.train.len(), self.test.len())
     }
 
-    /// The padded batch of `demos`, demonstration `demos[i]` read with wording `wordings[i]`;
-    /// its tick weights are 0 on padding, 1 on a first segment and `switch_weight` after it.
+    /// The padded batch of `pieces`, piece `i` being ticks `start..start + len` of
+    /// demonstration `demo` read with wording `wordings[i]`. Returns embeddings `[B, dim]`,
+    /// states `[B, T, STATE_DIM]`, positions `[B, T]`, the four targets `[B, T]` and tick
+    /// weights `[B, T]`: 0 on padding, 1 on a first segment and `switch_weight` after it.
     fn batch(
         &self,
-        demos: &[usize],
+        pieces: &[Piece],
         wordings: &[usize],
         switch_weight: f32,
-    ) -> Result<(Tensor, Tensor, [Tensor; 4], Tensor), BehaviorError> {
+    ) -> Result<Batch, BehaviorError> {
         let device = Device::Cpu;
-        let longest = demos
-            .iter()
-            .map(|&k| self.dataset.index.demos[k].length)
-            .max()
-            .unwrap_or(1);
-        let b = demos.len();
+        let longest = pieces.iter().map(|p| p.len).max().unwrap_or(1).max(1);
+        let b = pieces.len();
         let dim = self.weights.model.embedding_dim;
         let mut embedding = Vec::with_capacity(b * dim);
         let mut states = vec![0f32; b * longest * STATE_DIM];
+        let mut positions = vec![0u32; b * longest];
         let mut targets = vec![vec![0u32; b * longest]; 4];
         let mut weights = vec![0f32; b * longest];
-        for (row, (&k, &wording)) in demos.iter().zip(wordings).enumerate() {
-            let demo = &self.dataset.index.demos[k];
+        for (row, (piece, &wording)) in pieces.iter().zip(wordings).enumerate() {
+            let demo = &self.dataset.index.demos[piece.demo];
             embedding.extend(
                 self.weights
                     .normalize_embedding(&self.embeddings[&demo.instruction][wording]),
             );
             let first_target = &self.dataset.targets[demo.offset * 4..demo.offset * 4 + 4];
             let mut switched = false;
-            for t in 0..demo.length {
+            for t in 0..piece.start + piece.len {
                 let tick = demo.offset + t;
                 switched |= self.dataset.targets[tick * 4..tick * 4 + 4] != *first_target;
-                let dst = &mut states
-                    [(row * longest + t) * STATE_DIM..(row * longest + t + 1) * STATE_DIM];
+                let Some(slot) = t.checked_sub(piece.start).map(|i| row * longest + i) else {
+                    continue;
+                };
+                let dst = &mut states[slot * STATE_DIM..(slot + 1) * STATE_DIM];
                 dst.copy_from_slice(&self.dataset.states[tick * STATE_DIM..(tick + 1) * STATE_DIM]);
                 self.weights.normalize(dst);
+                positions[slot] = t as u32;
                 for (h, target) in targets.iter_mut().enumerate() {
-                    target[row * longest + t] = self.dataset.targets[tick * 4 + h] as u32;
+                    target[slot] = self.dataset.targets[tick * 4 + h] as u32;
                 }
-                weights[row * longest + t] = if switched { switch_weight } else { 1.0 };
+                weights[slot] = if switched { switch_weight } else { 1.0 };
             }
         }
         let [x, y, turn, stop] = targets
             .try_into()
             .map_err(|_| candle_core::Error::Msg("four heads".into()))?;
         let tgt = |v: Vec<u32>| Tensor::from_vec(v, (b, longest), &device);
-        Ok((
-            Tensor::from_vec(embedding, (b, dim), &device)?,
-            Tensor::from_vec(states, (b, longest, STATE_DIM), &device)?,
-            [tgt(x)?, tgt(y)?, tgt(turn)?, tgt(stop)?],
-            Tensor::from_vec(weights, (b, longest), &device)?,
-        ))
+        Ok(Batch {
+            embedding: Tensor::from_vec(embedding, (b, dim), &device)?,
+            states: Tensor::from_vec(states, (b, longest, STATE_DIM), &device)?,
+            positions: Tensor::from_vec(positions, (b, longest), &device)?,
+            targets: [tgt(x)?, tgt(y)?, tgt(turn)?, tgt(stop)?],
+            weights: Tensor::from_vec(weights, (b, longest), &device)?,
+        })
+    }
+
+    /// Whole demonstrations as pieces.
+    fn whole(&self, demos: &[usize]) -> Vec<Piece> {
+        demos
+            .iter()
+            .map(|&demo| Piece {
+                demo,
+                start: 0,
+                len: self.dataset.index.demos[demo].length,
+            })
+            .collect()
+    }
+
+    /// One epoch's training pieces in random order. For a model that attends to every tick
+    /// since the command, the whole demonstrations. For one with an attention span of `w`
+    /// ticks ([`BehaviorConfig::attention_ticks`]), each demonstration of `L` ticks gives
+    /// `ceil(L / 2w)` windows of `2w` consecutive ticks at uniformly random starts, keeping
+    /// their positions since the command, so that a batch shows `batch_size` instructions.
+    /// The later half of a window sees nearly what it sees at 50 Hz (every tick it attends to,
+    /// but not all of their own history in the lower layers). Accuracy is measured on whole
+    /// demonstrations either way, as the robot runs them.
+    fn epoch_pieces(&mut self) -> Vec<Piece> {
+        let mut pieces = if let Some(span) = self.weights.model.attention_ticks {
+            let window = 2 * span.max(1);
+            let mut pieces = Vec::new();
+            for &demo in &self.train {
+                let length = self.dataset.index.demos[demo].length;
+                let len = window.min(length);
+                for _ in 0..length.div_ceil(window) {
+                    let start = self.rng.random_range(0..=length - len);
+                    pieces.push(Piece { demo, start, len });
+                }
+            }
+            pieces
+        } else {
+            self.whole(&self.train)
+        };
+        pieces.shuffle(&mut self.rng);
+        pieces
     }
 
     /// Accuracy over `demos` read with their own wording: overall and per category.
     fn accuracy(&self, demos: &[usize]) -> Result<(f64, [f64; 3]), BehaviorError> {
         let mut correct = [0.0; 3];
         let mut total = [0.0; 3];
-        for chunk in demos.chunks(self.config.batch_size.max(1)) {
-            let (e, s, t, w) = self.batch(chunk, &vec![0; chunk.len()], 1.0)?;
-            let logits = self.model.forward(&e, &s)?;
-            let per_demo = all_heads_correct(&logits, &t)?
-                .mul(&w)?
+        for chunk in demos.chunks(self.config.batch_size.clamp(1, 16)) {
+            let batch = self.batch(&self.whole(chunk), &vec![0; chunk.len()], 1.0)?;
+            let logits = self.model.forward(&batch.embedding, &batch.states)?;
+            let per_demo = all_heads_correct(&logits, &batch.targets)?
+                .mul(&batch.weights)?
                 .sum(1)?
                 .to_vec1::<f32>()?;
-            let lengths = w.sum(1)?.to_vec1::<f32>()?;
+            let lengths = batch.weights.sum(1)?.to_vec1::<f32>()?;
             for ((&k, c), n) in chunk.iter().zip(per_demo).zip(lengths) {
                 let category = self.dataset.index.demos[k].category;
                 let slot = Category::ALL
@@ -514,8 +574,7 @@ impl BehaviorTrainer {
     /// candle errors.
     pub fn epoch(&mut self) -> Result<EpochStats, BehaviorError> {
         let started = std::time::Instant::now();
-        let mut order = self.train.clone();
-        order.shuffle(&mut self.rng);
+        let order = self.epoch_pieces();
         let vars = sorted_vars(&self.varmap)?;
         let (mut loss_sum, mut batches) = (0.0, 0.0);
         let batch_size = self.config.batch_size.max(1);
@@ -528,13 +587,16 @@ impl BehaviorTrainer {
                 .set_learning_rate(self.config.learning_rate * fraction);
             let wordings: Vec<usize> = chunk
                 .iter()
-                .map(|&k| {
-                    let count = self.embeddings[&self.dataset.index.demos[k].instruction].len();
-                    self.rng.random_range(0..count)
+                .map(|piece| {
+                    let instruction = &self.dataset.index.demos[piece.demo].instruction;
+                    self.rng.random_range(0..self.embeddings[instruction].len())
                 })
                 .collect();
-            let (e, s, t, w) = self.batch(chunk, &wordings, self.config.switch_weight as f32)?;
-            let mut l = loss(&self.model.forward(&e, &s)?, &t, &w)?;
+            let batch = self.batch(chunk, &wordings, self.config.switch_weight as f32)?;
+            let logits =
+                self.model
+                    .forward_at(&batch.embedding, &batch.states, &batch.positions)?;
+            let mut l = loss(&logits, &batch.targets, &batch.weights)?;
             if self.probe_train.len() > 0 && self.config.probe_weight > 0.0 {
                 let rows: Vec<usize> = (0..self.config.probe_batch.max(1))
                     .map(|_| self.rng.random_range(0..self.probe_train.len()))

@@ -9,7 +9,9 @@
 //!
 //! [`BehaviorSession`] runs it incrementally at 50 Hz with a key/value cache: one new token per
 //! tick. Beyond the context it slides: the oldest cached token is dropped and new tokens keep the
-//! last position index (299), so a tick never costs more than 300 cached positions.
+//! last position index (299), so a tick never costs more than 300 cached positions. A model
+//! with [`BehaviorConfig::attention_ticks`] set slides its cache at that span instead, its
+//! positions still counting the ticks since the command.
 
 use candle_core::{D, DType, Device, IndexOp, Module, Tensor};
 use candle_nn::{LayerNorm, Linear, VarBuilder};
@@ -38,6 +40,12 @@ pub struct BehaviorConfig {
     pub feed_forward: usize,
     /// Context in ticks. Default 300.
     pub context: usize,
+    /// `None` (the paper's, and every file written before this field): each tick attends to
+    /// every tick since the command (up to the context). `Some(w)`: to the last `w` ticks only,
+    /// in training and at 50 Hz alike; such a model is trained on random windows of `w` ticks
+    /// (see [`crate::training::BehaviorTrainer`]).
+    #[serde(default)]
+    pub attention_ticks: Option<usize>,
 }
 
 impl BehaviorConfig {
@@ -53,7 +61,14 @@ impl BehaviorConfig {
             heads: 8,
             feed_forward: 1024,
             context: CONTEXT_TICKS as usize,
+            attention_ticks: None,
         }
+    }
+
+    /// How many ticks (the current one included) a tick attends to.
+    pub fn attention_span(&self) -> usize {
+        self.attention_ticks
+            .map_or(self.context, |w| w.clamp(1, self.context))
     }
 
     /// Token size: three parts.
@@ -191,9 +206,18 @@ pub fn sinusoidal_positions(
     Tensor::from_vec(table, (len, dim), device)
 }
 
-fn causal_mask(t: usize, device: &Device) -> candle_core::Result<Tensor> {
+/// `[t, t]` additive mask: tick `i` sees ticks `j` with `i - span < j <= i`.
+fn causal_mask(t: usize, span: usize, device: &Device) -> candle_core::Result<Tensor> {
     let mask: Vec<f32> = (0..t)
-        .flat_map(|i| (0..t).map(move |j| if j > i { f32::NEG_INFINITY } else { 0.0 }))
+        .flat_map(|i| {
+            (0..t).map(move |j| {
+                if j > i || i - j >= span {
+                    f32::NEG_INFINITY
+                } else {
+                    0.0
+                }
+            })
+        })
         .collect();
     Tensor::from_vec(mask, (t, t), device)
 }
@@ -251,18 +275,19 @@ impl BehaviorTransformer {
         self.embedding_encoder.forward(embedding)
     }
 
+    /// Tokens `[B, T, model_dim]` of `states` `[B, T, state_dim]` at position indices
+    /// `positions` `[B, T]` (u32, each below the context).
     fn tokens(
         &self,
         encoded_embedding: &Tensor,
         states: &Tensor,
-        first_position: usize,
+        positions: &Tensor,
     ) -> candle_core::Result<Tensor> {
         let (b, t, _) = states.dims3()?;
         let positions = self
             .positions
-            .narrow(0, first_position, t)?
-            .unsqueeze(0)?
-            .broadcast_as((b, t, self.config.part_dim))?;
+            .index_select(&positions.flatten_all()?, 0)?
+            .reshape((b, t, self.config.part_dim))?;
         let language =
             encoded_embedding
                 .unsqueeze(1)?
@@ -287,10 +312,31 @@ impl BehaviorTransformer {
     /// # Errors
     /// candle shape errors.
     pub fn forward(&self, embedding: &Tensor, states: &Tensor) -> candle_core::Result<HeadLogits> {
+        let (b, t, _) = states.dims3()?;
+        let positions = Tensor::arange(0u32, t as u32, &self.device)?
+            .unsqueeze(0)?
+            .broadcast_as((b, t))?;
+        self.forward_at(embedding, states, &positions)
+    }
+
+    /// Causal forward over windows of demonstrations: row `b` of `states` `[B, T, state_dim]`
+    /// holds ticks `positions[b, 0..T]` (`[B, T]` u32, consecutive, each below the context) of
+    /// its command, and attends only within the window (and the attention span). Training on
+    /// windows of many demonstrations shows more instructions per optimiser step than whole
+    /// demonstrations do.
+    ///
+    /// # Errors
+    /// candle shape errors, or a position beyond the context.
+    pub fn forward_at(
+        &self,
+        embedding: &Tensor,
+        states: &Tensor,
+        positions: &Tensor,
+    ) -> candle_core::Result<HeadLogits> {
         let t = states.dim(1)?;
         let encoded = self.encode_instruction(embedding)?;
-        let mut x = self.tokens(&encoded, states, 0)?;
-        let mask = causal_mask(t, &self.device)?;
+        let mut x = self.tokens(&encoded, states, positions)?;
+        let mask = causal_mask(t, self.config.attention_span(), &self.device)?;
         for block in &self.blocks {
             let (q, k, v) = block.project(&x)?;
             x = block.attend(&x, &q, &k, &v, Some(&mask))?;
@@ -356,18 +402,19 @@ impl BehaviorSession<'_> {
     /// candle errors.
     pub fn step_logits(&mut self, state: &[f32]) -> candle_core::Result<HeadLogits> {
         let model = self.model;
-        let context = model.config.context;
-        let position = self.ticks.min(context - 1);
+        let span = model.config.attention_span();
+        let position = self.ticks.min(model.config.context - 1);
         let s = Tensor::from_slice(state, (1, 1, state.len()), &model.device)?;
-        let mut x = model.tokens(&self.encoded, &s, position)?;
+        let position = Tensor::from_slice(&[position as u32], (1, 1), &model.device)?;
+        let mut x = model.tokens(&self.encoded, &s, &position)?;
         for (block, cache) in model.blocks.iter().zip(self.cache.iter_mut()) {
             let (q, k, v) = block.project(&x)?;
             let (k, v) = match cache.take() {
                 None => (k, v),
                 Some((ck, cv)) => {
                     let (mut ck, mut cv) = (ck, cv);
-                    if ck.dim(2)? >= context {
-                        let keep = context - 1;
+                    if ck.dim(2)? >= span {
+                        let keep = span - 1;
                         ck = ck.narrow(2, ck.dim(2)? - keep, keep)?;
                         cv = cv.narrow(2, cv.dim(2)? - keep, keep)?;
                     }

@@ -187,6 +187,35 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
 }
 
 #[test]
+fn training_on_windows_learns_whole_demonstrations() -> anyhow::Result<()> {
+    let (dataset, embeddings) = synthetic();
+    let config = BehaviorTrainConfig {
+        epochs: 1,
+        batch_size: 8,
+        learning_rate: 3e-3,
+        ..BehaviorTrainConfig::default()
+    };
+    let model = BehaviorConfig {
+        attention_ticks: Some(2),
+        ..toy_model()
+    };
+    let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
+    let first = trainer.epoch()?;
+    let mut last = first.clone();
+    for _ in 0..60 {
+        last = trainer.epoch()?;
+    }
+    // A model attending to 2 ticks, trained on windows of 4 that never hold a demonstration's
+    // start and its stop switch (tick 8) together, runs the whole demonstrations right.
+    assert!(
+        last.train_loss < first.train_loss * 0.5,
+        "{first:?} -> {last:?}"
+    );
+    assert!(last.test_accuracy > 0.9, "{last:?}");
+    Ok(())
+}
+
+#[test]
 fn the_program_probe_skips_tested_instructions_and_is_measured() -> anyhow::Result<()> {
     let (dataset, embeddings) = synthetic();
     let model = toy_model();

@@ -21,6 +21,88 @@ fn small() -> BehaviorConfig {
 }
 
 #[test]
+fn windows_keep_their_positions_and_rows_stay_independent() -> anyhow::Result<()> {
+    let device = Device::Cpu;
+    let varmap = VarMap::new();
+    let model = BehaviorTransformer::new(
+        small(),
+        SeededVarMap::var_builder(&varmap, 7, DType::F32, &device),
+    )?;
+    let embedding: Vec<f32> = (0..16).map(|i| (i as f32 * 0.3).sin()).collect();
+    let embedding = Tensor::from_slice(&embedding, (2, 8), &device)?;
+    let t = 6;
+    let states: Vec<f32> = (0..2 * t * 5).map(|i| (i as f32 * 0.17).cos()).collect();
+    let states = Tensor::from_slice(&states, (2, t, 5), &device)?;
+    let from_zero = Tensor::arange(0u32, t as u32, &device)?
+        .unsqueeze(0)?
+        .repeat((2, 1))?;
+    let max_diff = |a: &Tensor, b: &Tensor| -> anyhow::Result<f32> {
+        Ok(a.sub(b)?.abs()?.max_all()?.to_scalar::<f32>()?)
+    };
+    // Positions 0..T are the plain forward.
+    let plain = model.forward(&embedding, &states)?;
+    let at_zero = model.forward_at(&embedding, &states, &from_zero)?;
+    assert!(max_diff(&plain.x, &at_zero.x)? < 1e-6);
+    // Row 1 moved to ticks 4..10 of its command: row 0 is unchanged, row 1 is not.
+    let shifted: Vec<u32> = (0..t as u32).chain(4..4 + t as u32).collect();
+    let shifted = Tensor::from_vec(shifted, (2, t), &device)?;
+    let moved = model.forward_at(&embedding, &states, &shifted)?;
+    assert!(max_diff(&plain.x.narrow(0, 0, 1)?, &moved.x.narrow(0, 0, 1)?)? < 1e-6);
+    assert!(max_diff(&plain.x.narrow(0, 1, 1)?, &moved.x.narrow(0, 1, 1)?)? > 1e-4);
+    Ok(())
+}
+
+#[test]
+fn a_session_with_an_attention_span_equals_the_banded_forward() -> anyhow::Result<()> {
+    let device = Device::Cpu;
+    let varmap = VarMap::new();
+    let config = BehaviorConfig {
+        attention_ticks: Some(4),
+        ..small()
+    };
+    let model = BehaviorTransformer::new(
+        config,
+        SeededVarMap::var_builder(&varmap, 7, DType::F32, &device),
+    )?;
+    let embedding: Vec<f32> = (0..8).map(|i| (i as f32 * 0.3).sin()).collect();
+    let t = 10;
+    let states: Vec<f32> = (0..t * 5).map(|i| (i as f32 * 0.17).cos()).collect();
+    let full = model.forward(
+        &Tensor::from_slice(&embedding, (1, 8), &device)?,
+        &Tensor::from_slice(&states, (1, t, 5), &device)?,
+    )?;
+    let mut session = model.session(&embedding)?;
+    for tick in 0..t {
+        let step = session.step_logits(&states[tick * 5..tick * 5 + 5])?;
+        for (e, g) in tick_logits(&full, tick)?
+            .iter()
+            .zip(&tick_logits(&step, 0)?)
+        {
+            let diff = e.sub(g)?.abs()?.max_all()?.to_scalar::<f32>()?;
+            assert!(diff < 1e-4, "tick {tick}: {diff}");
+        }
+    }
+    // Each layer looks 3 ticks back, so after two layers tick 0 reaches tick 6 and no further.
+    let mut changed = states.clone();
+    changed[..5].fill(3.0);
+    let other = model.forward(
+        &Tensor::from_slice(&embedding, (1, 8), &device)?,
+        &Tensor::from_slice(&changed, (1, t, 5), &device)?,
+    )?;
+    let gap = |from: usize, to: usize| -> anyhow::Result<f32> {
+        let part = |l: &ilc_behavior::transformer::HeadLogits| l.x.narrow(1, from, to - from);
+        Ok(part(&full)?
+            .sub(&part(&other)?)?
+            .abs()?
+            .max_all()?
+            .to_scalar::<f32>()?)
+    };
+    assert!(gap(6, 7)? > 1e-6);
+    assert!(gap(7, t)? < 1e-6, "{}", gap(7, t)?);
+    Ok(())
+}
+
+#[test]
 fn kv_cache_session_equals_full_causal_forward() -> anyhow::Result<()> {
     let device = Device::Cpu;
     let varmap = VarMap::new();

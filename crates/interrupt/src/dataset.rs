@@ -20,6 +20,10 @@ pub struct Example {
     pub unstable: bool,
     /// The episode it came from.
     pub episode: usize,
+    /// The tick at which the instruction took effect: the state a gate judges when the
+    /// instruction arrives (false in files written before this field).
+    #[serde(default)]
+    pub at_switch: bool,
 }
 
 /// The examples of one recorded episode (numbered `episode`).
@@ -45,6 +49,7 @@ pub fn examples_from_episode(outcome: &EpisodeOutcome, episode: usize) -> Vec<Ex
                 instruction: text_of(active),
                 unstable: true,
                 episode,
+                at_switch: t.tick == onset,
             })
             .collect()
     } else {
@@ -57,6 +62,7 @@ pub fn examples_from_episode(outcome: &EpisodeOutcome, episode: usize) -> Vec<Ex
                 instruction: text_of(t.active),
                 unstable: false,
                 episode,
+                at_switch: t.tick == t.onset,
             })
             .collect()
     }

@@ -62,6 +62,11 @@ fn labels_follow_the_paper() {
             .iter()
             .all(|e| e.unstable && e.instruction == "run forward" && e.episode == 7)
     );
+    assert_eq!(
+        failed.iter().map(|e| e.at_switch).collect::<Vec<_>>(),
+        [true, false],
+        "the first is the state the gate judged"
+    );
     let ok = examples_from_episode(&episode(false), 8);
     assert_eq!(ok.len(), 4, "every tick with an active interruption");
     assert!(ok.iter().all(|e| !e.unstable));
@@ -70,6 +75,11 @@ fn labels_follow_the_paper() {
             .filter(|e| e.instruction == "walk forward")
             .count(),
         2
+    );
+    assert_eq!(
+        ok.iter().filter(|e| e.at_switch).count(),
+        2,
+        "one switch per interruption"
     );
 
     let mut rng = ChaCha8Rng::seed_from_u64(1);
@@ -116,6 +126,7 @@ fn detector_learns_a_separable_rule_and_reloads() -> anyhow::Result<()> {
                 instruction: if run { "run forward" } else { "stop" }.into(),
                 unstable: run && x > 0.0,
                 episode: k,
+                at_switch: false,
             }
         })
         .collect();
