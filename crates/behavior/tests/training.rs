@@ -7,8 +7,8 @@ use ilc_behavior::demonstrations::{Dataset, DatasetIndex, DemoEntry, STATE_DIM};
 use ilc_behavior::generator;
 use ilc_behavior::grammar::Category;
 use ilc_behavior::training::{
-    BehaviorError, BehaviorTrainConfig, BehaviorTrainer, BehaviorWeightsConfig, ProbeExample,
-    TrainedBehavior, WordingEmbeddings,
+    BehaviorError, BehaviorTrainConfig, BehaviorTrainer, BehaviorWeightsConfig, EpochStats,
+    ProbeExample, TrainedBehavior, WordingEmbeddings,
 };
 use ilc_behavior::transformer::BehaviorConfig;
 
@@ -83,6 +83,24 @@ fn toy_model() -> BehaviorConfig {
     }
 }
 
+/// Sixty more epochs after `first`: the loss at least halves and the test demonstrations come
+/// out right; returns the last epoch's figures.
+fn sixty_epochs_learn(
+    trainer: &mut BehaviorTrainer,
+    first: &EpochStats,
+) -> anyhow::Result<EpochStats> {
+    let mut last = first.clone();
+    for _ in 0..60 {
+        last = trainer.epoch()?;
+    }
+    assert!(
+        last.train_loss < first.train_loss * 0.5,
+        "{first:?} -> {last:?}"
+    );
+    assert!(last.test_accuracy > 0.9, "{last:?}");
+    Ok(last)
+}
+
 #[test]
 fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
     let (dataset, embeddings) = synthetic();
@@ -113,15 +131,7 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
         (twin_first.train_loss, twin_first.test_accuracy),
         "same seed, same initialisation and training"
     );
-    let mut last = first.clone();
-    for _ in 0..60 {
-        last = trainer.epoch()?;
-    }
-    assert!(
-        last.train_loss < first.train_loss * 0.5,
-        "{first:?} -> {last:?}"
-    );
-    assert!(last.test_accuracy > 0.9, "{last:?}");
+    let last = sixty_epochs_learn(&mut trainer, &first)?;
     assert_eq!(
         last.test_accuracy_by_category[0], last.test_accuracy,
         "every test demonstration is a primitive"
@@ -201,17 +211,9 @@ fn training_on_windows_learns_whole_demonstrations() -> anyhow::Result<()> {
     };
     let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
     let first = trainer.epoch()?;
-    let mut last = first.clone();
-    for _ in 0..60 {
-        last = trainer.epoch()?;
-    }
     // A model attending to 2 ticks, trained on windows of 4 that never hold a demonstration's
     // start and its stop switch (tick 8) together, runs the whole demonstrations right.
-    assert!(
-        last.train_loss < first.train_loss * 0.5,
-        "{first:?} -> {last:?}"
-    );
-    assert!(last.test_accuracy > 0.9, "{last:?}");
+    sixty_epochs_learn(&mut trainer, &first)?;
     Ok(())
 }
 

@@ -4,7 +4,8 @@
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{Optimizer, VarMap};
 use ilc_behavior::transformer::{
-    BehaviorConfig, BehaviorTransformer, all_heads_correct, loss, tick_logits,
+    BehaviorConfig, BehaviorSession, BehaviorTransformer, HeadLogits, all_heads_correct, loss,
+    tick_logits,
 };
 use ilc_policy::optim::{SeededVarMap, sorted_vars};
 
@@ -18,6 +19,33 @@ fn small() -> BehaviorConfig {
         context: 12,
         ..BehaviorConfig::paper(8, "test", 5)
     }
+}
+
+/// Feeds `states` (ticks of 5 values) to a session of `model` tick by tick, checks each
+/// tick's logits against the full forward, and returns the full logits and the session.
+fn session_equals_forward<'a>(
+    model: &'a BehaviorTransformer,
+    embedding: &[f32],
+    states: &[f32],
+) -> anyhow::Result<(HeadLogits, BehaviorSession<'a>)> {
+    let device = Device::Cpu;
+    let t = states.len() / 5;
+    let full = model.forward(
+        &Tensor::from_slice(embedding, (1, embedding.len()), &device)?,
+        &Tensor::from_slice(states, (1, t, 5), &device)?,
+    )?;
+    let mut session = model.session(embedding)?;
+    for tick in 0..t {
+        let step = session.step_logits(&states[tick * 5..tick * 5 + 5])?;
+        for (e, g) in tick_logits(&full, tick)?
+            .iter()
+            .zip(&tick_logits(&step, 0)?)
+        {
+            let diff = e.sub(g)?.abs()?.max_all()?.to_scalar::<f32>()?;
+            assert!(diff < 1e-4, "tick {tick}: {diff}");
+        }
+    }
+    Ok((full, session))
 }
 
 #[test]
@@ -67,21 +95,7 @@ fn a_session_with_an_attention_span_equals_the_banded_forward() -> anyhow::Resul
     let embedding: Vec<f32> = (0..8).map(|i| (i as f32 * 0.3).sin()).collect();
     let t = 10;
     let states: Vec<f32> = (0..t * 5).map(|i| (i as f32 * 0.17).cos()).collect();
-    let full = model.forward(
-        &Tensor::from_slice(&embedding, (1, 8), &device)?,
-        &Tensor::from_slice(&states, (1, t, 5), &device)?,
-    )?;
-    let mut session = model.session(&embedding)?;
-    for tick in 0..t {
-        let step = session.step_logits(&states[tick * 5..tick * 5 + 5])?;
-        for (e, g) in tick_logits(&full, tick)?
-            .iter()
-            .zip(&tick_logits(&step, 0)?)
-        {
-            let diff = e.sub(g)?.abs()?.max_all()?.to_scalar::<f32>()?;
-            assert!(diff < 1e-4, "tick {tick}: {diff}");
-        }
-    }
+    let (full, _) = session_equals_forward(&model, &embedding, &states)?;
     // Each layer looks 3 ticks back, so after two layers tick 0 reaches tick 6 and no further.
     let mut changed = states.clone();
     changed[..5].fill(3.0);
@@ -90,7 +104,7 @@ fn a_session_with_an_attention_span_equals_the_banded_forward() -> anyhow::Resul
         &Tensor::from_slice(&changed, (1, t, 5), &device)?,
     )?;
     let gap = |from: usize, to: usize| -> anyhow::Result<f32> {
-        let part = |l: &ilc_behavior::transformer::HeadLogits| l.x.narrow(1, from, to - from);
+        let part = |l: &HeadLogits| l.x.narrow(1, from, to - from);
         Ok(part(&full)?
             .sub(&part(&other)?)?
             .abs()?
@@ -113,20 +127,7 @@ fn kv_cache_session_equals_full_causal_forward() -> anyhow::Result<()> {
     let embedding: Vec<f32> = (0..8).map(|i| (i as f32 * 0.3).sin()).collect();
     let t = 10;
     let states: Vec<f32> = (0..t * 5).map(|i| (i as f32 * 0.17).cos()).collect();
-    let full = model.forward(
-        &Tensor::from_slice(&embedding, (1, 8), &device)?,
-        &Tensor::from_slice(&states, (1, t, 5), &device)?,
-    )?;
-    let mut session = model.session(&embedding)?;
-    for tick in 0..t {
-        let step = session.step_logits(&states[tick * 5..tick * 5 + 5])?;
-        let expected = tick_logits(&full, tick)?;
-        let got = tick_logits(&step, 0)?;
-        for (e, g) in expected.iter().zip(&got) {
-            let diff = e.sub(g)?.abs()?.max_all()?.to_scalar::<f32>()?;
-            assert!(diff < 1e-4, "tick {tick}: {diff}");
-        }
-    }
+    let (_, mut session) = session_equals_forward(&model, &embedding, &states)?;
     // Past the context the session slides: two sessions whose first ticks differ forget the
     // difference once every layer's cached keys postdate it (layers x context ticks).
     let mut other = model.session(&embedding)?;
