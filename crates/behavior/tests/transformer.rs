@@ -21,6 +21,16 @@ fn small() -> BehaviorConfig {
     }
 }
 
+/// A transformer of `config` with seeded weights, and the variables it was built in.
+fn seeded(config: BehaviorConfig) -> anyhow::Result<(VarMap, BehaviorTransformer)> {
+    let varmap = VarMap::new();
+    let model = BehaviorTransformer::new(
+        config,
+        SeededVarMap::var_builder(&varmap, 7, DType::F32, &Device::Cpu),
+    )?;
+    Ok((varmap, model))
+}
+
 /// Feeds `states` (ticks of 5 values) to a session of `model` tick by tick, checks each
 /// tick's logits against the full forward, and returns the full logits and the session.
 fn session_equals_forward<'a>(
@@ -51,11 +61,7 @@ fn session_equals_forward<'a>(
 #[test]
 fn windows_keep_their_positions_and_rows_stay_independent() -> anyhow::Result<()> {
     let device = Device::Cpu;
-    let varmap = VarMap::new();
-    let model = BehaviorTransformer::new(
-        small(),
-        SeededVarMap::var_builder(&varmap, 7, DType::F32, &device),
-    )?;
+    let (_, model) = seeded(small())?;
     let embedding: Vec<f32> = (0..16).map(|i| (i as f32 * 0.3).sin()).collect();
     let embedding = Tensor::from_slice(&embedding, (2, 8), &device)?;
     let t = 6;
@@ -83,15 +89,10 @@ fn windows_keep_their_positions_and_rows_stay_independent() -> anyhow::Result<()
 #[test]
 fn a_session_with_an_attention_span_equals_the_banded_forward() -> anyhow::Result<()> {
     let device = Device::Cpu;
-    let varmap = VarMap::new();
-    let config = BehaviorConfig {
+    let (_, model) = seeded(BehaviorConfig {
         attention_ticks: Some(4),
         ..small()
-    };
-    let model = BehaviorTransformer::new(
-        config,
-        SeededVarMap::var_builder(&varmap, 7, DType::F32, &device),
-    )?;
+    })?;
     let embedding: Vec<f32> = (0..8).map(|i| (i as f32 * 0.3).sin()).collect();
     let t = 10;
     let states: Vec<f32> = (0..t * 5).map(|i| (i as f32 * 0.17).cos()).collect();
@@ -118,12 +119,7 @@ fn a_session_with_an_attention_span_equals_the_banded_forward() -> anyhow::Resul
 
 #[test]
 fn kv_cache_session_equals_full_causal_forward() -> anyhow::Result<()> {
-    let device = Device::Cpu;
-    let varmap = VarMap::new();
-    let model = BehaviorTransformer::new(
-        small(),
-        SeededVarMap::var_builder(&varmap, 7, DType::F32, &device),
-    )?;
+    let (_, model) = seeded(small())?;
     let embedding: Vec<f32> = (0..8).map(|i| (i as f32 * 0.3).sin()).collect();
     let t = 10;
     let states: Vec<f32> = (0..t * 5).map(|i| (i as f32 * 0.17).cos()).collect();
@@ -166,11 +162,7 @@ fn the_paper_sizes_build_and_the_loss_falls_on_a_toy_task() -> anyhow::Result<()
     let device = Device::Cpu;
     let paper = BehaviorConfig::paper(384, "sentence-transformers/all-MiniLM-L6-v2", 42);
     assert_eq!(paper.model_dim(), 384);
-    let varmap = VarMap::new();
-    let model = BehaviorTransformer::new(
-        small(),
-        SeededVarMap::var_builder(&varmap, 7, DType::F32, &device),
-    )?;
+    let (varmap, model) = seeded(small())?;
     // Toy: the x-class is the sign of embedding[0]; the stop flag turns on at tick 5.
     let (b, t) = (8, 10);
     let embedding: Vec<f32> = (0..b * 8)
