@@ -152,31 +152,121 @@ fn code_version() -> String {
         )
 }
 
+/// Writes `text` to `path` through a temporary file and a rename, so that a run killed while
+/// writing never leaves a partial result where a complete one is expected.
+fn write_atomically(path: &Path, text: &str) -> anyhow::Result<()> {
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
+    Ok(())
+}
+
+/// What made a run's results, apart from its shard and code version: shards merge only when
+/// these agree (policy, transformer, embedder, lanes, gate, grid and seed).
+fn run_identity(report: &serde_json::Value) -> serde_json::Value {
+    let mut config = report["config"].clone();
+    if let Some(c) = config.as_object_mut() {
+        c.remove("shard");
+    }
+    serde_json::json!({
+        "policy": report["policy"],
+        "behavior": report["behavior"],
+        "embedder": report["embedder"],
+        "lanes": report["lanes"],
+        "gate": report["gate"],
+        "config": config,
+    })
+}
+
+/// Merges shard outputs of one run into `json` (and heatmaps in `plot`). Refuses shards of
+/// different runs and a shard given twice; a merge of some of the shards is allowed (each
+/// shard is a uniform sample of every cell) and says how many it holds.
+fn merge_shards(json: &Path, plot: Option<&Path>, inputs: &[PathBuf]) -> anyhow::Result<()> {
+    let mut shards = Vec::new();
+    let mut identity = None;
+    let mut seen = std::collections::BTreeSet::new();
+    let mut total_shards = None;
+    let mut code_versions = std::collections::BTreeSet::new();
+    let mut wall_seconds = 0.0;
+    for path in inputs {
+        let report: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?,
+        )?;
+        let this = run_identity(&report);
+        match &identity {
+            None => identity = Some(this),
+            Some(first) if *first != this => {
+                let differing: Vec<&str> =
+                    ["policy", "behavior", "embedder", "lanes", "gate", "config"]
+                        .into_iter()
+                        .filter(|key| first[*key] != this[*key])
+                        .collect();
+                bail!(
+                    "{} comes from another run than {} (they differ in: {})",
+                    path.display(),
+                    inputs[0].display(),
+                    differing.join(", ")
+                )
+            }
+            Some(_) => {}
+        }
+        let shard: (usize, usize) = serde_json::from_value(report["config"]["shard"].clone())
+            .with_context(|| format!("{} has no config.shard", path.display()))?;
+        if *total_shards.get_or_insert(shard.1) != shard.1 {
+            bail!(
+                "{} splits the grid into {} shards, not {total_shards:?}",
+                path.display(),
+                shard.1
+            );
+        }
+        if !seen.insert(shard.0) {
+            bail!(
+                "shard {}/{} is given twice ({})",
+                shard.0,
+                shard.1,
+                path.display()
+            );
+        }
+        if let Some(v) = report["code_version"].as_str() {
+            code_versions.insert(v.to_string());
+        }
+        wall_seconds += report["wall_seconds"].as_f64().unwrap_or(0.0);
+        shards.push(
+            serde_json::from_value::<Vec<CellResult>>(report["cells"].clone())
+                .with_context(|| format!("{} has no valid 'cells'", path.display()))?,
+        );
+    }
+    let cells = merge(&shards)?;
+    let total_shards = total_shards.unwrap_or(0);
+    if seen.len() < total_shards {
+        eprintln!(
+            "warning: {} of {total_shards} shards merged; every cell holds a uniform part of its episodes",
+            seen.len()
+        );
+    }
+    write_atomically(
+        json,
+        &serde_json::to_string_pretty(&serde_json::json!({
+            "cells": cells,
+            "run": identity,
+            "shards_merged": seen,
+            "shards_total": total_shards,
+            "code_versions": code_versions,
+            "wall_seconds_summed": wall_seconds,
+            "merged_from": inputs,
+        }))?,
+    )?;
+    if let Some(dir) = plot {
+        plot_cells(dir, &cells)?;
+    }
+    Ok(())
+}
+
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     if let Some(Merge::Merge { json, plot, inputs }) = cli.merge {
-        let mut shards = Vec::new();
-        for path in &inputs {
-            let value: serde_json::Value = serde_json::from_str(
-                &std::fs::read_to_string(path)
-                    .with_context(|| format!("reading {}", path.display()))?,
-            )?;
-            shards.push(
-                serde_json::from_value::<Vec<CellResult>>(value["cells"].clone())
-                    .with_context(|| format!("{} has no valid 'cells'", path.display()))?,
-            );
-        }
-        let cells = merge(&shards)?;
-        std::fs::write(
-            &json,
-            serde_json::to_string_pretty(
-                &serde_json::json!({ "cells": cells, "merged_from": inputs }),
-            )?,
-        )?;
-        if let Some(dir) = plot {
-            plot_cells(&dir, &cells)?;
-        }
-        return Ok(());
+        return merge_shards(&json, plot.as_deref(), &inputs);
     }
     let args = cli.run;
     let json = args.json.context("--json OUT is required")?;
@@ -191,7 +281,7 @@ fn main() -> anyhow::Result<()> {
         Which::Both => vec![Distribution::Random, Distribution::Adversarial],
     };
     let loaded = args.stack.load()?;
-    let stack = loaded.stack();
+    let stack = loaded.stack(args.stack.lanes);
     let (policy_config, behavior, embedder) = (&loaded.policy, &loaded.behavior, &loaded.embedder);
     let config = GridConfig {
         distributions,
@@ -247,13 +337,14 @@ fn main() -> anyhow::Result<()> {
         "embedder": embedder.model_id(),
         "code_version": code_version(),
         "threads": threads,
+        "lanes": stack.lanes,
         "gate": detector.map(|(c, threshold)| serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "provenance": c.provenance })),
         "wall_seconds": wall,
         "episodes_per_second": cells.iter().map(|c| c.episodes).sum::<usize>() as f64 / wall,
         "simulated_seconds_per_wall_second": realtime_factor,
         "bare_physics_bound_per_wall_second": bound,
     });
-    std::fs::write(&json, serde_json::to_string_pretty(&report)?)?;
+    write_atomically(&json, &serde_json::to_string_pretty(&report)?)?;
     if let Some(dir) = &args.plot {
         plot_cells(dir, &cells)?;
     }

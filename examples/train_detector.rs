@@ -74,17 +74,18 @@ fn name(d: Distribution) -> &'static str {
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let loaded = args.stack.load()?;
-    let stack = loaded.stack();
+    let stack = loaded.stack(args.stack.lanes);
     let (policy_config, behavior, embedder) = (&loaded.policy, &loaded.behavior, &loaded.embedder);
     let threads = args.stack.threads();
     std::fs::create_dir_all(&args.out)?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
     let run_id = format!(
-        "policy: {} | behavior: {} | embedder: {} | seed {}",
+        "policy: {} | behavior: {} | embedder: {} | seed {} | lanes {}",
         policy_config.provenance,
         behavior.config.provenance,
         embedder.model_id(),
-        args.seed
+        args.seed,
+        stack.lanes
     );
     let mut splits: Vec<Split> = Vec::new();
     let mut sizes = serde_json::Map::new();

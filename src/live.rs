@@ -433,10 +433,15 @@ impl<'a> LiveSession<'a> {
     /// # Errors
     /// Stack errors other than falls.
     pub fn tick(&mut self) -> Result<(), LiveError> {
-        match self
-            .interrupter
-            .resolve(self.gate.as_deref_mut(), &mut self.controller, &self.sim)?
-        {
+        match self.interrupter.resolve(
+            self.gate.as_deref_mut(),
+            self.sim.measured_state(),
+            self.controller
+                .policy()
+                .config()
+                .phase_at(self.sim.state().time),
+            |embedding| self.controller.set_instruction(embedding),
+        )? {
             Some(Resolution::Switched { index, waited }) => {
                 let time = self.time();
                 let record = &mut self.timeline.interruptions[index];

@@ -28,7 +28,15 @@ pub struct StackArgs {
     /// Threads (default: every core).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Episodes each thread steps in lockstep with batched network calls. Results depend on it
+    /// (rounding of the batched products), not on `--threads` or `--shard`.
+    #[arg(long, default_value_t = DEFAULT_LANES)]
+    pub lanes: usize,
 }
+
+/// Lockstep lanes per thread by default: the batched tick costs 0.67 ms per robot at 16 lanes
+/// against 3.0 ms alone (`cargo bench -p ilc-behavior --bench tick`).
+pub const DEFAULT_LANES: usize = 16;
 
 impl StackArgs {
     /// Loads the stack these options name.
@@ -100,9 +108,10 @@ impl LoadedStack {
         })
     }
 
-    /// The borrowed view the protocol runs on.
-    pub fn stack(&self) -> Stack<'_> {
+    /// The borrowed view the protocol runs on, stepping `lanes` episodes per thread in lockstep.
+    pub fn stack(&self, lanes: usize) -> Stack<'_> {
         Stack {
+            lanes,
             model: &self.model,
             sim: self.sim.clone(),
             policy_dir: &self.policy_dir,

@@ -16,7 +16,7 @@ fn generation_resumes_from_saved_chunks() -> anyhow::Result<()> {
         &root.join("assets/behavior"),
         None,
     )?;
-    let stack = loaded.stack();
+    let stack = loaded.stack(4);
     let dir = std::env::temp_dir().join(format!("ilc-dataset-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let run = |episodes, id: &str| {

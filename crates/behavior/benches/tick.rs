@@ -1,7 +1,11 @@
 //! One full 50 Hz tick of the language stack without physics, single thread: the behavior
 //! transformer's incremental step (paper sizes: 384-d tokens, 3 layers, 8 heads, FF 1024, KV
 //! cache) plus the GRU policy's step. Prints p50 and p99 over ticks 0..300 of a command, for
-//! the paper's attention over every tick since the command and for a 25-tick attention span.
+//! the paper's attention over every tick since the command and for a 25-tick attention span;
+//! and the same tick for 16 robots stepped together (batched lanes and a batch-16 policy step;
+//! lane `l` starts a new command every 300 ticks, offset by `l * 300 / 16`, so the histories
+//! average what the single-robot tick sees), whose time divided by 16 is what one robot's tick
+//! costs in the batched evaluations.
 //!
 //! `memory_floor/read_transformer_weights` reads as many f32 values as the transformer has
 //! parameters, once per iteration: a batch-1 step multiplies every weight once, so no
@@ -103,5 +107,59 @@ fn memory_floor(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, full_tick, memory_floor);
+fn sixteen_lanes(c: &mut Criterion) {
+    let lanes = 16;
+    let policy_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/policy");
+    let mut policy = GruPolicy::load(&policy_dir).expect("shipped policy");
+    policy.set_batch_size(lanes).expect("batch");
+    let model = CassieModel::embedded().expect("model");
+    let sim = CassieSim::new(&model, SimConfig::nominal()).expect("sim");
+    let state = sim.measured_state().clone();
+    let command = VelocityCommand::new(0.8, 0.0, 0.0);
+    let inputs = vec![(&state, 0.3, command); lanes];
+    let varmap = VarMap::new();
+    let config = BehaviorConfig::paper(384, "sentence-transformers/all-MiniLM-L6-v2", STATE_DIM);
+    let transformer = BehaviorTransformer::new(
+        config,
+        VarBuilder::from_varmap(&varmap, DType::F32, &Device::Cpu),
+    )
+    .expect("transformer");
+    let embedding = vec![0.05f32; 384];
+    let features = vec![0.1f32; lanes * STATE_DIM];
+    let mut batch = transformer.lanes(lanes).expect("lanes");
+    let mut tick = 0usize;
+    let mut samples = Vec::new();
+    c.bench_function("sixteen_lanes/transformer_step_plus_policy_step", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                for lane in 0..lanes {
+                    if (tick + lane * 300 / lanes).is_multiple_of(300) {
+                        batch
+                            .set_instruction(lane, &embedding)
+                            .expect("instruction");
+                    }
+                }
+                tick += 1;
+                let start = Instant::now();
+                black_box(batch.step(black_box(&features)).expect("step"));
+                black_box(policy.act_batch(black_box(&inputs)).expect("act"));
+                let elapsed = start.elapsed();
+                samples.push(elapsed);
+                total += elapsed;
+            }
+            total
+        });
+    });
+    samples.sort();
+    if !samples.is_empty() {
+        let p50 = samples[(samples.len() - 1) / 2];
+        println!(
+            "sixteen lanes: tick p50 {p50:?} for {lanes} robots, {:?} per robot",
+            p50 / lanes as u32
+        );
+    }
+}
+
+criterion_group!(benches, full_tick, memory_floor, sixteen_lanes);
 criterion_main!(benches);

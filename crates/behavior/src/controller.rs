@@ -5,14 +5,19 @@
 //! A new instruction resets the history (a new transformer session). When the stop flag is
 //! predicted, the command is zero (stepping in place). With no instruction yet the command is
 //! zero too.
+//!
+//! [`LanguageController`] runs one robot (lowest latency: the live demo, the tick bench);
+//! [`LanguageLanes`] runs many robots in lockstep, one simulator each, with every network call
+//! batched over them (highest throughput: the evaluations).
 
 use ilc_policy::{GruPolicy, LocomotionPolicy, PolicyError, VelocityCommand};
+use ilc_sim::constants::NUM_MOTORS;
 use ilc_sim::{CassieSim, RobotSim, SimError};
 
 use crate::demonstrations::push_behavior_state;
 use crate::grammar::{Segment, Until};
 use crate::training::{BehaviorError, TrainedBehavior};
-use crate::transformer::{BehaviorSession, Prediction};
+use crate::transformer::{BehaviorLanes, BehaviorSession, Prediction};
 
 /// Errors of one controlled tick.
 #[derive(Debug, thiserror::Error)]
@@ -38,6 +43,33 @@ pub struct TickReport {
     pub command: VelocityCommand,
     /// The robot has fallen, or the physics diverged (which ends an episode the same way).
     pub fell: bool,
+}
+
+/// The velocity command of a prediction: zero when the stop flag is set.
+fn command_of(prediction: &Prediction) -> VelocityCommand {
+    if prediction.stop {
+        return VelocityCommand::STOP;
+    }
+    let [x, y, turn] = Segment {
+        classes: prediction.classes,
+        until: Until::Forever,
+    }
+    .velocities();
+    VelocityCommand::new(x, y, turn)
+}
+
+/// Steps `sim` with `setpoints`; whether the robot fell (an unstable simulation counts).
+fn step_sim(sim: &mut CassieSim, setpoints: &[f64; NUM_MOTORS]) -> Result<bool, ControlError> {
+    match sim.step(setpoints) {
+        Ok(state) => Ok(state.fallen()),
+        Err(SimError::Unstable { .. }) => Ok(true),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// Feet that touched down in the last step.
+fn touchdowns(sim: &CassieSim) -> u32 {
+    sim.state().touchdown.iter().filter(|&&t| t).count() as u32
 }
 
 /// The stack for one robot.
@@ -113,17 +145,7 @@ impl<'a> LanguageController<'a> {
         );
         self.behavior.config.normalize(&mut self.scratch);
         let prediction = session.step(&self.scratch).map_err(BehaviorError::from)?;
-        let command = if prediction.stop {
-            VelocityCommand::STOP
-        } else {
-            let [x, y, turn] = Segment {
-                classes: prediction.classes,
-                until: Until::Forever,
-            }
-            .velocities();
-            VelocityCommand::new(x, y, turn)
-        };
-        Ok((Some(prediction), command))
+        Ok((Some(prediction), command_of(&prediction)))
     }
 
     /// One 50 Hz tick with `command` given directly (bypassing the transformer), e.g. the
@@ -138,13 +160,8 @@ impl<'a> LanguageController<'a> {
     ) -> Result<TickReport, ControlError> {
         let phase = self.policy.config().phase_at(sim.state().time);
         let setpoints = self.policy.act(sim.measured_state(), phase, &command)?;
-        let fell = match sim.step(&setpoints) {
-            Ok(state) => state.fallen(),
-            Err(SimError::Unstable { .. }) => true,
-            Err(e) => return Err(e.into()),
-        };
-        self.footsteps_since_instruction +=
-            sim.state().touchdown.iter().filter(|&&t| t).count() as u32;
+        let fell = step_sim(sim, &setpoints)?;
+        self.footsteps_since_instruction += touchdowns(sim);
         Ok(TickReport {
             prediction: None,
             command,
@@ -164,5 +181,148 @@ impl<'a> LanguageController<'a> {
             prediction,
             ..report
         })
+    }
+}
+
+/// The stack for `lanes` robots stepped together, each on its own simulator with its own
+/// instruction: one batched transformer step ([`BehaviorLanes`]) and one batched policy step
+/// per tick for all of them. Lane `l`'s results depend only on lane `l`'s inputs.
+pub struct LanguageLanes<'a> {
+    behavior: &'a TrainedBehavior,
+    policy: GruPolicy,
+    lanes: BehaviorLanes<'a>,
+    footsteps_since_instruction: Vec<u32>,
+    scratch: Vec<f32>,
+}
+
+impl<'a> LanguageLanes<'a> {
+    /// `lanes` robots with no instruction yet.
+    ///
+    /// # Errors
+    /// Zero lanes; candle allocation errors.
+    pub fn new(
+        behavior: &'a TrainedBehavior,
+        mut policy: GruPolicy,
+        lanes: usize,
+    ) -> Result<Self, ControlError> {
+        let batch = behavior.model.lanes(lanes).map_err(BehaviorError::from)?;
+        policy.set_batch_size(lanes)?;
+        Ok(Self {
+            behavior,
+            policy,
+            lanes: batch,
+            footsteps_since_instruction: vec![0; lanes],
+            scratch: Vec::new(),
+        })
+    }
+
+    /// Number of lanes.
+    pub fn len(&self) -> usize {
+        self.lanes.len()
+    }
+
+    /// Always false: there is at least one lane.
+    pub fn is_empty(&self) -> bool {
+        self.lanes.is_empty()
+    }
+
+    /// The locomotion policy (batched over the lanes).
+    pub fn policy(&self) -> &GruPolicy {
+        &self.policy
+    }
+
+    /// Starts a new episode on lane `lane`: no instruction, fresh policy memory.
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn reset(&mut self, lane: usize) -> Result<(), ControlError> {
+        self.lanes.clear(lane);
+        self.policy.reset_index(lane)?;
+        Ok(())
+    }
+
+    /// Switches lane `lane` to a new instruction given its embedding; its history restarts.
+    ///
+    /// # Errors
+    /// [`BehaviorError::Candle`] for an embedding of the wrong size or a lane out of range.
+    pub fn set_instruction(&mut self, lane: usize, embedding: &[f32]) -> Result<(), ControlError> {
+        let embedding = self.behavior.config.normalize_embedding(embedding);
+        self.lanes
+            .set_instruction(lane, &embedding)
+            .map_err(BehaviorError::from)?;
+        if let Some(count) = self.footsteps_since_instruction.get_mut(lane) {
+            *count = 0;
+        }
+        Ok(())
+    }
+
+    /// One 50 Hz tick of every lane: batched transformer step on each measured state, batched
+    /// policy step, then each simulator whose `active` flag is set steps (the others are left
+    /// as they are and their reports mean nothing). `sims[l]` is lane `l`'s robot.
+    ///
+    /// # Errors
+    /// [`PolicyError::BatchSize`] when `sims` or `active` do not have one entry per lane;
+    /// policy, transformer or simulator errors (falls are reported in [`TickReport::fell`]).
+    pub fn tick(
+        &mut self,
+        sims: &mut [CassieSim],
+        active: &[bool],
+    ) -> Result<Vec<TickReport>, ControlError> {
+        let lanes = self.len();
+        if sims.len() != lanes || active.len() != lanes {
+            return Err(PolicyError::BatchSize {
+                expected: lanes,
+                got: sims.len().min(active.len()),
+            }
+            .into());
+        }
+        let config = self.policy.config();
+        let phases: Vec<f64> = sims
+            .iter()
+            .map(|sim| config.phase_at(sim.state().time))
+            .collect();
+        self.scratch.clear();
+        for (lane, sim) in sims.iter().enumerate() {
+            let start = self.scratch.len();
+            push_behavior_state(
+                &mut self.scratch,
+                sim.measured_state(),
+                phases[lane],
+                self.footsteps_since_instruction[lane],
+                self.lanes.ticks(lane) as u32,
+            );
+            self.behavior.config.normalize(&mut self.scratch[start..]);
+        }
+        let predictions = self
+            .lanes
+            .step(&self.scratch)
+            .map_err(BehaviorError::from)?;
+        let commands: Vec<VelocityCommand> = predictions
+            .iter()
+            .map(|p| p.as_ref().map_or(VelocityCommand::STOP, command_of))
+            .collect();
+        let inputs: Vec<_> = sims
+            .iter()
+            .zip(&phases)
+            .zip(&commands)
+            .map(|((sim, phase), command)| (sim.measured_state(), *phase, *command))
+            .collect();
+        let setpoints = self.policy.act_batch(&inputs)?;
+        let mut reports = Vec::with_capacity(lanes);
+        for (lane, sim) in sims.iter_mut().enumerate() {
+            let fell = if active[lane] {
+                let fell = step_sim(sim, &setpoints[lane])?;
+                self.footsteps_since_instruction[lane] += touchdowns(sim);
+                fell
+            } else {
+                false
+            };
+            reports.push(TickReport {
+                prediction: predictions[lane],
+                command: commands[lane],
+                fell,
+            });
+        }
+        Ok(reports)
     }
 }

@@ -12,6 +12,11 @@
 //! last position index (299), so a tick never costs more than 300 cached positions. A model
 //! with [`BehaviorConfig::attention_ticks`] set slides its cache at that span instead, its
 //! positions still counting the ticks since the command.
+//!
+//! [`BehaviorLanes`] does the same for many robots stepped together (one token per robot per
+//! tick, each robot with its own command and history): every weight is read once per tick for
+//! all of them, which is what makes large evaluations fast on a CPU whose batch-1 step is bound
+//! by streaming the weights.
 
 use candle_core::{D, DType, Device, IndexOp, Module, Tensor};
 use candle_nn::{LayerNorm, Linear, VarBuilder};
@@ -169,7 +174,13 @@ impl Block {
         }
         let weights = candle_nn::ops::softmax_last_dim(&scores)?;
         let mixed = weights.matmul(v)?.transpose(1, 2)?.reshape((b, t, d))?;
-        let x = (x + self.out.forward(&mixed)?)?;
+        self.finish(x, &mixed)
+    }
+
+    /// The rest of the layer after attention: output projection of the heads' mix `mixed`
+    /// `[B, T, d]`, residual, feed-forward, residual.
+    fn finish(&self, x: &Tensor, mixed: &Tensor) -> candle_core::Result<Tensor> {
+        let x = (x + self.out.forward(mixed)?)?;
         let ff = self
             .ff2
             .forward(&self.ff1.forward(&self.norm2.forward(&x)?)?.relu()?)?;
@@ -389,6 +400,35 @@ fn argmax(logits: &Tensor) -> candle_core::Result<u8> {
     Ok(logits.flatten_all()?.argmax(0)?.to_scalar::<u32>()? as u8)
 }
 
+/// Dot product in eight independent partial sums (so that it vectorises).
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut partial = [0f32; 8];
+    let (a_chunks, b_chunks) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f32 = a_chunks
+        .remainder()
+        .iter()
+        .zip(b_chunks.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in a_chunks.zip(b_chunks) {
+        for i in 0..8 {
+            partial[i] += x[i] * y[i];
+        }
+    }
+    partial.iter().sum::<f32>() + tail
+}
+
+/// Index of the first largest value of `row`.
+fn host_argmax(row: &[f32]) -> u8 {
+    let mut best = 0;
+    for (i, v) in row.iter().enumerate() {
+        if *v > row[best] {
+            best = i;
+        }
+    }
+    best as u8
+}
+
 impl BehaviorSession<'_> {
     /// Ticks seen since the command.
     pub fn ticks(&self) -> usize {
@@ -506,4 +546,210 @@ pub fn tick_logits(l: &HeadLogits, t: usize) -> candle_core::Result<[Tensor; 4]>
         l.turn.i((0, t))?,
         l.stop.i((0, t))?,
     ])
+}
+
+/// Incremental 50 Hz inference for `lanes` robots stepped together, each lane with its own
+/// command and history: the batched counterpart of [`BehaviorSession`], for throughput.
+///
+/// Every lane receives one token per [`BehaviorLanes::step`]. The projections and feed-forward
+/// layers run batched over the lanes; attention runs per lane over that lane's own key/value
+/// ring (the last `attention_span` ticks since its command, oldest first), so its predictions
+/// equal a [`BehaviorSession`]'s up to floating-point rounding and cost what its history holds.
+/// A lane's result depends only on its own inputs: the same episode gives the same result in
+/// any lane and beside any other episodes.
+pub struct BehaviorLanes<'a> {
+    model: &'a BehaviorTransformer,
+    /// Per lane, the encoded instruction (`part_dim` values; zeros without a command).
+    encoded: Vec<f32>,
+    /// Keys and values, `[layer][lane][slot][model_dim]` (slot = tick since the command modulo
+    /// the span), heads side by side in each row.
+    keys: Vec<f32>,
+    values: Vec<f32>,
+    /// Per lane, ticks since its command (`None`: no command).
+    ticks: Vec<Option<usize>>,
+}
+
+impl BehaviorTransformer {
+    /// Starts batched inference for `lanes` robots, none with a command yet.
+    ///
+    /// # Errors
+    /// Zero lanes.
+    pub fn lanes(&self, lanes: usize) -> candle_core::Result<BehaviorLanes<'_>> {
+        if lanes == 0 {
+            return Err(candle_core::Error::Msg(
+                "at least one lane is needed".into(),
+            ));
+        }
+        let cache =
+            self.blocks.len() * lanes * self.config.attention_span() * self.config.model_dim();
+        Ok(BehaviorLanes {
+            model: self,
+            encoded: vec![0.0; lanes * self.config.part_dim],
+            keys: vec![0.0; cache],
+            values: vec![0.0; cache],
+            ticks: vec![None; lanes],
+        })
+    }
+}
+
+impl BehaviorLanes<'_> {
+    /// Number of lanes.
+    pub fn len(&self) -> usize {
+        self.ticks.len()
+    }
+
+    /// Always false: there is at least one lane.
+    pub fn is_empty(&self) -> bool {
+        self.ticks.is_empty()
+    }
+
+    /// Gives lane `lane` a new command whose embedding is `embedding` (`embedding_dim`
+    /// standardised values); its history restarts at the next step.
+    ///
+    /// # Errors
+    /// A wrong embedding size or lane index; candle errors.
+    pub fn set_instruction(&mut self, lane: usize, embedding: &[f32]) -> candle_core::Result<()> {
+        let model = self.model;
+        let p = model.config.part_dim;
+        if lane >= self.len() {
+            return Err(candle_core::Error::Msg(format!(
+                "lane {lane} of {}",
+                self.len()
+            )));
+        }
+        if embedding.len() != model.config.embedding_dim {
+            return Err(candle_core::Error::Msg(format!(
+                "embedding of {} values for a transformer trained on {}-d embeddings ({})",
+                embedding.len(),
+                model.config.embedding_dim,
+                model.config.embedder_id
+            )));
+        }
+        let e = Tensor::from_slice(embedding, (1, embedding.len()), &model.device)?;
+        let encoded = model
+            .encode_instruction(&e)?
+            .flatten_all()?
+            .to_vec1::<f32>()?;
+        self.encoded[lane * p..(lane + 1) * p].copy_from_slice(&encoded);
+        self.ticks[lane] = Some(0);
+        Ok(())
+    }
+
+    /// Removes lane `lane`'s command (its predictions become `None`).
+    pub fn clear(&mut self, lane: usize) {
+        if let Some(ticks) = self.ticks.get_mut(lane) {
+            *ticks = None;
+        }
+    }
+
+    /// Ticks lane `lane` has seen since its command (0 without one).
+    pub fn ticks(&self, lane: usize) -> usize {
+        self.ticks.get(lane).copied().flatten().unwrap_or(0)
+    }
+
+    /// Feeds every lane's state of this tick (`states`: `lanes * state_dim` normalised values,
+    /// lane-major; lanes without a command may hold anything finite) and returns the logits of
+    /// every lane, each `[lanes, 1, classes]` (rows of lanes without a command mean nothing).
+    ///
+    /// # Errors
+    /// A wrong number of values; candle errors.
+    pub fn step_logits(&mut self, states: &[f32]) -> candle_core::Result<HeadLogits> {
+        let model = self.model;
+        let config = &model.config;
+        let lanes = self.len();
+        let span = config.attention_span();
+        let d = config.model_dim();
+        let head_dim = d / config.heads;
+        if states.len() != lanes * config.state_dim {
+            return Err(candle_core::Error::Msg(format!(
+                "{} state values for {lanes} lanes of {}",
+                states.len(),
+                config.state_dim
+            )));
+        }
+        let positions: Vec<u32> = (0..lanes)
+            .map(|lane| self.ticks(lane).min(config.context - 1) as u32)
+            .collect();
+        let device = &model.device;
+        let encoded = Tensor::from_slice(&self.encoded, (lanes, config.part_dim), device)?;
+        let s = Tensor::from_slice(states, (lanes, 1, config.state_dim), device)?;
+        let positions = Tensor::from_vec(positions, (lanes, 1), device)?;
+        let mut x = model.tokens(&encoded, &s, &positions)?;
+        let scale = 1.0 / (head_dim as f32).sqrt();
+        let mut mixed = vec![0f32; lanes * d];
+        let mut weights = vec![0f32; span];
+        for (layer, block) in model.blocks.iter().enumerate() {
+            let (q, k, v) = block.project(&x)?;
+            let [q, k, v] = [q, k, v].map(|t| t.flatten_all().and_then(|t| t.to_vec1::<f32>()));
+            let (q, k, v) = (q?, k?, v?);
+            for lane in 0..lanes {
+                let t = self.ticks[lane].unwrap_or(0);
+                let ring = (layer * lanes + lane) * span * d;
+                let slot = ring + (t % span) * d;
+                self.keys[slot..slot + d].copy_from_slice(&k[lane * d..(lane + 1) * d]);
+                self.values[slot..slot + d].copy_from_slice(&v[lane * d..(lane + 1) * d]);
+                let visible = (t + 1).min(span);
+                for head in 0..config.heads {
+                    let h = head * head_dim;
+                    let query = &q[lane * d + h..lane * d + h + head_dim];
+                    // Oldest first: ticks t + 1 - visible ..= t.
+                    let rows = (t + 1 - visible..=t).map(|tick| ring + (tick % span) * d + h);
+                    let mut max = f32::NEG_INFINITY;
+                    for (w, row) in weights.iter_mut().zip(rows.clone()) {
+                        let key = &self.keys[row..row + head_dim];
+                        *w = scale * dot(query, key);
+                        max = max.max(*w);
+                    }
+                    let mut total = 0.0;
+                    for w in &mut weights[..visible] {
+                        *w = (*w - max).exp();
+                        total += *w;
+                    }
+                    let out = &mut mixed[lane * d + h..lane * d + h + head_dim];
+                    out.fill(0.0);
+                    for (w, row) in weights.iter().zip(rows) {
+                        let w = w / total;
+                        let value = &self.values[row..row + head_dim];
+                        for (o, v) in out.iter_mut().zip(value) {
+                            *o += w * v;
+                        }
+                    }
+                }
+            }
+            let m = Tensor::from_slice(&mixed, (lanes, 1, d), device)?;
+            x = block.finish(&x, &m)?;
+        }
+        for ticks in self.ticks.iter_mut().flatten() {
+            *ticks += 1;
+        }
+        model.output(&x)
+    }
+
+    /// [`BehaviorLanes::step_logits`], then per lane the prediction (`None` for lanes without
+    /// a command).
+    ///
+    /// # Errors
+    /// A wrong number of values; candle errors.
+    pub fn step(&mut self, states: &[f32]) -> candle_core::Result<Vec<Option<Prediction>>> {
+        let logits = self.step_logits(states)?;
+        let rows = [&logits.x, &logits.y, &logits.turn, &logits.stop]
+            .map(|l| l.squeeze(1).and_then(|l| l.to_vec2::<f32>()));
+        let [x, y, turn, stop] = rows;
+        let (x, y, turn, stop) = (x?, y?, turn?, stop?);
+        Ok(self
+            .ticks
+            .iter()
+            .enumerate()
+            .map(|(lane, ticks)| {
+                ticks.map(|_| Prediction {
+                    classes: [
+                        host_argmax(&x[lane]),
+                        host_argmax(&y[lane]),
+                        host_argmax(&turn[lane]),
+                    ],
+                    stop: host_argmax(&stop[lane]) == 1,
+                })
+            })
+            .collect())
+    }
 }

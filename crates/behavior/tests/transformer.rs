@@ -1,5 +1,6 @@
 //! The behavior transformer: incremental inference with the key/value cache equals the full
-//! causal forward, shapes follow the paper, and the loss falls on a learnable toy problem.
+//! causal forward, batched lanes equal one session per lane, shapes follow the paper, and the
+//! loss falls on a learnable toy problem.
 
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{Optimizer, VarMap};
@@ -205,5 +206,168 @@ fn the_paper_sizes_build_and_the_loss_falls_on_a_toy_task() -> anyhow::Result<()
         .to_scalar::<f32>()?;
     assert!(last < first * 0.2, "loss {first} -> {last}");
     assert!(accuracy > 0.95, "accuracy {accuracy}");
+    Ok(())
+}
+
+/// What happens to one lane at one tick of [`lanes_run`].
+#[derive(Clone, Copy)]
+enum LaneEvent {
+    /// A new command whose embedding is made from this seed.
+    Instruct(f32),
+    /// No command any more.
+    Clear,
+}
+
+fn embedding_of(seed: f32) -> Vec<f32> {
+    (0..8).map(|i| (i as f32 * seed).sin()).collect()
+}
+
+fn state_of(lane_seed: f32, tick: usize) -> Vec<f32> {
+    (0..5)
+        .map(|i| (i as f32 * 0.37 + tick as f32 * lane_seed).cos())
+        .collect()
+}
+
+/// Runs one lane per entry of `events` (its (tick, event) list; its states from
+/// `state_seeds[lane]`) for `ticks` ticks; returns per tick per lane the four heads' logits
+/// concatenated (`None` without a command).
+fn lanes_run(
+    model: &BehaviorTransformer,
+    ticks: usize,
+    events: &[Vec<(usize, LaneEvent)>],
+    state_seeds: &[f32],
+) -> anyhow::Result<Vec<Vec<Option<Vec<f32>>>>> {
+    let lanes = events.len();
+    let mut batch = model.lanes(lanes)?;
+    let mut active = vec![false; lanes];
+    let mut out = Vec::new();
+    for tick in 0..ticks {
+        for (lane, lane_events) in events.iter().enumerate() {
+            for (_, event) in lane_events.iter().filter(|(t, _)| *t == tick) {
+                match *event {
+                    LaneEvent::Instruct(seed) => {
+                        batch.set_instruction(lane, &embedding_of(seed))?;
+                        active[lane] = true;
+                    }
+                    LaneEvent::Clear => {
+                        batch.clear(lane);
+                        active[lane] = false;
+                    }
+                }
+            }
+        }
+        let states: Vec<f32> = state_seeds
+            .iter()
+            .flat_map(|&seed| state_of(seed, tick))
+            .collect();
+        let logits = batch.step_logits(&states)?;
+        let heads = [&logits.x, &logits.y, &logits.turn, &logits.stop]
+            .map(|l| l.squeeze(1).and_then(|l| l.to_vec2::<f32>()));
+        let [x, y, turn, stop] = heads;
+        let (x, y, turn, stop) = (x?, y?, turn?, stop?);
+        out.push(
+            (0..lanes)
+                .map(|lane| {
+                    active[lane].then(|| {
+                        [&x[lane], &y[lane], &turn[lane], &stop[lane]]
+                            .into_iter()
+                            .flatten()
+                            .copied()
+                            .collect()
+                    })
+                })
+                .collect(),
+        );
+    }
+    Ok(out)
+}
+
+/// One [`BehaviorSession`] per command of `events`, fed the same states as [`lanes_run`]'s
+/// lane with `state_seed`: the logits it should give at each tick.
+fn sessions_run(
+    model: &BehaviorTransformer,
+    ticks: usize,
+    events: &[(usize, LaneEvent)],
+    state_seed: f32,
+) -> anyhow::Result<Vec<Option<Vec<f32>>>> {
+    let mut session = None;
+    let mut out = Vec::new();
+    for tick in 0..ticks {
+        for (_, event) in events.iter().filter(|(t, _)| *t == tick) {
+            session = match *event {
+                LaneEvent::Instruct(seed) => Some(model.session(&embedding_of(seed))?),
+                LaneEvent::Clear => None,
+            };
+        }
+        out.push(match session.as_mut() {
+            None => None,
+            Some(s) => {
+                let l = s.step_logits(&state_of(state_seed, tick))?;
+                let mut row = Vec::new();
+                for head in [&l.x, &l.y, &l.turn, &l.stop] {
+                    row.extend(head.flatten_all()?.to_vec1::<f32>()?);
+                }
+                Some(row)
+            }
+        });
+    }
+    Ok(out)
+}
+
+#[test]
+fn lanes_equal_one_session_per_lane_and_do_not_see_each_other() -> anyhow::Result<()> {
+    use LaneEvent::{Clear, Instruct};
+    let ticks = 30;
+    // Lane 0 runs past the 12-tick context before its second command; lane 1 has no command
+    // for 5 ticks; lane 2's command is removed at tick 20.
+    let events = vec![
+        vec![(0, Instruct(0.3)), (16, Instruct(0.9))],
+        vec![(5, Instruct(1.7))],
+        vec![(2, Instruct(2.3)), (20, Clear), (25, Instruct(0.3))],
+    ];
+    let seeds = [0.11, 0.23, 0.31];
+    for attention_ticks in [None, Some(4)] {
+        let (_, model) = seeded(BehaviorConfig {
+            attention_ticks,
+            ..small()
+        })?;
+        let batched = lanes_run(&model, ticks, &events, &seeds)?;
+        for (lane, lane_events) in events.iter().enumerate() {
+            let expected = sessions_run(&model, ticks, lane_events, seeds[lane])?;
+            for tick in 0..ticks {
+                match (&expected[tick], &batched[tick][lane]) {
+                    (None, None) => {}
+                    (Some(e), Some(g)) => {
+                        let diff = e
+                            .iter()
+                            .zip(g)
+                            .map(|(a, b)| (a - b).abs())
+                            .fold(0.0, f32::max);
+                        assert!(
+                            diff < 1e-4,
+                            "{attention_ticks:?} lane {lane} tick {tick}: {diff}"
+                        );
+                    }
+                    _ => panic!("lane {lane} tick {tick}: a command where there is none"),
+                }
+            }
+        }
+        // Lane 0's episode moved to lane 2 beside other episodes gives bit-identical logits.
+        let moved = vec![
+            vec![(3, Instruct(1.1))],
+            vec![(0, Instruct(0.5)), (7, Clear)],
+            events[0].clone(),
+        ];
+        let beside_others = lanes_run(&model, ticks, &moved, &[0.7, 0.05, seeds[0]])?;
+        for tick in 0..ticks {
+            assert_eq!(batched[tick][0], beside_others[tick][2], "tick {tick}");
+        }
+    }
+    let (_, model) = seeded(small())?;
+    let mut batch = model.lanes(2)?;
+    assert!(batch.step(&[0.0; 9]).is_err(), "9 values for 2 lanes of 5");
+    assert!(batch.set_instruction(2, &embedding_of(0.3)).is_err());
+    assert!(batch.set_instruction(0, &[0.0; 7]).is_err());
+    assert!(model.lanes(0).is_err());
     Ok(())
 }

@@ -1,18 +1,19 @@
 //! The paper's grid: f in {0.4, 0.8, 1.2, 1.6, 2.0} interruptions per second, n in {1, 2, 3, 4},
-//! per distribution; episodes in parallel (one simulation and controller per thread, one shared
-//! embedder with its cache); deterministic shards for cluster arrays and their merge.
+//! per distribution; episodes in parallel (on every thread, [`Stack::lanes`] episodes stepped in
+//! lockstep with batched network calls; one shared embedder with its cache); deterministic
+//! shards for cluster arrays and their merge.
 
 use std::path::Path;
 
-use ilc_behavior::controller::LanguageController;
+use ilc_behavior::controller::LanguageLanes;
 use ilc_behavior::training::TrainedBehavior;
 use ilc_language::Embedder;
 use ilc_policy::GruPolicy;
-use ilc_sim::{CassieModel, CassieSim, SimConfig};
+use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
 use serde::{Deserialize, Serialize};
 
 use crate::EvalError;
-use crate::protocol::{Cell, Distribution, Gate, run_episode};
+use crate::protocol::{Cell, Distribution, Episode, EpisodeOutcome, Gate};
 
 /// The paper's interruption frequencies (1/s).
 pub const FREQUENCIES: [f64; 5] = [0.4, 0.8, 1.2, 1.6, 2.0];
@@ -136,10 +137,129 @@ pub struct Stack<'a> {
     pub behavior: &'a TrainedBehavior,
     /// The embedder (cached), shared by all threads.
     pub embedder: &'a dyn Embedder,
+    /// Episodes each thread steps in lockstep, every network call batched over them. An
+    /// episode's result depends on this number (floating-point rounding of the batched
+    /// products) but not on the thread count, the shard, or which episodes run beside it.
+    pub lanes: usize,
 }
 
-/// Runs this shard of the grid on `threads` threads. `on_episode` is called after each episode
-/// with its simulated duration (s).
+/// One episode to run: its cell and seed.
+#[derive(Debug, Clone, Copy)]
+pub struct EpisodeJob {
+    /// The (distribution, f, n) setting.
+    pub cell: Cell,
+    /// Its seed (everything the episode draws comes from it).
+    pub seed: u64,
+}
+
+/// Runs `jobs` on `threads` threads (thread `t` takes jobs `t, t + threads, ...`), each
+/// stepping [`Stack::lanes`] episodes in lockstep (a lane takes the thread's next job when its
+/// episode ends). `record` keeps per-tick records; `on_episode` is called after each episode.
+/// Outcomes come back in job order.
+///
+/// # Errors
+/// [`EvalError::InvalidArgument`] for zero lanes; episode errors.
+pub fn run_episodes(
+    stack: &Stack<'_>,
+    jobs: &[EpisodeJob],
+    threads: usize,
+    gate: GateFactory<'_>,
+    record: bool,
+    on_episode: &(dyn Fn(&EpisodeOutcome) + Sync),
+) -> Result<Vec<EpisodeOutcome>, EvalError> {
+    if stack.lanes == 0 {
+        return Err(EvalError::InvalidArgument(
+            "lanes must be at least 1".into(),
+        ));
+    }
+    let threads = threads.clamp(1, jobs.len().max(1));
+    let per_thread = ilc_sim::parallel::map_indices(
+        threads,
+        threads,
+        || Ok(()),
+        |_, t| {
+            let mine: Vec<(usize, EpisodeJob)> = jobs
+                .iter()
+                .copied()
+                .enumerate()
+                .skip(t)
+                .step_by(threads)
+                .collect();
+            run_lanes(stack, mine, gate, record, on_episode)
+        },
+        || EvalError::InvalidArgument("an episode thread panicked".into()),
+    )?;
+    let mut all: Vec<(usize, EpisodeOutcome)> = per_thread.into_iter().flatten().collect();
+    all.sort_by_key(|(index, _)| *index);
+    Ok(all.into_iter().map(|(_, outcome)| outcome).collect())
+}
+
+/// One thread of [`run_episodes`]: `jobs` (numbered) through `stack.lanes` lockstep lanes.
+fn run_lanes(
+    stack: &Stack<'_>,
+    jobs: Vec<(usize, EpisodeJob)>,
+    gate: GateFactory<'_>,
+    record: bool,
+    on_episode: &(dyn Fn(&EpisodeOutcome) + Sync),
+) -> Result<Vec<(usize, EpisodeOutcome)>, EvalError> {
+    let lanes = stack.lanes;
+    let mut sims = (0..lanes)
+        .map(|_| CassieSim::new(stack.model, stack.sim.clone()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut controller =
+        LanguageLanes::new(stack.behavior, GruPolicy::load(stack.policy_dir)?, lanes)?;
+    let mut gates: Vec<Option<Box<dyn Gate>>> = (0..lanes).map(|_| gate()).collect();
+    let mut running: Vec<Option<(usize, Episode)>> = (0..lanes).map(|_| None).collect();
+    let mut queue = jobs.into_iter();
+    let mut done = Vec::new();
+    loop {
+        for (lane, slot) in running.iter_mut().enumerate() {
+            if slot.is_none()
+                && let Some((index, job)) = queue.next()
+            {
+                let (episode, embedding) =
+                    Episode::start(&mut sims[lane], stack.embedder, job.cell, job.seed, record)?;
+                controller.reset(lane)?;
+                controller.set_instruction(lane, &embedding)?;
+                *slot = Some((index, episode));
+            }
+        }
+        let active: Vec<bool> = running.iter().map(Option::is_some).collect();
+        if !active.contains(&true) {
+            return Ok(done);
+        }
+        for (lane, slot) in running.iter_mut().enumerate() {
+            if let Some((_, episode)) = slot {
+                let phase = controller
+                    .policy()
+                    .config()
+                    .phase_at(sims[lane].state().time);
+                episode.before_tick(
+                    &sims[lane],
+                    phase,
+                    stack.embedder,
+                    gates[lane].as_deref_mut(),
+                    |embedding| controller.set_instruction(lane, embedding),
+                )?;
+            }
+        }
+        let reports = controller.tick(&mut sims, &active)?;
+        for (lane, slot) in running.iter_mut().enumerate() {
+            let over = match slot {
+                Some((_, episode)) => episode.after_tick(&reports[lane], &sims[lane]),
+                None => false,
+            };
+            if over && let Some((index, episode)) = slot.take() {
+                let outcome = episode.finish();
+                on_episode(&outcome);
+                done.push((index, outcome));
+            }
+        }
+    }
+}
+
+/// Runs this shard of the grid on `threads` threads (see [`run_episodes`]). `on_episode` is
+/// called after each episode with its simulated duration (s).
 ///
 /// # Errors
 /// [`EvalError::InvalidArgument`] for a bad shard or zero episodes; episode errors.
@@ -182,40 +302,20 @@ pub fn run_grid(
         .filter(|(global, _)| global % shards == shard)
         .map(|(_, job)| job)
         .collect();
-    let outcomes = ilc_sim::parallel::map_indices(
-        jobs.len(),
-        threads,
-        || {
-            let sim = CassieSim::new(stack.model, stack.sim.clone())?;
-            let controller =
-                LanguageController::new(stack.behavior, GruPolicy::load(stack.policy_dir)?);
-            Ok::<_, EvalError>((sim, controller, gate()))
-        },
-        |(sim, controller, gate), j| {
-            let (c, k) = jobs[j];
-            let cell = all_cells[c];
-            let g: Option<&mut dyn Gate> = match gate.as_mut() {
-                Some(b) => Some(b.as_mut()),
-                None => None,
-            };
-            let outcome = run_episode(
-                controller,
-                sim,
-                stack.embedder,
-                cell,
-                episode_seed(config.seed, &cell, k),
-                g,
-                false,
-            )?;
-            on_episode(outcome.seconds);
-            Ok((c, outcome))
-        },
-        || EvalError::InvalidArgument("an episode thread panicked".into()),
-    )?;
+    let episodes: Vec<EpisodeJob> = jobs
+        .iter()
+        .map(|&(c, k)| EpisodeJob {
+            cell: all_cells[c],
+            seed: episode_seed(config.seed, &all_cells[c], k),
+        })
+        .collect();
+    let outcomes = run_episodes(stack, &episodes, threads, gate, false, &|outcome| {
+        on_episode(outcome.seconds)
+    })?;
     let gated = gate().is_some();
     let mut results: Vec<CellResult> = all_cells.iter().map(empty_cell).collect();
-    for (c, outcome) in outcomes {
-        let r = &mut results[c];
+    for ((c, _), outcome) in jobs.iter().zip(outcomes) {
+        let r = &mut results[*c];
         r.episodes += 1;
         r.failures += usize::from(outcome.failed);
         r.simulated_ms += (outcome.seconds * 1e3).round() as u64;

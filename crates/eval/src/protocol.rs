@@ -1,6 +1,6 @@
 //! One interruption episode.
 
-use ilc_behavior::controller::LanguageController;
+use ilc_behavior::controller::{ControlError, TickReport};
 use ilc_behavior::demonstrations::{ROBOT_STATE_DIM, push_robot_state};
 use ilc_behavior::{Oracle, generator, parse};
 use ilc_language::Embedder;
@@ -152,30 +152,29 @@ impl Interrupter {
         self.pending.is_some()
     }
 
-    /// Asks `gate` about the pending instruction (before this tick's step) and switches
-    /// `controller` to it when allowed. `None` when nothing is pending.
+    /// Asks `gate` about the pending instruction (before this tick's step) in the measured
+    /// `state` at gait `phase`, and when allowed switches the robot to it through `switch`
+    /// (given the instruction's embedding). `None` when nothing is pending.
     ///
     /// # Errors
-    /// [`EvalError::Control`] when the embedding does not fit the transformer.
+    /// What `switch` returns (e.g. an embedding that does not fit the transformer).
     pub fn resolve(
         &mut self,
         gate: Option<&mut (dyn Gate + '_)>,
-        controller: &mut LanguageController<'_>,
-        sim: &CassieSim,
+        state: &CassieState,
+        phase: f64,
+        switch: impl FnOnce(&[f32]) -> Result<(), ControlError>,
     ) -> Result<Option<Resolution>, EvalError> {
         let Some((index, embedding, waited)) = self.pending.take() else {
             return Ok(None);
         };
         let decision = match gate {
             None => GateDecision::Switch,
-            Some(g) => {
-                let phase = controller.policy().config().phase_at(sim.state().time);
-                g.decide(sim.measured_state(), phase, &embedding, waited)
-            }
+            Some(g) => g.decide(state, phase, &embedding, waited),
         };
         Ok(Some(match decision {
             GateDecision::Switch => {
-                controller.set_instruction(&embedding)?;
+                switch(&embedding)?;
                 Resolution::Switched { index, waited }
             }
             GateDecision::Wait => {
@@ -200,92 +199,169 @@ fn draw(distribution: Distribution, current: [u8; 3], rng: &mut ChaCha8Rng) -> S
     generator::sample_any(rng).to_string()
 }
 
-/// Runs episode `seed` of `cell` with `controller` on `sim`, embedding through `embedder`.
+/// One protocol episode in progress: its schedule of interruptions, the oracle of the active
+/// instruction, the gate's bookkeeping and the optional recording, independent of how its
+/// robot is stepped (the grid steps many in lockstep, see [`crate::grid::run_episodes`]).
 ///
-/// # Errors
-/// [`EvalError::InvalidArgument`] for f <= 0 or n = 0; stack and embedding errors.
-pub fn run_episode(
-    controller: &mut LanguageController<'_>,
-    sim: &mut CassieSim,
-    embedder: &dyn Embedder,
-    cell: Cell,
-    seed: u64,
-    mut gate: Option<&mut dyn Gate>,
+/// Per tick the caller runs [`Episode::before_tick`], steps the robot, then
+/// [`Episode::after_tick`] until it says the episode is over, and takes the outcome with
+/// [`Episode::finish`].
+pub struct Episode {
+    distribution: Distribution,
+    rng: ChaCha8Rng,
+    oracle: Oracle,
+    arrival: Vec<u32>,
+    end: u32,
+    tick: u32,
+    first: String,
+    interruptions: Vec<InterruptionRecord>,
+    interrupter: Interrupter,
+    active: usize,
+    onset: u32,
     record: bool,
-) -> Result<EpisodeOutcome, EvalError> {
-    if cell.frequency.is_nan() || cell.frequency <= 0.0 || cell.interruptions == 0 {
-        return Err(EvalError::InvalidArgument(format!(
-            "frequency {} must be > 0 and interruptions {} >= 1",
-            cell.frequency, cell.interruptions
-        )));
+    pending_state: Option<Vec<f32>>,
+    ticks: Vec<TickRecord>,
+    fall_time: Option<f64>,
+    dt: f64,
+}
+
+fn parse_program(text: &str) -> Result<ilc_behavior::Program, EvalError> {
+    parse(text).map_err(|e| EvalError::InvalidArgument(e.to_string()))
+}
+
+impl Episode {
+    /// Starts episode `seed` of `cell` on `sim` (reset to the episode's start); returns it and
+    /// the embedding of its first instruction, which the caller gives the robot (with fresh
+    /// controller memory) before the first tick. `record` keeps per-tick records.
+    ///
+    /// # Errors
+    /// [`EvalError::InvalidArgument`] for f <= 0 or n = 0; simulator and embedding errors.
+    pub fn start(
+        sim: &mut CassieSim,
+        embedder: &dyn Embedder,
+        cell: Cell,
+        seed: u64,
+        record: bool,
+    ) -> Result<(Self, Vec<f32>), EvalError> {
+        if cell.frequency.is_nan() || cell.frequency <= 0.0 || cell.interruptions == 0 {
+            return Err(EvalError::InvalidArgument(format!(
+                "frequency {} must be > 0 and interruptions {} >= 1",
+                cell.frequency, cell.interruptions
+            )));
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        sim.reset(seed)?;
+        let dt = sim.control_dt();
+        let first = generator::sample_any(&mut rng).to_string();
+        let embedding = embedder.embed(&first)?;
+        let oracle = Oracle::new(parse_program(&first)?);
+        let arrival: Vec<u32> = (0..cell.interruptions)
+            .map(|j| ((WARMUP_SECONDS + j as f64 / cell.frequency) / dt).round() as u32)
+            .collect();
+        let end = arrival[arrival.len() - 1] + (SETTLE_SECONDS / dt).round() as u32;
+        Ok((
+            Self {
+                distribution: cell.distribution,
+                rng,
+                oracle,
+                arrival,
+                end,
+                tick: 0,
+                first,
+                interruptions: Vec::new(),
+                interrupter: Interrupter::default(),
+                active: 0,
+                onset: 0,
+                record,
+                pending_state: None,
+                ticks: Vec::new(),
+                fall_time: None,
+                dt,
+            },
+            embedding,
+        ))
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    sim.reset(seed)?;
-    controller.reset();
-    let dt = sim.control_dt();
-    let first = generator::sample_any(&mut rng).to_string();
-    let parse_program =
-        |text: &str| parse(text).map_err(|e| EvalError::InvalidArgument(e.to_string()));
-    controller.set_instruction(&embedder.embed(&first)?)?;
-    let mut oracle = Oracle::new(parse_program(&first)?);
-    let arrival: Vec<u32> = (0..cell.interruptions)
-        .map(|j| ((WARMUP_SECONDS + j as f64 / cell.frequency) / dt).round() as u32)
-        .collect();
-    let end = arrival[arrival.len() - 1] + (SETTLE_SECONDS / dt).round() as u32;
-    let mut interruptions: Vec<InterruptionRecord> = Vec::new();
-    let mut interrupter = Interrupter::default();
-    let mut active = 0;
-    let mut onset = 0;
-    let mut ticks = Vec::new();
-    let mut fall_time = None;
-    for tick in 0..end {
-        if arrival.contains(&tick) {
-            let text = draw(cell.distribution, oracle.target().classes, &mut rng);
+
+    /// Before this tick's step: issues the interruption due now, offers the pending one to
+    /// `gate` (every interruption switches at once without one) and records the state. `sim`
+    /// is the episode's robot, at gait `phase`; `switch` gives the robot a new instruction's
+    /// embedding.
+    ///
+    /// # Errors
+    /// Embedding errors, and what `switch` returns.
+    pub fn before_tick(
+        &mut self,
+        sim: &CassieSim,
+        phase: f64,
+        embedder: &dyn Embedder,
+        gate: Option<&mut (dyn Gate + '_)>,
+        switch: impl FnOnce(&[f32]) -> Result<(), ControlError>,
+    ) -> Result<(), EvalError> {
+        let tick = self.tick;
+        if self.arrival.contains(&tick) {
+            let text = draw(
+                self.distribution,
+                self.oracle.target().classes,
+                &mut self.rng,
+            );
             let embedding = embedder.embed(&text)?;
-            interruptions.push(InterruptionRecord {
-                time: tick as f64 * dt,
+            self.interruptions.push(InterruptionRecord {
+                time: tick as f64 * self.dt,
                 text,
                 delay_ticks: None,
             });
-            interrupter.offer(interruptions.len() - 1, embedding);
+            self.interrupter
+                .offer(self.interruptions.len() - 1, embedding);
         }
         if let Some(Resolution::Switched { index, waited }) =
-            interrupter.resolve(gate.as_deref_mut(), controller, sim)?
+            self.interrupter
+                .resolve(gate, sim.measured_state(), phase, switch)?
         {
-            oracle = Oracle::new(parse_program(&interruptions[index].text)?);
-            interruptions[index].delay_ticks = Some(waited);
-            active = index + 1;
-            onset = tick;
+            self.oracle = Oracle::new(parse_program(&self.interruptions[index].text)?);
+            self.interruptions[index].delay_ticks = Some(waited);
+            self.active = index + 1;
+            self.onset = tick;
         }
-        let state_features = record.then(|| {
+        self.pending_state = self.record.then(|| {
             let mut v = Vec::with_capacity(ROBOT_STATE_DIM);
-            let phase = controller.policy().config().phase_at(sim.state().time);
             push_robot_state(&mut v, sim.measured_state(), phase);
             v
         });
-        let report = controller.tick(sim)?;
-        oracle.advance(sim.state().touchdown.iter().filter(|&&t| t).count() as u32);
-        if let Some(state) = state_features {
+        Ok(())
+    }
+
+    /// After this tick's step (`report`, `sim` the robot after it); whether the episode is
+    /// over (a fall, or the settling time after the last interruption has passed).
+    pub fn after_tick(&mut self, report: &TickReport, sim: &CassieSim) -> bool {
+        let tick = self.tick;
+        self.oracle
+            .advance(sim.state().touchdown.iter().filter(|&&t| t).count() as u32);
+        if let Some(state) = self.pending_state.take() {
             let c = report.command;
-            ticks.push(TickRecord {
+            self.ticks.push(TickRecord {
                 tick,
                 state,
-                active,
-                onset,
+                active: self.active,
+                onset: self.onset,
                 command: [c.x_velocity, c.y_velocity, c.turn_rate],
             });
         }
+        self.tick += 1;
         if report.fell {
-            fall_time = Some((tick + 1) as f64 * dt);
-            break;
+            self.fall_time = Some(self.tick as f64 * self.dt);
+        }
+        report.fell || self.tick >= self.end
+    }
+
+    /// The outcome.
+    pub fn finish(self) -> EpisodeOutcome {
+        EpisodeOutcome {
+            failed: self.fall_time.is_some(),
+            fall_time: self.fall_time,
+            seconds: self.fall_time.unwrap_or(self.end as f64 * self.dt),
+            first_instruction: self.first,
+            interruptions: self.interruptions,
+            ticks: self.ticks,
         }
     }
-    Ok(EpisodeOutcome {
-        failed: fall_time.is_some(),
-        fall_time,
-        seconds: fall_time.unwrap_or(end as f64 * dt),
-        first_instruction: first,
-        interruptions,
-        ticks,
-    })
 }

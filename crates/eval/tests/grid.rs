@@ -69,6 +69,8 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
         policy_dir: &policy_dir,
         behavior: &behavior,
         embedder: &embedder,
+        // Fewer lanes than a thread's episodes: lanes take new episodes as theirs end.
+        lanes: 3,
     };
     let config = GridConfig {
         distributions: vec![Distribution::Adversarial],
@@ -86,7 +88,10 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
             .all(|c| c.episodes == 2 && c.interruptions_issued == 2 * c.interruptions as usize)
     );
     let again = run_grid(&stack, &config, 1, &|| None, &|_| {})?;
-    assert_eq!(whole, again, "same seeds, any thread count, same results");
+    assert_eq!(
+        whole, again,
+        "same seeds, any thread count (other episodes beside each in its lanes), same results"
+    );
     let shards: Vec<_> = (0..2)
         .map(|i| {
             run_grid(
@@ -113,10 +118,15 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
     ));
     let bad = GridConfig {
         shard: (2, 2),
-        ..config
+        ..config.clone()
     };
     assert!(matches!(
         run_grid(&stack, &bad, 1, &|| None, &|_| {}),
+        Err(EvalError::InvalidArgument(_))
+    ));
+    let no_lanes = Stack { lanes: 0, ..stack };
+    assert!(matches!(
+        run_grid(&no_lanes, &config, 1, &|| None, &|_| {}),
         Err(EvalError::InvalidArgument(_))
     ));
     Ok(())

@@ -126,45 +126,26 @@ pub fn generate(
     threads: usize,
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<Vec<Example>, ilc_eval::EvalError> {
-    let first = episodes.start;
-    use ilc_behavior::controller::LanguageController;
-    use ilc_eval::grid::{COUNTS, FREQUENCIES};
-    use ilc_eval::protocol::{Cell, run_episode};
+    use ilc_eval::grid::{COUNTS, EpisodeJob, FREQUENCIES, run_episodes};
+    use ilc_eval::protocol::Cell;
     use rand::SeedableRng;
-    let per_episode = ilc_sim::parallel::map_indices(
-        episodes.len(),
-        threads,
-        || {
-            let sim = ilc_sim::CassieSim::new(stack.model, stack.sim.clone())?;
-            let controller = LanguageController::new(
-                stack.behavior,
-                ilc_policy::GruPolicy::load(stack.policy_dir)?,
-            );
-            Ok::<_, ilc_eval::EvalError>((sim, controller))
-        },
-        |(sim, controller), j| {
-            let k = first + j;
-            let episode_seed = seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ k as u64;
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(episode_seed);
+    let jobs: Vec<EpisodeJob> = episodes
+        .clone()
+        .map(|k| {
+            let seed = seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ k as u64;
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let cell = Cell {
                 distribution,
                 frequency: FREQUENCIES[rng.random_range(0..FREQUENCIES.len())],
                 interruptions: COUNTS[rng.random_range(0..COUNTS.len())],
             };
-            let outcome = run_episode(
-                controller,
-                sim,
-                stack.embedder,
-                cell,
-                episode_seed,
-                None,
-                true,
-            )?;
-            on_episode();
-            Ok(examples_from_episode(&outcome, k))
-        },
-        || ilc_eval::EvalError::InvalidArgument("a generation thread panicked".into()),
-    )?;
+            EpisodeJob { cell, seed }
+        })
+        .collect();
+    let outcomes = run_episodes(stack, &jobs, threads, &|| None, true, &|_| on_episode())?;
+    let per_episode = episodes
+        .zip(&outcomes)
+        .map(|(k, outcome)| examples_from_episode(outcome, k));
     Ok(per_episode.into_iter().flatten().collect())
 }
 

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The paper's full interruption grid (2 distributions x 20 cells x 2,048 episodes) as 64
+# deterministic shards, run one after another on this machine; each finished shard lands in
+# results/full_scale/shard_II_of_64.json (written atomically), and shards already there are
+# skipped, so the job resumes where it stopped. Every shard is a uniform sample of every cell
+# (episode j of the grid belongs to shard j mod 64): merge any subset with
+#   target/release/examples/eval_interruptions merge --json results/full_scale/merged.json \
+#     --plot results/full_scale results/full_scale/shard_*_of_64.json
+# Usage: scripts/full_scale.sh [FIRST] [LAST]   (default 0 63)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+first=${1:-0}
+last=${2:-63}
+out=results/full_scale
+mkdir -p "$out"
+for i in $(seq "$first" "$last"); do
+  file=$(printf "%s/shard_%02d_of_64.json" "$out" "$i")
+  [ -f "$file" ] && continue
+  echo "$(date -u +%FT%TZ) shard $i/64 starting"
+  target/release/examples/eval_interruptions --distribution both --episodes-per-cell 2048 \
+    --shard "$i/64" --json "$file"
+  echo "$(date -u +%FT%TZ) shard $i/64 done"
+done
