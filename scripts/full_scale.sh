@@ -7,17 +7,22 @@
 #   target/release/examples/eval_interruptions merge --json results/full_scale/merged.json \
 #     --plot results/full_scale results/full_scale/shard_*_of_64.json
 # Usage: scripts/full_scale.sh [FIRST] [LAST]   (default 0 63)
+# The same shards with a mitigation, paired episode for episode with the run without it:
+#   OUT=results/full_scale_gate_05 \
+#   EXTRA="--gate detector --detector assets/detector/adversarial --threshold 0.5" \
+#   scripts/full_scale.sh 0 3
 set -euo pipefail
 cd "$(dirname "$0")/.."
 first=${1:-0}
 last=${2:-63}
-out=results/full_scale
+out=${OUT:-results/full_scale}
+read -r -a extra <<< "${EXTRA:-}"
 mkdir -p "$out"
 for i in $(seq "$first" "$last"); do
   file=$(printf "%s/shard_%02d_of_64.json" "$out" "$i")
   [ -f "$file" ] && continue
   echo "$(date -u +%FT%TZ) shard $i/64 starting"
   target/release/examples/eval_interruptions --distribution both --episodes-per-cell 2048 \
-    --shard "$i/64" --json "$file"
+    --shard "$i/64" --json "$file" "${extra[@]}"
   echo "$(date -u +%FT%TZ) shard $i/64 done"
 done

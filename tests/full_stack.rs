@@ -1,10 +1,11 @@
 //! Across crates: the shipped locomotion policy in the acceptance evaluation (trajectory rows
 //! as `eval_policy` writes them), and the language stack (MiniLM embedding, behavior
-//! transformer, policy, simulator) stepping at 50 Hz through an interruption.
+//! transformer, policy, simulator) stepping at 50 Hz through an interruption, alone and as one
+//! lane of a lockstep batch.
 
 use std::path::Path;
 
-use ilc_behavior::controller::LanguageController;
+use ilc_behavior::controller::{LanguageController, LanguageLanes};
 use ilc_behavior::demonstrations::{Dataset, DatasetIndex, DemoEntry, STATE_DIM};
 use ilc_behavior::grammar::Category;
 use ilc_behavior::training::{BehaviorTrainConfig, BehaviorTrainer, TrainedBehavior};
@@ -55,8 +56,9 @@ fn acceptance_evaluation_runs_on_the_shipped_policy() -> anyhow::Result<()> {
     Ok(())
 }
 
-#[test]
-fn language_controller_switches_instructions_at_50_hz() -> anyhow::Result<()> {
+/// An untrained, reduced behavior transformer for MiniLM, and the embeddings of two
+/// instructions.
+fn small_behavior(name: &str) -> anyhow::Result<(TrainedBehavior, Vec<Vec<f32>>)> {
     let embedder = ilc_language::load(&ModelSource::default_model()?, &Device::Cpu)?;
     let texts = ["walk forward", "turn left for 2 seconds"];
     let vectors = embedder.embed_batch(&texts)?;
@@ -93,7 +95,7 @@ fn language_controller_switches_instructions_at_50_hz() -> anyhow::Result<()> {
         feed_forward: 64,
         ..BehaviorConfig::paper(embedder.dim(), embedder.model_id(), STATE_DIM)
     };
-    let dir = std::env::temp_dir().join(format!("ilc-stack-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("ilc-stack-{name}-{}", std::process::id()));
     BehaviorTrainer::new(BehaviorTrainConfig::default(), small, dataset, embeddings)?
         .save(&dir, "untrained")?;
     let behavior = TrainedBehavior::load(&dir)?;
@@ -101,6 +103,12 @@ fn language_controller_switches_instructions_at_50_hz() -> anyhow::Result<()> {
         .config
         .check_embedder(embedder.model_id(), embedder.dim())?;
 
+    Ok((behavior, vectors))
+}
+
+#[test]
+fn language_controller_switches_instructions_at_50_hz() -> anyhow::Result<()> {
+    let (behavior, vectors) = small_behavior("single")?;
     let model = CassieModel::embedded()?;
     let mut sim = CassieSim::new(&model, SimConfig::default())?;
     let mut controller = LanguageController::new(&behavior, GruPolicy::load(&policy_dir())?);
@@ -125,5 +133,50 @@ fn language_controller_switches_instructions_at_50_hz() -> anyhow::Result<()> {
         "a new instruction restarts the history"
     );
     assert!(sim.state().time > 0.2 - 1e-9);
+    Ok(())
+}
+
+#[test]
+fn a_lane_steps_its_robot_like_the_single_controller() -> anyhow::Result<()> {
+    let (behavior, vectors) = small_behavior("lanes")?;
+    let model = CassieModel::embedded()?;
+    let new_sim = |seed| -> anyhow::Result<CassieSim> {
+        let mut sim = CassieSim::new(&model, SimConfig::default())?;
+        sim.reset(seed)?;
+        Ok(sim)
+    };
+    let mut alone = new_sim(5)?;
+    let mut controller = LanguageController::new(&behavior, GruPolicy::load(&policy_dir())?);
+    controller.set_instruction(&vectors[0])?;
+    // Lane 1 runs the same robot and instruction beside another episode in lane 0; lane 2 has
+    // no episode and its robot is not stepped.
+    let mut sims = vec![new_sim(6)?, new_sim(5)?, new_sim(7)?];
+    let mut lanes = LanguageLanes::new(&behavior, GruPolicy::load(&policy_dir())?, 3)?;
+    lanes.set_instruction(0, &vectors[1])?;
+    lanes.set_instruction(1, &vectors[0])?;
+    for tick in 0..10 {
+        let expected = controller.tick(&mut alone)?;
+        let reports = lanes.tick(&mut sims, &[true, true, false])?;
+        assert_eq!(reports[1].prediction, expected.prediction, "tick {tick}");
+        assert!(reports[2].prediction.is_none(), "no instruction in lane 2");
+        let drift = alone
+            .state()
+            .pelvis_position_world
+            .iter()
+            .zip(sims[1].state().pelvis_position_world)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(drift < 1e-4, "tick {tick}: pelvis {drift} m apart");
+    }
+    assert!((sims[1].state().time - alone.state().time).abs() < 1e-12);
+    assert_eq!(
+        sims[2].state().tick,
+        0,
+        "an inactive lane's robot stays where it was"
+    );
+    assert!(
+        lanes.tick(&mut sims[..2], &[true, true]).is_err(),
+        "one robot per lane"
+    );
     Ok(())
 }

@@ -22,6 +22,15 @@ use ilc_behavior::transformer::{BehaviorConfig, BehaviorTransformer};
 use ilc_policy::{GruPolicy, LocomotionPolicy, VelocityCommand};
 use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
 
+/// Runs `tick` once, keeps its duration in `samples` and returns it.
+fn timed(samples: &mut Vec<Duration>, tick: impl FnOnce()) -> Duration {
+    let start = Instant::now();
+    tick();
+    let elapsed = start.elapsed();
+    samples.push(elapsed);
+    elapsed
+}
+
 fn full_tick(c: &mut Criterion) {
     let policy_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/policy");
     let mut policy = GruPolicy::load(&policy_dir).expect("shipped policy");
@@ -57,12 +66,10 @@ fn full_tick(c: &mut Criterion) {
                     if k % 300 == 0 {
                         session = transformer.session(&embedding).expect("session");
                     }
-                    let start = Instant::now();
-                    black_box(session.step(black_box(&features)).expect("step"));
-                    black_box(policy.act(black_box(&state), 0.3, &command).expect("act"));
-                    let elapsed = start.elapsed();
-                    samples.push(elapsed);
-                    total += elapsed;
+                    total += timed(&mut samples, || {
+                        black_box(session.step(black_box(&features)).expect("step"));
+                        black_box(policy.act(black_box(&state), 0.3, &command).expect("act"));
+                    });
                 }
                 total
             });
@@ -141,12 +148,10 @@ fn sixteen_lanes(c: &mut Criterion) {
                     }
                 }
                 tick += 1;
-                let start = Instant::now();
-                black_box(batch.step(black_box(&features)).expect("step"));
-                black_box(policy.act_batch(black_box(&inputs)).expect("act"));
-                let elapsed = start.elapsed();
-                samples.push(elapsed);
-                total += elapsed;
+                total += timed(&mut samples, || {
+                    black_box(batch.step(black_box(&features)).expect("step"));
+                    black_box(policy.act_batch(black_box(&inputs)).expect("act"));
+                });
             }
             total
         });

@@ -355,12 +355,8 @@ impl BehaviorTransformer {
         self.output(&x)
     }
 
-    /// Starts an incremental session for one command whose embedding is `embedding`
-    /// (`embedding_dim` values).
-    ///
-    /// # Errors
-    /// candle errors, or a wrong embedding size.
-    pub fn session(&self, embedding: &[f32]) -> candle_core::Result<BehaviorSession<'_>> {
+    /// The language part `[1, part_dim]` of one command's tokens, checking the embedding's size.
+    fn encode_one(&self, embedding: &[f32]) -> candle_core::Result<Tensor> {
         if embedding.len() != self.config.embedding_dim {
             return Err(candle_core::Error::Msg(format!(
                 "embedding of {} values for a transformer trained on {}-d embeddings ({})",
@@ -370,9 +366,18 @@ impl BehaviorTransformer {
             )));
         }
         let e = Tensor::from_slice(embedding, (1, embedding.len()), &self.device)?;
+        self.encode_instruction(&e)
+    }
+
+    /// Starts an incremental session for one command whose embedding is `embedding`
+    /// (`embedding_dim` values).
+    ///
+    /// # Errors
+    /// candle errors, or a wrong embedding size.
+    pub fn session(&self, embedding: &[f32]) -> candle_core::Result<BehaviorSession<'_>> {
         Ok(BehaviorSession {
             model: self,
-            encoded: self.encode_instruction(&e)?,
+            encoded: self.encode_one(embedding)?,
             cache: vec![None; self.blocks.len()],
             ticks: 0,
         })
@@ -617,17 +622,8 @@ impl BehaviorLanes<'_> {
                 self.len()
             )));
         }
-        if embedding.len() != model.config.embedding_dim {
-            return Err(candle_core::Error::Msg(format!(
-                "embedding of {} values for a transformer trained on {}-d embeddings ({})",
-                embedding.len(),
-                model.config.embedding_dim,
-                model.config.embedder_id
-            )));
-        }
-        let e = Tensor::from_slice(embedding, (1, embedding.len()), &model.device)?;
         let encoded = model
-            .encode_instruction(&e)?
+            .encode_one(embedding)?
             .flatten_all()?
             .to_vec1::<f32>()?;
         self.encoded[lane * p..(lane + 1) * p].copy_from_slice(&encoded);
