@@ -3,7 +3,7 @@
 //! `cargo run --release --example train_behavior -- --demos runs/demos --out runs/behavior [--epochs 20]`
 //!
 //! Writes `accuracy.csv` and `accuracy.png` (per-epoch train and test accuracy, the paper's
-//! Fig. 2b, and test accuracy per category) and, after every epoch, `behavior.safetensors` +
+//! Fig. 2b, and test accuracy per category and per head) and, after every epoch, `behavior.safetensors` +
 //! `behavior.json` (atomically).
 
 use std::io::Write;
@@ -43,6 +43,12 @@ struct Args {
     /// measured on whole demonstrations either way).
     #[arg(long, default_value_t = 0)]
     attention_ticks: usize,
+    /// Train on windows of this many ticks in random order (0: whole demonstrations, or
+    /// windows of twice the attention span). 1 trains the network per tick (its attention
+    /// untrained): use it with `--attention-ticks 1`, or continue with `--init` on longer
+    /// windows for what needs the history.
+    #[arg(long, default_value_t = 0)]
+    window_ticks: usize,
     /// Adam learning rate at the start.
     #[arg(long, default_value_t = 1e-4)]
     learning_rate: f64,
@@ -75,6 +81,11 @@ struct Args {
     /// the same sizes and embedder) instead of a fresh initialisation.
     #[arg(long)]
     init: Option<PathBuf>,
+    /// Only measure the weights given by `--init` on this run's split (train and test
+    /// accuracy as the robot runs them, with this run's `--attention-ticks`) and print them
+    /// as JSON; nothing is trained or written.
+    #[arg(long, requires = "init")]
+    evaluate: bool,
     /// Only redraw `OUT/accuracy.png` from `OUT/accuracy.csv` (e.g. of a run that was stopped).
     #[arg(long)]
     replot: bool,
@@ -134,6 +145,7 @@ fn main() -> anyhow::Result<()> {
         probe_weight: args.probe_weight,
         probe_batch: args.probe_batch,
         switch_weight: args.switch_weight,
+        window_ticks: args.window_ticks,
         ..BehaviorTrainConfig::default()
     };
     let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
@@ -147,13 +159,17 @@ fn main() -> anyhow::Result<()> {
         let (kept, held_out) = trainer.set_program_probe(probe);
         eprintln!("program probe: {kept} training and {held_out} held-out instructions");
     }
+    if args.evaluate {
+        println!("{}", serde_json::to_string_pretty(&trainer.evaluate()?)?);
+        return Ok(());
+    }
     let (train, test) = trainer.split_sizes();
     std::fs::create_dir_all(&args.out)?;
     let csv_path = args.out.join("accuracy.csv");
     let mut csv = std::fs::File::create(&csv_path)?;
     writeln!(
         csv,
-        "epoch,train_loss,train_accuracy,test_accuracy,test_primitive,test_constrained,test_composition,probe_accuracy,seconds"
+        "epoch,train_loss,train_accuracy,test_accuracy,test_primitive,test_constrained,test_composition,probe_accuracy,seconds,test_x,test_y,test_turn,test_stop"
     )?;
     let bar = ProgressBar::new(args.epochs as u64);
     bar.set_style(ProgressStyle::with_template(
@@ -163,7 +179,7 @@ fn main() -> anyhow::Result<()> {
         let stats = trainer.epoch()?;
         writeln!(
             csv,
-            "{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.1}",
+            "{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.1},{:.5},{:.5},{:.5},{:.5}",
             stats.epoch,
             stats.train_loss,
             stats.train_accuracy,
@@ -172,7 +188,11 @@ fn main() -> anyhow::Result<()> {
             stats.test_accuracy_by_category[1],
             stats.test_accuracy_by_category[2],
             stats.probe_accuracy,
-            stats.seconds
+            stats.seconds,
+            stats.test_accuracy_by_head[0],
+            stats.test_accuracy_by_head[1],
+            stats.test_accuracy_by_head[2],
+            stats.test_accuracy_by_head[3]
         )?;
         csv.flush()?;
         bar.inc(1);
@@ -181,7 +201,7 @@ fn main() -> anyhow::Result<()> {
             stats.train_loss, stats.train_accuracy, stats.test_accuracy
         ));
         let provenance = format!(
-            "train_behavior on {} ({demos} demonstrations: {train} train / {test} test, policy: {policy}), embedder {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), {} wordings per instruction, program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
+            "train_behavior on {} ({demos} demonstrations: {train} train / {test} test, policy: {policy}), embedder {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), windows of {} ticks (0: the default), {} wordings per instruction, program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
             args.demos.display(),
             embedder.model_id(),
             stats.epoch,
@@ -189,6 +209,7 @@ fn main() -> anyhow::Result<()> {
             args.final_learning_rate_fraction,
             args.batch_size,
             args.attention_ticks,
+            args.window_ticks,
             args.wordings,
             args.probe_instructions,
             args.probe_weight,

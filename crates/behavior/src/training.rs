@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use crate::demonstrations::{Dataset, STATE_DIM};
 use crate::grammar::{Category, Program};
 use crate::probe::{self, ProgramProbe};
-use crate::transformer::{BehaviorConfig, BehaviorTransformer, all_heads_correct, loss};
+use crate::transformer::{BehaviorConfig, BehaviorTransformer, heads_correct, loss};
 
 /// Errors of training and loading the behavior transformer.
 #[derive(Debug, thiserror::Error)]
@@ -92,6 +92,15 @@ pub struct BehaviorTrainConfig {
     /// right on the first segments, which are most ticks; weighting the rest pushes training out
     /// of that solution. Accuracy is always counted unweighted.
     pub switch_weight: f64,
+    /// Length in ticks of the training windows (0: whole demonstrations for a model that
+    /// attends to every tick, windows of twice the span for one with an attention span; see
+    /// [`BehaviorTrainer`]). Short windows in large batches show many instructions and moments
+    /// per optimiser step. 1 trains every layer as a per-tick network (attention to the tick
+    /// itself), which shows the most instructions and moments per step; its queries and keys
+    /// get no gradient, so a model that attends to more ticks at 50 Hz then averages its
+    /// history with untrained attention: run such weights with an attention span of 1, or
+    /// continue them (`init_from`) on longer windows.
+    pub window_ticks: usize,
 }
 
 impl Default for BehaviorTrainConfig {
@@ -107,6 +116,7 @@ impl Default for BehaviorTrainConfig {
             probe_weight: 1.0,
             probe_batch: 64,
             switch_weight: 1.0,
+            window_ticks: 0,
         }
     }
 }
@@ -206,6 +216,9 @@ pub struct EpochStats {
     /// Test accuracy per category, in [`Category::ALL`] order (NaN for a category without
     /// test demonstrations).
     pub test_accuracy_by_category: [f64; 3],
+    /// Test accuracy of each head alone (x-velocity, y-velocity, turn-rate, stop flag; share
+    /// of ticks): which decision the misses are.
+    pub test_accuracy_by_head: [f64; 4],
     /// Program-probe accuracy (all heads right) on its held-out instructions (NaN without a
     /// probe).
     pub probe_accuracy: f64,
@@ -361,14 +374,17 @@ impl BehaviorTrainer {
     }
 
     /// Starts from the weights (transformer and program probe) of an earlier run's
-    /// `behavior.safetensors` in `dir`, trained with the same sizes and embedder.
+    /// `behavior.safetensors` in `dir`, trained with the same sizes and embedder. The attention
+    /// span may differ (it shapes no weight): e.g. weights trained tick by tick, continued on
+    /// longer windows with a span.
     ///
     /// # Errors
     /// [`BehaviorError::Config`] when `dir`'s `behavior.json` has other sizes or another
     /// embedder; I/O and candle errors (a missing or mis-shaped tensor is named).
     pub fn init_from(&mut self, dir: &Path) -> Result<(), BehaviorError> {
         let json = dir.join("behavior.json");
-        let earlier = BehaviorWeightsConfig::read(&json)?;
+        let mut earlier = BehaviorWeightsConfig::read(&json)?;
+        earlier.model.attention_ticks = self.weights.model.attention_ticks;
         if earlier.model != self.weights.model {
             return Err(BehaviorError::Config {
                 path: json.display().to_string(),
@@ -509,15 +525,21 @@ impl BehaviorTrainer {
 
     /// One epoch's training pieces in random order. For a model that attends to every tick
     /// since the command, the whole demonstrations. For one with an attention span of `w`
-    /// ticks ([`BehaviorConfig::attention_ticks`]), each demonstration of `L` ticks gives
-    /// `ceil(L / 2w)` windows of `2w` consecutive ticks at uniformly random starts, keeping
-    /// their positions since the command, so that a batch shows `batch_size` instructions.
-    /// The later half of a window sees nearly what it sees at 50 Hz (every tick it attends to,
-    /// but not all of their own history in the lower layers). Accuracy is measured on whole
-    /// demonstrations either way, as the robot runs them.
+    /// ticks ([`BehaviorConfig::attention_ticks`]), or with
+    /// [`BehaviorTrainConfig::window_ticks`] set, each demonstration of `L` ticks gives
+    /// `ceil(L / W)` windows of `W` consecutive ticks (`W` = `window_ticks`, by default `2w`)
+    /// at uniformly random starts, keeping their positions since the command, so that a batch
+    /// shows `batch_size` instructions. The later half of a `2w` window sees nearly what it
+    /// sees at 50 Hz (every tick it attends to, but not all of their own history in the lower
+    /// layers). Accuracy is measured on whole demonstrations either way, as the robot runs
+    /// them.
     fn epoch_pieces(&mut self) -> Vec<Piece> {
-        let mut pieces = if let Some(span) = self.weights.model.attention_ticks {
-            let window = 2 * span.max(1);
+        let window = match (self.config.window_ticks, self.weights.model.attention_ticks) {
+            (0, None) => None,
+            (0, Some(span)) => Some(2 * span.max(1)),
+            (ticks, _) => Some(ticks),
+        };
+        let mut pieces = if let Some(window) = window {
             let mut pieces = Vec::new();
             for &demo in &self.train {
                 let length = self.dataset.index.demos[demo].length;
@@ -535,14 +557,24 @@ impl BehaviorTrainer {
         pieces
     }
 
-    /// Accuracy over `demos` read with their own wording: overall and per category.
-    fn accuracy(&self, demos: &[usize]) -> Result<(f64, [f64; 3]), BehaviorError> {
+    /// Accuracy over `demos` read with their own wording (all four heads right): overall,
+    /// per category, and of each head alone.
+    fn accuracy(&self, demos: &[usize]) -> Result<(f64, [f64; 3], [f64; 4]), BehaviorError> {
         let mut correct = [0.0; 3];
         let mut total = [0.0; 3];
+        let mut head_correct = [0.0; 4];
         for chunk in demos.chunks(self.config.batch_size.clamp(1, 16)) {
             let batch = self.batch(&self.whole(chunk), &vec![0; chunk.len()], 1.0)?;
             let logits = self.model.forward(&batch.embedding, &batch.states)?;
-            let per_demo = all_heads_correct(&logits, &batch.targets)?
+            let heads = heads_correct(&logits, &batch.targets)?;
+            for (sum, head) in head_correct.iter_mut().zip(&heads) {
+                *sum += head.mul(&batch.weights)?.sum_all()?.to_scalar::<f32>()? as f64;
+            }
+            let [x, y, turn, stop] = heads;
+            let per_demo = x
+                .mul(&y)?
+                .mul(&turn)?
+                .mul(&stop)?
                 .mul(&batch.weights)?
                 .sum(1)?
                 .to_vec1::<f32>()?;
@@ -557,7 +589,8 @@ impl BehaviorTrainer {
                 total[slot] += n as f64;
             }
         }
-        let overall = correct.iter().sum::<f64>() / total.iter().sum::<f64>().max(1.0);
+        let ticks = total.iter().sum::<f64>().max(1.0);
+        let overall = correct.iter().sum::<f64>() / ticks;
         let by_category = std::array::from_fn(|i| {
             if total[i] > 0.0 {
                 correct[i] / total[i]
@@ -565,7 +598,7 @@ impl BehaviorTrainer {
                 f64::NAN
             }
         });
-        Ok((overall, by_category))
+        Ok((overall, by_category, head_correct.map(|c| c / ticks)))
     }
 
     /// One epoch over the training split; then train and test accuracy.
@@ -615,13 +648,30 @@ impl BehaviorTrainer {
         }
         self.epoch += 1;
         self.weights.epochs = self.epoch;
-        let (test_accuracy, test_accuracy_by_category) = self.accuracy(&self.test)?;
+        let mut stats = self.evaluate()?;
+        stats.train_loss = loss_sum / batches;
+        stats.seconds = started.elapsed().as_secs_f64();
+        Ok(stats)
+    }
+
+    /// Train and test accuracy (and the probe's) of the current weights, without training:
+    /// e.g. of weights loaded with [`Self::init_from`], measured as the robot runs them
+    /// (whole demonstrations, the model's own attention span). `train_loss` is NaN and
+    /// `seconds` the time the measurement took.
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn evaluate(&self) -> Result<EpochStats, BehaviorError> {
+        let started = std::time::Instant::now();
+        let (test_accuracy, test_accuracy_by_category, test_accuracy_by_head) =
+            self.accuracy(&self.test)?;
         Ok(EpochStats {
             epoch: self.epoch,
-            train_loss: loss_sum / batches,
+            train_loss: f64::NAN,
             train_accuracy: self.accuracy(&self.train)?.0,
             test_accuracy,
             test_accuracy_by_category,
+            test_accuracy_by_head,
             probe_accuracy: self.probe_accuracy()?,
             seconds: started.elapsed().as_secs_f64(),
         })

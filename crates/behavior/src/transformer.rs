@@ -518,6 +518,24 @@ pub fn loss(
     total.ok_or_else(|| candle_core::Error::Msg("no heads".into()))
 }
 
+/// Whether each head's argmax equals its target, per tick: four `[B, T]` of 0/1 (f32), in
+/// [`HeadLogits`] order.
+///
+/// # Errors
+/// candle shape errors.
+pub fn heads_correct(
+    logits: &HeadLogits,
+    targets: &[Tensor; 4],
+) -> candle_core::Result<[Tensor; 4]> {
+    let head = |l: &Tensor, t: &Tensor| l.argmax(D::Minus1)?.eq(t)?.to_dtype(DType::F32);
+    Ok([
+        head(&logits.x, &targets[0])?,
+        head(&logits.y, &targets[1])?,
+        head(&logits.turn, &targets[2])?,
+        head(&logits.stop, &targets[3])?,
+    ])
+}
+
 /// Whether all four heads' argmax equal the targets, per tick: `[B, T]` of 0/1 (f32).
 ///
 /// # Errors
@@ -526,18 +544,8 @@ pub fn all_heads_correct(
     logits: &HeadLogits,
     targets: &[Tensor; 4],
 ) -> candle_core::Result<Tensor> {
-    let mut all: Option<Tensor> = None;
-    for (l, t) in [&logits.x, &logits.y, &logits.turn, &logits.stop]
-        .into_iter()
-        .zip(targets)
-    {
-        let correct = l.argmax(D::Minus1)?.eq(t)?.to_dtype(DType::F32)?;
-        all = Some(match all {
-            None => correct,
-            Some(a) => a.mul(&correct)?,
-        });
-    }
-    all.ok_or_else(|| candle_core::Error::Msg("no heads".into()))
+    let [x, y, turn, stop] = heads_correct(logits, targets)?;
+    x.mul(&y)?.mul(&turn)?.mul(&stop)
 }
 
 /// Index helper for tests and tools: the logits of tick `t` of batch row 0.

@@ -169,8 +169,9 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
             .check_embedder("sentence-transformers/all-MiniLM-L6-v2", 384),
         Err(BehaviorError::EmbedderMismatch { .. })
     ));
-    // Starting from saved weights: with a zero learning rate an epoch changes nothing, so the
-    // accuracy is the saved model's; other sizes are refused.
+    // Starting from saved weights: measured without training, and after an epoch at a zero
+    // learning rate, the accuracy is the saved model's; another attention span is accepted
+    // (it shapes no weight), other sizes are refused.
     let frozen = BehaviorTrainConfig {
         learning_rate: 0.0,
         ..config.clone()
@@ -178,7 +179,18 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
     let mut resumed =
         BehaviorTrainer::new(frozen, model.clone(), dataset.clone(), embeddings.clone())?;
     resumed.init_from(&dir)?;
+    let measured = resumed.evaluate()?;
+    assert_eq!(measured.test_accuracy, last.test_accuracy);
+    assert_eq!(measured.train_accuracy, last.train_accuracy);
+    assert!(measured.train_loss.is_nan());
     assert_eq!(resumed.epoch()?.test_accuracy, last.test_accuracy);
+    let spanned = BehaviorConfig {
+        attention_ticks: Some(3),
+        ..model.clone()
+    };
+    let mut windowed =
+        BehaviorTrainer::new(config.clone(), spanned, dataset.clone(), embeddings.clone())?;
+    windowed.init_from(&dir)?;
     let wider = BehaviorConfig {
         feed_forward: 48,
         ..model
@@ -213,6 +225,29 @@ fn training_on_windows_learns_whole_demonstrations() -> anyhow::Result<()> {
     let first = trainer.epoch()?;
     // A model attending to 2 ticks, trained on windows of 4 that never hold a demonstration's
     // start and its stop switch (tick 8) together, runs the whole demonstrations right.
+    sixty_epochs_learn(&mut trainer, &first)?;
+    Ok(())
+}
+
+#[test]
+fn training_tick_by_tick_learns_whole_demonstrations() -> anyhow::Result<()> {
+    let (dataset, embeddings) = synthetic();
+    let config = BehaviorTrainConfig {
+        epochs: 1,
+        batch_size: 32,
+        learning_rate: 3e-3,
+        window_ticks: 1,
+        ..BehaviorTrainConfig::default()
+    };
+    let model = BehaviorConfig {
+        attention_ticks: Some(1),
+        ..toy_model()
+    };
+    let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
+    let first = trainer.epoch()?;
+    // A model attending to its own tick, trained on single ticks in random order, runs the
+    // whole demonstrations right: here every target is decided by the instruction and the
+    // tick's own state.
     sixty_epochs_learn(&mut trainer, &first)?;
     Ok(())
 }
