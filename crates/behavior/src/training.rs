@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use crate::demonstrations::{Dataset, STATE_DIM};
 use crate::grammar::{Category, Program};
 use crate::probe::{self, ProgramProbe};
-use crate::transformer::{BehaviorConfig, BehaviorTransformer, heads_correct, loss};
+use crate::transformer::{BehaviorConfig, BehaviorTransformer, all_correct, heads_correct, loss};
 
 /// Errors of training and loading the behavior transformer.
 #[derive(Debug, thiserror::Error)]
@@ -570,11 +570,7 @@ impl BehaviorTrainer {
             for (sum, head) in head_correct.iter_mut().zip(&heads) {
                 *sum += head.mul(&batch.weights)?.sum_all()?.to_scalar::<f32>()? as f64;
             }
-            let [x, y, turn, stop] = heads;
-            let per_demo = x
-                .mul(&y)?
-                .mul(&turn)?
-                .mul(&stop)?
+            let per_demo = all_correct(&heads)?
                 .mul(&batch.weights)?
                 .sum(1)?
                 .to_vec1::<f32>()?;

@@ -544,8 +544,15 @@ pub fn all_heads_correct(
     logits: &HeadLogits,
     targets: &[Tensor; 4],
 ) -> candle_core::Result<Tensor> {
-    let [x, y, turn, stop] = heads_correct(logits, targets)?;
-    x.mul(&y)?.mul(&turn)?.mul(&stop)
+    all_correct(&heads_correct(logits, targets)?)
+}
+
+/// The ticks where all four heads of [`heads_correct`] are right: `[B, T]` of 0/1 (f32).
+///
+/// # Errors
+/// candle shape errors.
+pub fn all_correct(heads: &[Tensor; 4]) -> candle_core::Result<Tensor> {
+    heads[0].mul(&heads[1])?.mul(&heads[2])?.mul(&heads[3])
 }
 
 /// Index helper for tests and tools: the logits of tick `t` of batch row 0.

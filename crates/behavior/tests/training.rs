@@ -208,48 +208,45 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
     Ok(())
 }
 
-#[test]
-fn training_on_windows_learns_whole_demonstrations() -> anyhow::Result<()> {
+/// Trains the toy model with an attention span of `attention_ticks` on windows of
+/// `window_ticks` (0: the default, twice the span) for sixty epochs after the first; the
+/// whole demonstrations must come out right.
+fn windowed_training_learns(
+    attention_ticks: usize,
+    window_ticks: usize,
+    batch_size: usize,
+) -> anyhow::Result<()> {
     let (dataset, embeddings) = synthetic();
     let config = BehaviorTrainConfig {
         epochs: 1,
-        batch_size: 8,
+        batch_size,
         learning_rate: 3e-3,
+        window_ticks,
         ..BehaviorTrainConfig::default()
     };
     let model = BehaviorConfig {
-        attention_ticks: Some(2),
+        attention_ticks: Some(attention_ticks),
         ..toy_model()
     };
     let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
     let first = trainer.epoch()?;
-    // A model attending to 2 ticks, trained on windows of 4 that never hold a demonstration's
-    // start and its stop switch (tick 8) together, runs the whole demonstrations right.
     sixty_epochs_learn(&mut trainer, &first)?;
     Ok(())
 }
 
 #[test]
+fn training_on_windows_learns_whole_demonstrations() -> anyhow::Result<()> {
+    // A model attending to 2 ticks, trained on windows of 4 that never hold a demonstration's
+    // start and its stop switch (tick 8) together, runs the whole demonstrations right.
+    windowed_training_learns(2, 0, 8)
+}
+
+#[test]
 fn training_tick_by_tick_learns_whole_demonstrations() -> anyhow::Result<()> {
-    let (dataset, embeddings) = synthetic();
-    let config = BehaviorTrainConfig {
-        epochs: 1,
-        batch_size: 32,
-        learning_rate: 3e-3,
-        window_ticks: 1,
-        ..BehaviorTrainConfig::default()
-    };
-    let model = BehaviorConfig {
-        attention_ticks: Some(1),
-        ..toy_model()
-    };
-    let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
-    let first = trainer.epoch()?;
     // A model attending to its own tick, trained on single ticks in random order, runs the
     // whole demonstrations right: here every target is decided by the instruction and the
     // tick's own state.
-    sixty_epochs_learn(&mut trainer, &first)?;
-    Ok(())
+    windowed_training_learns(1, 1, 32)
 }
 
 #[test]
