@@ -12,10 +12,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Parser;
 use ilc::plot::{Panel, Series, read_numeric_csv, stacked_panels};
-use ilc_behavior::demonstrations::{Dataset, STATE_DIM};
+use ilc_behavior::demonstrations::Dataset;
 use ilc_behavior::grammar::Category;
 use ilc_behavior::training::{
-    BehaviorTrainConfig, BehaviorTrainer, ProbeExample, WordingEmbeddings,
+    BehaviorTrainConfig, BehaviorTrainer, ProbeExample, WordingEmbeddings, model_state_dim,
 };
 use ilc_behavior::transformer::BehaviorConfig;
 use ilc_behavior::{augment, generator};
@@ -89,6 +89,25 @@ struct Args {
     /// Only redraw `OUT/accuracy.png` from `OUT/accuracy.csv` (e.g. of a run that was stopped).
     #[arg(long)]
     replot: bool,
+    /// Train on the demonstrations of this category only (primitive, constrained or
+    /// composition; default: all).
+    #[arg(long)]
+    category: Option<String>,
+    /// Train on the demonstrations whose instruction contains this text only (e.g. "second":
+    /// with `--category constrained`, the "for N seconds" commands).
+    #[arg(long)]
+    containing: Option<String>,
+    /// Zero the position part of the tokens (an ablation: the state's clock is then the only
+    /// time the network reads).
+    #[arg(long)]
+    no_position_code: bool,
+    /// Give the transformer the progress code beside the state: whether the seconds and the
+    /// footsteps since the instruction have reached each whole count.
+    #[arg(long)]
+    progress_code: bool,
+    /// No layer norm anywhere in the transformer.
+    #[arg(long)]
+    no_layer_norm: bool,
     /// Seed of the split, batch order and wordings.
     #[arg(long, default_value_t = 3)]
     seed: u64,
@@ -99,7 +118,30 @@ fn main() -> anyhow::Result<()> {
     if args.replot {
         return plot_accuracy(&args.out);
     }
-    let dataset = Dataset::load(&args.demos)?;
+    let category = args
+        .category
+        .as_deref()
+        .map(|name| {
+            Category::ALL
+                .into_iter()
+                .find(|c| format!("{c:?}").eq_ignore_ascii_case(name))
+                .with_context(|| {
+                    format!("--category {name}: use primitive, constrained or composition")
+                })
+        })
+        .transpose()?;
+    let dataset = Dataset::load(&args.demos)?.subset(|demo| {
+        category.is_none_or(|c| demo.category == c)
+            && args
+                .containing
+                .as_deref()
+                .is_none_or(|text| demo.instruction.contains(text))
+    });
+    anyhow::ensure!(
+        !dataset.index.demos.is_empty(),
+        "no demonstration in {} matches --category / --containing",
+        args.demos.display()
+    );
     let source = match &args.model {
         Some(m) => ModelSource::parse(m)?,
         None => ModelSource::default_model()?,
@@ -134,7 +176,13 @@ fn main() -> anyhow::Result<()> {
     let policy = dataset.index.policy.clone();
     let model = BehaviorConfig {
         attention_ticks: (args.attention_ticks > 0).then_some(args.attention_ticks),
-        ..BehaviorConfig::paper(embedder.dim(), embedder.model_id(), STATE_DIM)
+        position_code: !args.no_position_code,
+        layer_norm: !args.no_layer_norm,
+        ..BehaviorConfig::paper(
+            embedder.dim(),
+            embedder.model_id(),
+            model_state_dim(args.progress_code),
+        )
     };
     let config = BehaviorTrainConfig {
         seed: args.seed,
@@ -146,6 +194,7 @@ fn main() -> anyhow::Result<()> {
         probe_batch: args.probe_batch,
         switch_weight: args.switch_weight,
         window_ticks: args.window_ticks,
+        progress_code: args.progress_code,
         ..BehaviorTrainConfig::default()
     };
     let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
@@ -201,9 +250,18 @@ fn main() -> anyhow::Result<()> {
             stats.train_loss, stats.train_accuracy, stats.test_accuracy
         ));
         let provenance = format!(
-            "train_behavior on {} ({demos} demonstrations: {train} train / {test} test, policy: {policy}), embedder {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), windows of {} ticks (0: the default), {} wordings per instruction, program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
+            "train_behavior on {} (category {}, containing {:?}: {demos} demonstrations, {train} train / {test} test, policy: {policy}), embedder {}, progress code {}, position code {}, layer norms {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), windows of {} ticks (0: the default), {} wordings per instruction, program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
             args.demos.display(),
+            args.category.as_deref().unwrap_or("any"),
+            args.containing.as_deref().unwrap_or(""),
             embedder.model_id(),
+            if args.progress_code { "on" } else { "off" },
+            if args.no_position_code {
+                "zeroed"
+            } else {
+                "sinusoidal"
+            },
+            if args.no_layer_norm { "off" } else { "on" },
             stats.epoch,
             args.learning_rate,
             args.final_learning_rate_fraction,

@@ -143,7 +143,7 @@ impl<'a> LanguageController<'a> {
             self.footsteps_since_instruction,
             session.ticks() as u32,
         );
-        self.behavior.config.normalize(&mut self.scratch);
+        self.behavior.config.model_input(&mut self.scratch, 0)?;
         let prediction = session.step(&self.scratch).map_err(BehaviorError::from)?;
         Ok((Some(prediction), command_of(&prediction)))
     }
@@ -291,7 +291,7 @@ impl<'a> LanguageLanes<'a> {
                 self.footsteps_since_instruction[lane],
                 self.lanes.ticks(lane) as u32,
             );
-            self.behavior.config.normalize(&mut self.scratch[start..]);
+            self.behavior.config.model_input(&mut self.scratch, start)?;
         }
         let predictions = self
             .lanes

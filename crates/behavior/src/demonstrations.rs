@@ -32,6 +32,14 @@ pub const STATE_DIM: usize = ROBOT_STATE_DIM + 2;
 /// Largest footstep count the transformer's state reports: twice the grammar's 6 steps, more
 /// than any finite program takes; an unconstrained command's count saturates here.
 pub const FOOTSTEP_COUNT_CAP: u32 = 16;
+/// Whole seconds since the instruction that the progress code marks (`seconds >= k` for
+/// `k = 1..=6`, the context's 6 s).
+pub const PROGRESS_SECONDS: usize = 6;
+/// Footstep counts since the instruction that the progress code marks (`footsteps >= k` for
+/// `k = 1..=12`: two segments of the grammar's at most 6 steps).
+pub const PROGRESS_FOOTSTEPS: usize = 12;
+/// Values of the progress code ([`push_progress_code`]).
+pub const PROGRESS_DIM: usize = PROGRESS_SECONDS + PROGRESS_FOOTSTEPS;
 /// Ticks of random primitive commands before the instruction (2 s).
 pub const WARMUP_TICKS: u32 = 100;
 /// Ticks recorded after a finite program has finished (the stop flag on), 0.5 s.
@@ -64,6 +72,17 @@ pub fn push_behavior_state(
     out.push(footsteps_since_instruction.min(FOOTSTEP_COUNT_CAP) as f32);
     let ticks = ticks_since_instruction.min(CONTEXT_TICKS - 1);
     out.push(ticks as f32 / TICKS_PER_SECOND as f32);
+}
+
+/// Appends the progress code of one tick, given the footsteps and the seconds since the
+/// instruction (the last two values [`push_behavior_state`] writes): 1 or 0 for whether the
+/// seconds have reached each of 1..=[`PROGRESS_SECONDS`], then whether the footsteps have
+/// reached each of 1..=[`PROGRESS_FOOTSTEPS`]. "Stop once N seconds have passed" is then one input
+/// the network reads beside the instruction, rather than a boundary between ticks it must place
+/// on a continuous clock.
+pub fn push_progress_code(out: &mut Vec<f32>, footsteps: f32, seconds: f32) {
+    out.extend((1..=PROGRESS_SECONDS).map(|k| f32::from(u8::from(seconds >= k as f32))));
+    out.extend((1..=PROGRESS_FOOTSTEPS).map(|k| f32::from(u8::from(footsteps >= k as f32))));
 }
 
 /// One recorded demonstration.
@@ -258,6 +277,34 @@ pub fn generate(
 }
 
 impl Dataset {
+    /// The demonstrations `keep` accepts, in their order, with their ticks: e.g. one category,
+    /// or the instructions that count seconds, for an experiment on one kind of command.
+    pub fn subset(&self, keep: impl Fn(&DemoEntry) -> bool) -> Self {
+        let mut subset = Self {
+            index: DatasetIndex {
+                demos: Vec::new(),
+                ..self.index.clone()
+            },
+            states: Vec::new(),
+            targets: Vec::new(),
+        };
+        let dim = self.index.state_dim;
+        for demo in self.index.demos.iter().filter(|d| keep(d)) {
+            let ticks = demo.offset..demo.offset + demo.length;
+            subset.index.demos.push(DemoEntry {
+                offset: subset.targets.len() / 4,
+                ..demo.clone()
+            });
+            subset
+                .states
+                .extend_from_slice(&self.states[ticks.start * dim..ticks.end * dim]);
+            subset
+                .targets
+                .extend_from_slice(&self.targets[ticks.start * 4..ticks.end * 4]);
+        }
+        subset
+    }
+
     /// Writes the dataset into `dir` (each file atomically).
     ///
     /// # Errors

@@ -22,7 +22,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::demonstrations::{Dataset, STATE_DIM};
+use crate::demonstrations::{Dataset, PROGRESS_DIM, STATE_DIM, push_progress_code};
 use crate::grammar::{Category, Program};
 use crate::probe::{self, ProgramProbe};
 use crate::transformer::{BehaviorConfig, BehaviorTransformer, all_correct, heads_correct, loss};
@@ -50,6 +50,20 @@ pub enum BehaviorError {
         trained_dim: usize,
         given: String,
         given_dim: usize,
+    },
+    /// A tick's state has the wrong number of values.
+    #[error(
+        "a tick's state has {got} values where {STATE_DIM} (robot state, footsteps and seconds since the instruction) are needed"
+    )]
+    StateSize { got: usize },
+    /// The transformer's input size does not match what its state gives.
+    #[error(
+        "the transformer reads {model} values per tick but the state gives {inputs} (progress code {progress_code}); build it with state_dim = model_state_dim(progress_code)"
+    )]
+    InputSize {
+        model: usize,
+        inputs: usize,
+        progress_code: bool,
     },
     /// An instruction of the dataset has no embedding.
     #[error("no embedding for instruction '{0}'")]
@@ -101,6 +115,10 @@ pub struct BehaviorTrainConfig {
     /// history with untrained attention: run such weights with an attention span of 1, or
     /// continue them (`init_from`) on longer windows.
     pub window_ticks: usize,
+    /// Whether the transformer reads the progress code beside the state (see
+    /// [`BehaviorWeightsConfig::progress_code`]); its `state_dim` must be
+    /// [`model_state_dim`] of this.
+    pub progress_code: bool,
 }
 
 impl Default for BehaviorTrainConfig {
@@ -117,8 +135,15 @@ impl Default for BehaviorTrainConfig {
             probe_batch: 64,
             switch_weight: 1.0,
             window_ticks: 0,
+            progress_code: false,
         }
     }
+}
+
+/// Values per tick the transformer reads: the state ([`STATE_DIM`]), followed by its progress
+/// code ([`PROGRESS_DIM`]) when `progress_code`.
+pub fn model_state_dim(progress_code: bool) -> usize {
+    STATE_DIM + if progress_code { PROGRESS_DIM } else { 0 }
 }
 
 /// `behavior.json`: everything needed to run trained weights.
@@ -126,7 +151,12 @@ impl Default for BehaviorTrainConfig {
 pub struct BehaviorWeightsConfig {
     /// Network sizes and the embedder id.
     pub model: BehaviorConfig,
-    /// Per-dimension mean of the state (training split).
+    /// `false` (every file written before this field): the transformer reads the state as
+    /// [`crate::demonstrations::push_behavior_state`] writes it. `true`: followed by its
+    /// progress code ([`crate::demonstrations::push_progress_code`]).
+    #[serde(default)]
+    pub progress_code: bool,
+    /// Per-dimension mean of the transformer's input (training split).
     pub state_mean: Vec<f32>,
     /// Per-dimension standard deviation of the state.
     pub state_std: Vec<f32>,
@@ -162,11 +192,23 @@ impl BehaviorWeightsConfig {
         })
     }
 
-    /// Normalises one tick's state in place.
-    pub fn normalize(&self, state: &mut [f32]) {
-        for ((v, m), s) in state.iter_mut().zip(&self.state_mean).zip(&self.state_std) {
+    /// Turns one tick's state, the values of `buffer` from `start` on ([`STATE_DIM`] of them,
+    /// as [`crate::demonstrations::push_behavior_state`] writes them), into the transformer's
+    /// input in place: the progress code appended when the weights read it, then every value
+    /// standardised.
+    ///
+    /// # Errors
+    /// [`BehaviorError::StateSize`] when `buffer` holds another number of values from `start`.
+    pub fn model_input(&self, buffer: &mut Vec<f32>, start: usize) -> Result<(), BehaviorError> {
+        extend_with_progress_code(self.progress_code, buffer, start)?;
+        for ((v, m), s) in buffer[start..]
+            .iter_mut()
+            .zip(&self.state_mean)
+            .zip(&self.state_std)
+        {
             *v = (*v - m) / s;
         }
+        Ok(())
     }
 
     /// The embedding as the transformer reads it (standardised with the training split's
@@ -339,7 +381,15 @@ impl BehaviorTrainer {
             .clamp(1, usable.len() - 1);
         let test = usable[..n_test].to_vec();
         let train = usable[n_test..].to_vec();
-        let (state_mean, state_std) = state_statistics(&dataset, &train);
+        let inputs = model_state_dim(config.progress_code);
+        if model_config.state_dim != inputs {
+            return Err(BehaviorError::InputSize {
+                model: model_config.state_dim,
+                inputs,
+                progress_code: config.progress_code,
+            });
+        }
+        let (state_mean, state_std) = state_statistics(&dataset, &train, config.progress_code)?;
         let (embedding_mean, embedding_std) = embedding_statistics(&dataset, &train, &embeddings);
         let device = Device::Cpu;
         let varmap = VarMap::new();
@@ -350,6 +400,7 @@ impl BehaviorTrainer {
         Ok(Self {
             weights: BehaviorWeightsConfig {
                 model: model_config,
+                progress_code: config.progress_code,
                 state_mean,
                 state_std,
                 embedding_mean,
@@ -457,7 +508,7 @@ impl BehaviorTrainer {
 
     /// The padded batch of `pieces`, piece `i` being ticks `start..start + len` of
     /// demonstration `demo` read with wording `wordings[i]`. Returns embeddings `[B, dim]`,
-    /// states `[B, T, STATE_DIM]`, positions `[B, T]`, the four targets `[B, T]` and tick
+    /// states `[B, T, model_state_dim]` (standardised), positions `[B, T]`, the four targets `[B, T]` and tick
     /// weights `[B, T]`: 0 on padding, 1 on a first segment and `switch_weight` after it.
     fn batch(
         &self,
@@ -470,7 +521,9 @@ impl BehaviorTrainer {
         let b = pieces.len();
         let dim = self.weights.model.embedding_dim;
         let mut embedding = Vec::with_capacity(b * dim);
-        let mut states = vec![0f32; b * longest * STATE_DIM];
+        let inputs = self.weights.model.state_dim;
+        let mut states = vec![0f32; b * longest * inputs];
+        let mut input = Vec::with_capacity(inputs);
         let mut positions = vec![0u32; b * longest];
         let mut targets = vec![vec![0u32; b * longest]; 4];
         let mut weights = vec![0f32; b * longest];
@@ -488,9 +541,12 @@ impl BehaviorTrainer {
                 let Some(slot) = t.checked_sub(piece.start).map(|i| row * longest + i) else {
                     continue;
                 };
-                let dst = &mut states[slot * STATE_DIM..(slot + 1) * STATE_DIM];
-                dst.copy_from_slice(&self.dataset.states[tick * STATE_DIM..(tick + 1) * STATE_DIM]);
-                self.weights.normalize(dst);
+                input.clear();
+                input.extend_from_slice(
+                    &self.dataset.states[tick * STATE_DIM..(tick + 1) * STATE_DIM],
+                );
+                self.weights.model_input(&mut input, 0)?;
+                states[slot * inputs..(slot + 1) * inputs].copy_from_slice(&input);
                 positions[slot] = t as u32;
                 for (h, target) in targets.iter_mut().enumerate() {
                     target[slot] = self.dataset.targets[tick * 4 + h] as u32;
@@ -504,7 +560,7 @@ impl BehaviorTrainer {
         let tgt = |v: Vec<u32>| Tensor::from_vec(v, (b, longest), &device);
         Ok(Batch {
             embedding: Tensor::from_vec(embedding, (b, dim), &device)?,
-            states: Tensor::from_vec(states, (b, longest, STATE_DIM), &device)?,
+            states: Tensor::from_vec(states, (b, longest, inputs), &device)?,
             positions: Tensor::from_vec(positions, (b, longest), &device)?,
             targets: [tgt(x)?, tgt(y)?, tgt(turn)?, tgt(stop)?],
             weights: Tensor::from_vec(weights, (b, longest), &device)?,
@@ -703,28 +759,72 @@ impl BehaviorTrainer {
     }
 }
 
-fn state_statistics(dataset: &Dataset, demos: &[usize]) -> (Vec<f32>, Vec<f32>) {
-    let mut sum = vec![0f64; STATE_DIM];
-    let mut sq = vec![0f64; STATE_DIM];
+/// Checks that `buffer` holds one tick's state from `start` on and, when `progress_code`,
+/// appends its progress code.
+fn extend_with_progress_code(
+    progress_code: bool,
+    buffer: &mut Vec<f32>,
+    start: usize,
+) -> Result<(), BehaviorError> {
+    let got = buffer.len().saturating_sub(start);
+    if got != STATE_DIM {
+        return Err(BehaviorError::StateSize { got });
+    }
+    if progress_code {
+        let (footsteps, seconds) = (buffer[start + STATE_DIM - 2], buffer[start + STATE_DIM - 1]);
+        push_progress_code(buffer, footsteps, seconds);
+    }
+    Ok(())
+}
+
+/// Per-dimension mean and standard deviation (floored at 1e-3) of the transformer's input
+/// (the state, with its progress code when `progress_code`) over every tick of `demos`.
+fn state_statistics(
+    dataset: &Dataset,
+    demos: &[usize],
+    progress_code: bool,
+) -> Result<(Vec<f32>, Vec<f32>), BehaviorError> {
+    let dim = model_state_dim(progress_code);
+    let mut sum = vec![0f64; dim];
+    let mut sq = vec![0f64; dim];
     let mut n = 0f64;
+    let mut input = Vec::with_capacity(dim);
     for &k in demos {
         let d = &dataset.index.demos[k];
         for tick in d.offset..d.offset + d.length {
-            for j in 0..STATE_DIM {
-                let v = dataset.states[tick * STATE_DIM + j] as f64;
+            input.clear();
+            input.extend_from_slice(&dataset.states[tick * STATE_DIM..(tick + 1) * STATE_DIM]);
+            extend_with_progress_code(progress_code, &mut input, 0)?;
+            for (j, &v) in input.iter().enumerate() {
+                let v = v as f64;
                 sum[j] += v;
                 sq[j] += v * v;
             }
             n += 1.0;
         }
     }
-    let mean: Vec<f64> = sum.iter().map(|s| s / n.max(1.0)).collect();
-    let std = sq
-        .iter()
-        .zip(&mean)
-        .map(|(q, m)| ((q / n.max(1.0) - m * m).max(0.0).sqrt().max(1e-3)) as f32)
+    // The progress code stays 0 or 1 (mean 0, deviation 1): standardised, a count that the
+    // training split rarely reaches would enter as a huge value the one time it is reached.
+    let mean: Vec<f32> = (0..dim)
+        .map(|j| {
+            if j < STATE_DIM {
+                (sum[j] / n.max(1.0)) as f32
+            } else {
+                0.0
+            }
+        })
         .collect();
-    (mean.into_iter().map(|m| m as f32).collect(), std)
+    let std = (0..dim)
+        .map(|j| {
+            if j < STATE_DIM {
+                let m = sum[j] / n.max(1.0);
+                ((sq[j] / n.max(1.0) - m * m).max(0.0).sqrt().max(1e-3)) as f32
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    Ok((mean, std))
 }
 
 /// Per-dimension mean and standard deviation (floored at 1e-4) of the embeddings of every
@@ -779,16 +879,22 @@ impl TrainedBehavior {
     pub fn load(dir: &Path) -> Result<Self, BehaviorError> {
         let json = dir.join("behavior.json");
         let config = BehaviorWeightsConfig::read(&json)?;
-        if config.state_mean.len() != STATE_DIM
-            || config.state_std.len() != STATE_DIM
-            || config.model.state_dim != STATE_DIM
+        let inputs = model_state_dim(config.progress_code);
+        if config.state_mean.len() != inputs
+            || config.state_std.len() != inputs
+            || config.model.state_dim != inputs
         {
             return Err(BehaviorError::Config {
                 path: json.display().to_string(),
                 message: format!(
-                    "state size {} is not this version's {STATE_DIM} (robot state, footsteps and seconds since the instruction); \
+                    "state size {} is not this version's {inputs} (robot state, footsteps and seconds since the instruction{}); \
                      retrain with train_behavior on demonstrations from generate_demos",
-                    config.model.state_dim
+                    config.model.state_dim,
+                    if config.progress_code {
+                        ", progress code"
+                    } else {
+                        ""
+                    }
                 ),
             });
         }

@@ -5,7 +5,10 @@
 //! (384-d), the encoders being MLPs `[in, 256, 128]` with ReLU. Three pre-norm transformer layers
 //! (8 heads of 48, feed-forward 1024, causal attention) read the tokens; four linear heads give,
 //! per tick, logits for the x-velocity (4 classes), y-velocity (3), turn-rate (3) and the stop
-//! flag (2). Context 300 ticks.
+//! flag (2). Context 300 ticks. [`BehaviorConfig::position_code`] can zero the position part
+//! and [`BehaviorConfig::layer_norm`] can drop every layer norm (ablations; the second, with
+//! the progress code of [`crate::training::BehaviorWeightsConfig::progress_code`], is what
+//! makes "for N seconds" learnable: see the README).
 //!
 //! [`BehaviorSession`] runs it incrementally at 50 Hz with a key/value cache: one new token per
 //! tick. Beyond the context it slides: the oldest cached token is dropped and new tokens keep the
@@ -51,6 +54,21 @@ pub struct BehaviorConfig {
     /// (see [`crate::training::BehaviorTrainer`]).
     #[serde(default)]
     pub attention_ticks: Option<usize>,
+    /// `true` (the paper's, and every file written before this field): the position part of
+    /// each token holds the sinusoidal code of the tick's index since the command. `false`:
+    /// zeros, an ablation in which the state's own clock (seconds since the command) is the
+    /// only time the network reads.
+    #[serde(default = "enabled")]
+    pub position_code: bool,
+    /// `true` (the paper's, and every file written before this field): pre-norm layers, each
+    /// block's attention and feed-forward reading a layer-normalised token, and a final norm
+    /// before the heads. `false`: no layer norm anywhere.
+    #[serde(default = "enabled")]
+    pub layer_norm: bool,
+}
+
+fn enabled() -> bool {
+    true
 }
 
 impl BehaviorConfig {
@@ -67,6 +85,8 @@ impl BehaviorConfig {
             feed_forward: 1024,
             context: CONTEXT_TICKS as usize,
             attention_ticks: None,
+            position_code: true,
+            layer_norm: true,
         }
     }
 
@@ -119,11 +139,30 @@ impl Mlp {
     }
 }
 
+/// A layer norm over the token, or (with [`BehaviorConfig::layer_norm`] off) the identity.
+struct Norm(Option<LayerNorm>);
+
+impl Norm {
+    fn new(cfg: &BehaviorConfig, vb: VarBuilder) -> candle_core::Result<Self> {
+        Ok(Self(if cfg.layer_norm {
+            Some(candle_nn::layer_norm(cfg.model_dim(), 1e-5, vb)?)
+        } else {
+            None
+        }))
+    }
+    fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        match &self.0 {
+            Some(norm) => norm.forward(x),
+            None => Ok(x.clone()),
+        }
+    }
+}
+
 struct Block {
-    norm1: LayerNorm,
+    norm1: Norm,
     qkv: Linear,
     out: Linear,
-    norm2: LayerNorm,
+    norm2: Norm,
     ff1: Linear,
     ff2: Linear,
     heads: usize,
@@ -133,10 +172,10 @@ impl Block {
     fn new(cfg: &BehaviorConfig, vb: VarBuilder) -> candle_core::Result<Self> {
         let d = cfg.model_dim();
         Ok(Self {
-            norm1: candle_nn::layer_norm(d, 1e-5, vb.pp("norm1"))?,
+            norm1: Norm::new(cfg, vb.pp("norm1"))?,
             qkv: candle_nn::linear(d, 3 * d, vb.pp("qkv"))?,
             out: candle_nn::linear(d, d, vb.pp("out"))?,
-            norm2: candle_nn::layer_norm(d, 1e-5, vb.pp("norm2"))?,
+            norm2: Norm::new(cfg, vb.pp("norm2"))?,
             ff1: candle_nn::linear(d, cfg.feed_forward, vb.pp("ff1"))?,
             ff2: candle_nn::linear(cfg.feed_forward, d, vb.pp("ff2"))?,
             heads: cfg.heads,
@@ -194,7 +233,7 @@ pub struct BehaviorTransformer {
     embedding_encoder: Mlp,
     state_encoder: Mlp,
     blocks: Vec<Block>,
-    final_norm: LayerNorm,
+    final_norm: Norm,
     heads: [Linear; 4],
     positions: Tensor,
     device: Device,
@@ -259,14 +298,18 @@ impl BehaviorTransformer {
                 vb.pp("state_encoder"),
             )?,
             blocks,
-            final_norm: candle_nn::layer_norm(d, 1e-5, vb.pp("final_norm"))?,
+            final_norm: Norm::new(&config, vb.pp("final_norm"))?,
             heads: [
                 head("head_x", 4)?,
                 head("head_y", 3)?,
                 head("head_turn", 3)?,
                 head("head_stop", 2)?,
             ],
-            positions: sinusoidal_positions(config.context, p, vb.device())?,
+            positions: if config.position_code {
+                sinusoidal_positions(config.context, p, vb.device())?
+            } else {
+                Tensor::zeros((config.context, p), DType::F32, vb.device())?
+            },
             device: vb.device().clone(),
             config,
         })

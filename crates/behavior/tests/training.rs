@@ -3,12 +3,14 @@
 
 use std::collections::HashMap;
 
-use ilc_behavior::demonstrations::{Dataset, DatasetIndex, DemoEntry, STATE_DIM};
+use ilc_behavior::demonstrations::{
+    Dataset, DatasetIndex, DemoEntry, PROGRESS_DIM, STATE_DIM, push_progress_code,
+};
 use ilc_behavior::generator;
 use ilc_behavior::grammar::Category;
 use ilc_behavior::training::{
     BehaviorError, BehaviorTrainConfig, BehaviorTrainer, BehaviorWeightsConfig, EpochStats,
-    ProbeExample, TrainedBehavior, WordingEmbeddings,
+    ProbeExample, TrainedBehavior, WordingEmbeddings, model_state_dim,
 };
 use ilc_behavior::transformer::BehaviorConfig;
 
@@ -289,5 +291,107 @@ fn the_program_probe_skips_tested_instructions_and_is_measured() -> anyhow::Resu
     assert!(train > held_out && held_out > 0, "{train} / {held_out}");
     let accuracy = trainer.epoch()?.probe_accuracy;
     assert!((0.0..=1.0).contains(&accuracy), "{accuracy}");
+    Ok(())
+}
+
+#[test]
+fn a_subset_keeps_the_chosen_demonstrations_and_their_ticks() {
+    let (dataset, _) = synthetic();
+    let backward = dataset.subset(|demo| demo.instruction.contains("backward"));
+    assert_eq!(backward.index.demos.len(), 10);
+    assert_eq!(backward.targets.len(), 10 * 12 * 4);
+    assert_eq!(backward.states.len(), 10 * 12 * STATE_DIM);
+    for (k, demo) in backward.index.demos.iter().enumerate() {
+        assert_eq!(demo.instruction, "walk backward");
+        assert_eq!(demo.offset, k * 12);
+        let source = &dataset.index.demos[demo.seed as usize];
+        let ticks = |d: &Dataset, offset: usize| {
+            d.states[offset * STATE_DIM..(offset + 12) * STATE_DIM].to_vec()
+        };
+        assert_eq!(
+            ticks(&backward, demo.offset),
+            ticks(&dataset, source.offset)
+        );
+        assert_eq!(
+            backward.targets[demo.offset * 4..(demo.offset + 12) * 4],
+            dataset.targets[source.offset * 4..(source.offset + 12) * 4]
+        );
+    }
+    assert!(dataset.subset(|_| false).index.demos.is_empty());
+}
+
+#[test]
+fn the_progress_code_marks_whole_counts_and_travels_with_the_weights() -> anyhow::Result<()> {
+    let mut code = Vec::new();
+    push_progress_code(&mut code, 3.0, 2.0);
+    let mut expected = vec![1.0, 1.0, 0.0, 0.0, 0.0, 0.0];
+    expected.extend([1.0, 1.0, 1.0]);
+    expected.extend([0.0; 9]);
+    assert_eq!(code, expected);
+    code.clear();
+    push_progress_code(&mut code, 0.0, 0.98);
+    assert_eq!(
+        code,
+        vec![0.0; PROGRESS_DIM],
+        "49 ticks are not yet a second"
+    );
+
+    let (dataset, embeddings) = synthetic();
+    let config = BehaviorTrainConfig {
+        epochs: 1,
+        batch_size: 4,
+        learning_rate: 3e-3,
+        progress_code: true,
+        ..BehaviorTrainConfig::default()
+    };
+    assert!(matches!(
+        BehaviorTrainer::new(
+            config.clone(),
+            toy_model(),
+            dataset.clone(),
+            embeddings.clone()
+        ),
+        Err(BehaviorError::InputSize { .. })
+    ));
+    let model = BehaviorConfig {
+        state_dim: model_state_dim(true),
+        ..toy_model()
+    };
+    let mut trainer = BehaviorTrainer::new(config, model, dataset.clone(), embeddings)?;
+    let trained = trainer.epoch()?;
+    let dir = std::env::temp_dir().join(format!("ilc-progress-{}", std::process::id()));
+    trainer.save(&dir, "test")?;
+    let loaded = TrainedBehavior::load(&dir)?;
+    assert!(loaded.config.progress_code);
+    assert_eq!(loaded.config.state_mean.len(), STATE_DIM + PROGRESS_DIM);
+    // The code enters as 0 or 1: not standardised.
+    assert!(
+        loaded.config.state_mean[STATE_DIM..]
+            .iter()
+            .all(|&m| m == 0.0)
+    );
+    assert!(
+        loaded.config.state_std[STATE_DIM..]
+            .iter()
+            .all(|&s| s == 1.0)
+    );
+    let mut buffer = vec![7.0; 3];
+    buffer.extend_from_slice(&dataset.states[..STATE_DIM]);
+    buffer[3 + STATE_DIM - 1] = 2.5;
+    loaded.config.model_input(&mut buffer, 3)?;
+    assert_eq!(buffer.len(), 3 + STATE_DIM + PROGRESS_DIM);
+    assert_eq!(
+        &buffer[..3],
+        &[7.0; 3],
+        "values before start are left alone"
+    );
+    assert_eq!(&buffer[3 + STATE_DIM..3 + STATE_DIM + 3], &[1.0, 1.0, 0.0]);
+    let mut short = vec![0.0; STATE_DIM - 1];
+    assert!(matches!(
+        loaded.config.model_input(&mut short, 0),
+        Err(BehaviorError::StateSize { got }) if got == STATE_DIM - 1
+    ));
+    assert!(trained.test_accuracy.is_finite());
+    std::fs::remove_dir_all(&dir)?;
     Ok(())
 }

@@ -88,6 +88,72 @@ fn windows_keep_their_positions_and_rows_stay_independent() -> anyhow::Result<()
 }
 
 #[test]
+fn without_the_position_code_only_the_states_tell_ticks_apart() -> anyhow::Result<()> {
+    let device = Device::Cpu;
+    let embedding = Tensor::from_slice(
+        &[0.3f32, -0.2, 0.5, 0.1, 0.0, 0.7, -0.4, 0.2],
+        (1, 8),
+        &device,
+    )?;
+    // The same state at ticks 0 and 5 of a command, each tick attending only to itself.
+    let state: Vec<f32> = (0..5).map(|i| (i as f32 * 0.4).cos()).collect();
+    let states = Tensor::from_slice(&state, (1, 1, 5), &device)?;
+    let at = |model: &BehaviorTransformer, tick: u32| -> anyhow::Result<Tensor> {
+        let position = Tensor::from_slice(&[tick], (1, 1), &device)?;
+        Ok(model.forward_at(&embedding, &states, &position)?.stop)
+    };
+    let gap = |model: &BehaviorTransformer| -> anyhow::Result<f32> {
+        Ok(at(model, 0)?
+            .sub(&at(model, 5)?)?
+            .abs()?
+            .max_all()?
+            .to_scalar::<f32>()?)
+    };
+    let span_one = BehaviorConfig {
+        attention_ticks: Some(1),
+        ..small()
+    };
+    let (_, with_code) = seeded(span_one.clone())?;
+    let (_, without_code) = seeded(BehaviorConfig {
+        position_code: false,
+        ..span_one
+    })?;
+    assert!(gap(&with_code)? > 1e-4);
+    assert!(gap(&without_code)? < 1e-6);
+    Ok(())
+}
+
+#[test]
+fn without_layer_norms_there_are_no_norm_weights_and_a_session_equals_the_forward()
+-> anyhow::Result<()> {
+    let (varmap, model) = seeded(BehaviorConfig {
+        layer_norm: false,
+        ..small()
+    })?;
+    let names: Vec<String> = varmap.data().lock().unwrap().keys().cloned().collect();
+    assert!(names.iter().all(|name| !name.contains("norm")), "{names:?}");
+    assert!(
+        names.iter().any(|name| name.starts_with("block0")),
+        "{names:?}"
+    );
+    let (_, with_norms) = seeded(small())?;
+    let embedding: Vec<f32> = (0..8).map(|i| (i as f32 * 0.3).sin()).collect();
+    let states: Vec<f32> = (0..6 * 5).map(|i| (i as f32 * 0.17).cos()).collect();
+    let (plain, _) = session_equals_forward(&model, &embedding, &states)?;
+    let (normed, _) = session_equals_forward(&with_norms, &embedding, &states)?;
+    assert!(
+        plain
+            .x
+            .sub(&normed.x)?
+            .abs()?
+            .max_all()?
+            .to_scalar::<f32>()?
+            > 1e-4
+    );
+    Ok(())
+}
+
+#[test]
 fn a_session_with_an_attention_span_equals_the_banded_forward() -> anyhow::Result<()> {
     let device = Device::Cpu;
     let (_, model) = seeded(BehaviorConfig {
