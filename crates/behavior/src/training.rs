@@ -158,7 +158,7 @@ pub struct BehaviorWeightsConfig {
     pub progress_code: bool,
     /// Per-dimension mean of the transformer's input (training split).
     pub state_mean: Vec<f32>,
-    /// Per-dimension standard deviation of the state.
+    /// Per-dimension standard deviation of the transformer's input.
     pub state_std: Vec<f32>,
     /// Per-dimension mean of the language embedding over the training split's instructions
     /// (empty in older files: the embedding enters as it is).
@@ -805,24 +805,21 @@ fn state_statistics(
     }
     // The progress code stays 0 or 1 (mean 0, deviation 1): standardised, a count that the
     // training split rarely reaches would enter as a huge value the one time it is reached.
-    let mean: Vec<f32> = (0..dim)
-        .map(|j| {
-            if j < STATE_DIM {
-                (sum[j] / n.max(1.0)) as f32
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    let mean: Vec<f64> = sum.iter().map(|s| s / n.max(1.0)).collect();
     let std = (0..dim)
         .map(|j| {
             if j < STATE_DIM {
-                let m = sum[j] / n.max(1.0);
-                ((sq[j] / n.max(1.0) - m * m).max(0.0).sqrt().max(1e-3)) as f32
+                ((sq[j] / n.max(1.0) - mean[j] * mean[j])
+                    .max(0.0)
+                    .sqrt()
+                    .max(1e-3)) as f32
             } else {
                 1.0
             }
         })
+        .collect();
+    let mean = (0..dim)
+        .map(|j| if j < STATE_DIM { mean[j] as f32 } else { 0.0 })
         .collect();
     Ok((mean, std))
 }
