@@ -1,11 +1,19 @@
 //! Generates annotated demonstrations for the behavior transformer (a third per category).
 //!
 //! `cargo run --release --example generate_demos -- --count 3000 --out runs/demos [--policy assets/policy]`
+//!
+//! More of one category for a set already made with the same seed (demonstration `k` depends
+//! only on the seed and `k`; its category is the `k % 3`-th): e.g. 4,000 new compositions
+//! beside `--count 4000 --seed 8`:
+//! `generate_demos --seed 8 --first 4000 --count 16000 --category composition --out runs/comp8`;
+//! `train_behavior --demos A --demos B` trains on both.
 
 use std::path::PathBuf;
 
+use anyhow::Context;
 use clap::Parser;
 use ilc_behavior::demonstrations::generate;
+use ilc_behavior::grammar::Category;
 use ilc_policy::PolicyConfig;
 use ilc_sim::CassieModel;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -15,9 +23,16 @@ struct Args {
     /// Folder with the locomotion policy.
     #[arg(long, default_value = "assets/policy")]
     policy: PathBuf,
-    /// Number of demonstrations (rounded to a multiple of 3 categories by the sampler's order).
+    /// Generate the demonstrations numbered below this (numbers `k % 3` = 0, 1, 2 are a
+    /// primitive, a constrained primitive and a composition).
     #[arg(long, default_value_t = 3000)]
     count: usize,
+    /// First demonstration number to generate.
+    #[arg(long, default_value_t = 0)]
+    first: usize,
+    /// Only the numbers of this category (primitive, constrained or composition).
+    #[arg(long)]
+    category: Option<String>,
     /// Output folder (states.bin, targets.bin, index.json).
     #[arg(long, default_value = "runs/demos")]
     out: PathBuf,
@@ -31,7 +46,28 @@ struct Args {
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    anyhow::ensure!(args.count > 0, "--count must be at least 1");
+    let category = args
+        .category
+        .as_deref()
+        .map(|name| {
+            Category::ALL
+                .iter()
+                .position(|c| format!("{c:?}").eq_ignore_ascii_case(name))
+                .with_context(|| {
+                    format!("--category {name}: use primitive, constrained or composition")
+                })
+        })
+        .transpose()?;
+    let numbers: Vec<usize> = (args.first..args.count)
+        .filter(|k| category.is_none_or(|c| k % 3 == c))
+        .collect();
+    anyhow::ensure!(
+        !numbers.is_empty(),
+        "no demonstration numbered from --first {} below --count {} (of --category {:?}): raise --count",
+        args.first,
+        args.count,
+        args.category.as_deref().unwrap_or("any")
+    );
     let mut sim = PolicyConfig::load(&args.policy.join("policy.json"))?.sim;
     sim.physics_rate_hz = 2000.0;
     let model = CassieModel::embedded()?;
@@ -40,7 +76,7 @@ fn main() -> anyhow::Result<()> {
             .map(|n| n.get())
             .unwrap_or(1)
     });
-    let bar = ProgressBar::new(args.count as u64);
+    let bar = ProgressBar::new(numbers.len() as u64);
     bar.set_style(ProgressStyle::with_template(
         "{elapsed_precise} [{bar:30}] {pos}/{len} demonstrations ({eta})",
     )?);
@@ -48,7 +84,7 @@ fn main() -> anyhow::Result<()> {
         &model,
         &sim,
         &args.policy,
-        args.count,
+        &numbers,
         args.seed,
         threads,
         &|| bar.inc(1),

@@ -26,9 +26,10 @@ use rand_chacha::ChaCha8Rng;
 
 #[derive(Parser)]
 struct Args {
-    /// Demonstrations folder.
+    /// Demonstrations folder; repeat it to train on several sets of one policy (joined in the
+    /// order given, then split 80:20).
     #[arg(long, default_value = "runs/demos")]
-    demos: PathBuf,
+    demos: Vec<PathBuf>,
     /// Output folder.
     #[arg(long, default_value = "runs/behavior")]
     out: PathBuf,
@@ -130,7 +131,18 @@ fn main() -> anyhow::Result<()> {
                 })
         })
         .transpose()?;
-    let dataset = Dataset::load(&args.demos)?.subset(|demo| {
+    let parts = args
+        .demos
+        .iter()
+        .map(|dir| Dataset::load(dir).with_context(|| format!("reading {}", dir.display())))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let demos_display = args
+        .demos
+        .iter()
+        .map(|d| d.display().to_string())
+        .collect::<Vec<_>>()
+        .join(" + ");
+    let dataset = Dataset::concat(parts)?.subset(|demo| {
         category.is_none_or(|c| demo.category == c)
             && args
                 .containing
@@ -140,7 +152,7 @@ fn main() -> anyhow::Result<()> {
     anyhow::ensure!(
         !dataset.index.demos.is_empty(),
         "no demonstration in {} matches --category / --containing",
-        args.demos.display()
+        demos_display
     );
     let source = match &args.model {
         Some(m) => ModelSource::parse(m)?,
@@ -218,7 +230,7 @@ fn main() -> anyhow::Result<()> {
     let mut csv = std::fs::File::create(&csv_path)?;
     writeln!(
         csv,
-        "epoch,train_loss,train_accuracy,test_accuracy,test_primitive,test_constrained,test_composition,probe_accuracy,seconds,test_x,test_y,test_turn,test_stop"
+        "epoch,train_loss,train_accuracy,test_accuracy,test_primitive,test_constrained,test_composition,probe_accuracy,seconds,test_x,test_y,test_turn,test_stop,test_composition_first,test_composition_later,test_composition_finished,test_new_instructions,test_new_instruction_share"
     )?;
     let bar = ProgressBar::new(args.epochs as u64);
     bar.set_style(ProgressStyle::with_template(
@@ -228,7 +240,7 @@ fn main() -> anyhow::Result<()> {
         let stats = trainer.epoch()?;
         writeln!(
             csv,
-            "{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.1},{:.5},{:.5},{:.5},{:.5}",
+            "{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.1},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5}",
             stats.epoch,
             stats.train_loss,
             stats.train_accuracy,
@@ -241,7 +253,12 @@ fn main() -> anyhow::Result<()> {
             stats.test_accuracy_by_head[0],
             stats.test_accuracy_by_head[1],
             stats.test_accuracy_by_head[2],
-            stats.test_accuracy_by_head[3]
+            stats.test_accuracy_by_head[3],
+            stats.test_composition_by_part[0],
+            stats.test_composition_by_part[1],
+            stats.test_composition_by_part[2],
+            stats.test_accuracy_new_instructions,
+            stats.test_new_instruction_share
         )?;
         csv.flush()?;
         bar.inc(1);
@@ -251,7 +268,7 @@ fn main() -> anyhow::Result<()> {
         ));
         let provenance = format!(
             "train_behavior on {} (category {}, containing {:?}: {demos} demonstrations, {train} train / {test} test, policy: {policy}), embedder {}, progress code {}, position code {}, layer norms {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), windows of {} ticks (0: the default), {} wordings per instruction, program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
-            args.demos.display(),
+            demos_display,
             args.category.as_deref().unwrap_or("any"),
             args.containing.as_deref().unwrap_or(""),
             embedder.model_id(),

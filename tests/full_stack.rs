@@ -81,6 +81,7 @@ fn small_behavior(name: &str) -> anyhow::Result<(TrainedBehavior, Vec<Vec<f32>>)
         index,
         states: vec![0.1; 8 * STATE_DIM],
         targets: [2, 1, 1, 0].repeat(8),
+        parts: Vec::new(),
     };
     let embeddings = texts
         .iter()

@@ -124,6 +124,10 @@ pub struct Dataset {
     pub states: Vec<f32>,
     /// `[ticks * 4]`: x, y, turn class, stop.
     pub targets: Vec<u8>,
+    /// Demonstrations per joined set, in order ([`Dataset::concat`]); empty for a single set.
+    /// Training splits each set 80:20 on its own, so that adding a set keeps the first set's
+    /// test demonstrations.
+    pub parts: Vec<usize>,
 }
 
 struct Recording {
@@ -225,7 +229,10 @@ fn step_fell(sim: &mut CassieSim, setpoints: &[f64; 10]) -> Result<bool, PolicyE
     }
 }
 
-/// Generates `count` demonstrations (a third per category) with the policy in `policy_dir`.
+/// Generates the demonstrations numbered `numbers` with the policy in `policy_dir`, in that
+/// order. Demonstration `k` depends only on `(seed, k)`, and its category is
+/// `Category::ALL[k % 3]`: numbers `0..n` give a third per category, and a later range of one
+/// category's numbers adds demonstrations that a larger run with the same seed would hold.
 ///
 /// # Errors
 /// Loading, simulator or policy errors.
@@ -233,14 +240,14 @@ pub fn generate(
     model: &CassieModel,
     sim_config: &SimConfig,
     policy_dir: &Path,
-    count: usize,
+    numbers: &[usize],
     seed: u64,
     threads: usize,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<Dataset, PolicyError> {
     let started = std::time::Instant::now();
     let recordings = ilc_sim::parallel::map_indices(
-        count,
+        numbers.len(),
         threads,
         || {
             Ok((
@@ -248,8 +255,8 @@ pub fn generate(
                 GruPolicy::load(policy_dir)?,
             ))
         },
-        |(sim, policy), k| {
-            let recording = record_one(sim, policy, k, seed)?;
+        |(sim, policy), i| {
+            let recording = record_one(sim, policy, numbers[i], seed)?;
             on_done();
             Ok(recording)
         },
@@ -259,12 +266,13 @@ pub fn generate(
     let mut dataset = Dataset {
         index: DatasetIndex {
             state_dim: STATE_DIM,
-            demos: Vec::with_capacity(count),
+            demos: Vec::with_capacity(numbers.len()),
             policy,
             wall_seconds: 0.0,
         },
         states: Vec::new(),
         targets: Vec::new(),
+        parts: Vec::new(),
     };
     for mut r in recordings {
         r.entry.offset = dataset.targets.len() / 4;
@@ -277,6 +285,73 @@ pub fn generate(
 }
 
 impl Dataset {
+    /// One dataset of the demonstrations of `parts`, in order (e.g. a generated set and a later
+    /// range of one category's numbers).
+    ///
+    /// # Errors
+    /// `InvalidInput` when `parts` is empty or the parts were made by different policies (train
+    /// on one policy's demonstrations) or with different state sizes.
+    pub fn concat(parts: Vec<Self>) -> std::io::Result<Self> {
+        let invalid =
+            |message: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, message);
+        let mut parts = parts.into_iter();
+        let mut whole = parts
+            .next()
+            .ok_or_else(|| invalid("no demonstrations to join".into()))?;
+        whole.parts = whole.part_sizes();
+        for part in parts {
+            if part.index.policy != whole.index.policy
+                || part.index.state_dim != whole.index.state_dim
+            {
+                return Err(invalid(format!(
+                    "demonstrations of different policies or state sizes ({:?}, {} values, against {:?}, {}): join only one policy's",
+                    part.index.policy,
+                    part.index.state_dim,
+                    whole.index.policy,
+                    whole.index.state_dim
+                )));
+            }
+            let offset = whole.targets.len() / 4;
+            whole.parts.extend(part.part_sizes());
+            whole
+                .index
+                .demos
+                .extend(part.index.demos.into_iter().map(|demo| DemoEntry {
+                    offset: demo.offset + offset,
+                    ..demo
+                }));
+            whole.index.wall_seconds += part.index.wall_seconds;
+            whole.states.extend(part.states);
+            whole.targets.extend(part.targets);
+        }
+        Ok(whole)
+    }
+
+    /// Demonstrations per joined set ([`Dataset::parts`], with any demonstrations it does not
+    /// count as one more set).
+    pub fn part_sizes(&self) -> Vec<usize> {
+        let mut sizes = self.parts.clone();
+        let counted: usize = sizes.iter().sum();
+        if counted < self.index.demos.len() {
+            sizes.push(self.index.demos.len() - counted);
+        }
+        sizes
+    }
+
+    /// The demonstration indices of each joined set.
+    pub fn part_ranges(&self) -> Vec<std::ops::Range<usize>> {
+        let mut start = 0;
+        self.part_sizes()
+            .into_iter()
+            .map(|size| {
+                let end = (start + size).min(self.index.demos.len());
+                let range = start.min(end)..end;
+                start = end;
+                range
+            })
+            .collect()
+    }
+
     /// The demonstrations `keep` accepts, in their order, with their ticks: e.g. one category,
     /// or the instructions that count seconds, for an experiment on one kind of command.
     pub fn subset(&self, keep: impl Fn(&DemoEntry) -> bool) -> Self {
@@ -287,7 +362,20 @@ impl Dataset {
             },
             states: Vec::new(),
             targets: Vec::new(),
+            parts: Vec::new(),
         };
+        let ranges = self.part_ranges();
+        if ranges.len() > 1 {
+            subset.parts = ranges
+                .iter()
+                .map(|r| {
+                    self.index.demos[r.clone()]
+                        .iter()
+                        .filter(|d| keep(d))
+                        .count()
+                })
+                .collect();
+        }
         let dim = self.index.state_dim;
         for demo in self.index.demos.iter().filter(|d| keep(d)) {
             let ticks = demo.offset..demo.offset + demo.length;
@@ -359,6 +447,7 @@ impl Dataset {
             index,
             states,
             targets,
+            parts: Vec::new(),
         })
     }
 }

@@ -261,11 +261,55 @@ pub struct EpochStats {
     /// Test accuracy of each head alone (x-velocity, y-velocity, turn-rate, stop flag; share
     /// of ticks): which decision the misses are.
     pub test_accuracy_by_head: [f64; 4],
+    /// Test accuracy of the compositions by part of the program, in [`ProgramPart::ALL`]
+    /// order (NaN for a part without ticks): where in a sequence the misses are.
+    pub test_composition_by_part: [f64; 3],
+    /// Test accuracy on the demonstrations whose instruction no training demonstration has
+    /// (NaN if there are none): generalisation to new sentences, not recall.
+    pub test_accuracy_new_instructions: f64,
+    /// Share of the test ticks that belong to such demonstrations.
+    pub test_new_instruction_share: f64,
     /// Program-probe accuracy (all heads right) on its held-out instructions (NaN without a
     /// probe).
     pub probe_accuracy: f64,
     /// Wall time of the epoch (s).
     pub seconds: f64,
+}
+
+/// Where a tick lies in its demonstration's program, read from the targets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ProgramPart {
+    /// Before the first change of target (the first segment of a sequence).
+    First,
+    /// After it, while the program runs (the later segment, timed from the first one's end).
+    Later,
+    /// The stop flag is on: the program has finished.
+    Finished,
+}
+
+impl ProgramPart {
+    /// The parts in the order [`EpochStats::test_composition_by_part`] reports them.
+    pub const ALL: [Self; 3] = [Self::First, Self::Later, Self::Finished];
+
+    /// The part of every tick of a demonstration, given its targets (4 per tick: x, y, turn
+    /// class, stop flag).
+    pub fn of_ticks(targets: &[u8]) -> Vec<Self> {
+        let first = targets.get(..4).unwrap_or_default();
+        let mut switched = false;
+        targets
+            .chunks_exact(4)
+            .map(|tick| {
+                switched |= tick != first;
+                if tick[3] == 1 {
+                    Self::Finished
+                } else if switched {
+                    Self::Later
+                } else {
+                    Self::First
+                }
+            })
+            .collect()
+    }
 }
 
 /// An instruction for the program probe: a wording, its embedding and the program of the
@@ -321,6 +365,16 @@ struct Piece {
     len: usize,
 }
 
+/// Accuracy over a set of demonstrations, as [`EpochStats`] reports it (shares of ticks).
+struct Accuracy {
+    overall: f64,
+    by_category: [f64; 3],
+    by_head: [f64; 4],
+    composition_by_part: [f64; 3],
+    new_instructions: f64,
+    new_instruction_share: f64,
+}
+
 /// A padded training batch (shapes in [`BehaviorTrainer::batch`]).
 struct Batch {
     embedding: Tensor,
@@ -363,12 +417,9 @@ impl BehaviorTrainer {
         dataset: Dataset,
         embeddings: WordingEmbeddings,
     ) -> Result<Self, BehaviorError> {
-        let mut usable: Vec<usize> = (0..dataset.index.demos.len())
+        let usable: Vec<usize> = (0..dataset.index.demos.len())
             .filter(|&k| dataset.index.demos[k].length > 0)
             .collect();
-        if usable.len() < 2 {
-            return Err(BehaviorError::TooSmall(usable.len()));
-        }
         for k in &usable {
             let text = &dataset.index.demos[*k].instruction;
             if embeddings.get(text).is_none_or(|w| w.is_empty()) {
@@ -376,11 +427,24 @@ impl BehaviorTrainer {
             }
         }
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-        usable.shuffle(&mut rng);
-        let n_test = ((usable.len() as f64 * config.test_fraction).round() as usize)
-            .clamp(1, usable.len() - 1);
-        let test = usable[..n_test].to_vec();
-        let train = usable[n_test..].to_vec();
+        let (mut train, mut test) = (Vec::new(), Vec::new());
+        for range in dataset.part_ranges() {
+            let mut part: Vec<usize> = range
+                .filter(|&k| dataset.index.demos[k].length > 0)
+                .collect();
+            part.shuffle(&mut rng);
+            let n_test = if part.len() < 2 {
+                0
+            } else {
+                ((part.len() as f64 * config.test_fraction).round() as usize)
+                    .clamp(1, part.len() - 1)
+            };
+            test.extend_from_slice(&part[..n_test]);
+            train.extend_from_slice(&part[n_test..]);
+        }
+        if train.is_empty() || test.is_empty() {
+            return Err(BehaviorError::TooSmall(usable.len()));
+        }
         let inputs = model_state_dim(config.progress_code);
         if model_config.state_dim != inputs {
             return Err(BehaviorError::InputSize {
@@ -425,9 +489,11 @@ impl BehaviorTrainer {
     }
 
     /// Starts from the weights (transformer and program probe) of an earlier run's
-    /// `behavior.safetensors` in `dir`, trained with the same sizes and embedder. The attention
-    /// span may differ (it shapes no weight): e.g. weights trained tick by tick, continued on
-    /// longer windows with a span.
+    /// `behavior.safetensors` in `dir`, trained with the same sizes and embedder, together with
+    /// the input statistics it was trained with (state and embedding standardisation, from
+    /// `behavior.json`), so that it is measured and continued on the inputs it learnt, as the
+    /// robot runs it. The attention span may differ (it shapes no weight): e.g. weights trained
+    /// tick by tick, continued on longer windows with a span.
     ///
     /// # Errors
     /// [`BehaviorError::Config`] when `dir`'s `behavior.json` has other sizes or another
@@ -446,6 +512,10 @@ impl BehaviorTrainer {
             });
         }
         self.varmap.load(dir.join("behavior.safetensors"))?;
+        self.weights.state_mean = earlier.state_mean;
+        self.weights.state_std = earlier.state_std;
+        self.weights.embedding_mean = earlier.embedding_mean;
+        self.weights.embedding_std = earlier.embedding_std;
         Ok(())
     }
 
@@ -504,6 +574,11 @@ impl BehaviorTrainer {
     /// Demonstrations in the (train, test) splits.
     pub fn split_sizes(&self) -> (usize, usize) {
         (self.train.len(), self.test.len())
+    }
+
+    /// The held-out demonstrations (indices into the dataset), set by set.
+    pub fn test_demos(&self) -> &[usize] {
+        &self.test
     }
 
     /// The padded batch of `pieces`, piece `i` being ticks `start..start + len` of
@@ -613,12 +688,20 @@ impl BehaviorTrainer {
         pieces
     }
 
-    /// Accuracy over `demos` read with their own wording (all four heads right): overall,
-    /// per category, and of each head alone.
-    fn accuracy(&self, demos: &[usize]) -> Result<(f64, [f64; 3], [f64; 4]), BehaviorError> {
+    /// Accuracy over `demos` read with their own wording (all four heads right); "new
+    /// instructions" are those no training demonstration has.
+    fn accuracy(&self, demos: &[usize]) -> Result<Accuracy, BehaviorError> {
+        let trained: std::collections::HashSet<&str> = self
+            .train
+            .iter()
+            .map(|&k| self.dataset.index.demos[k].instruction.as_str())
+            .collect();
+        let (mut new_correct, mut new_total) = (0.0, 0.0);
         let mut correct = [0.0; 3];
         let mut total = [0.0; 3];
         let mut head_correct = [0.0; 4];
+        let mut part_correct = [0.0; 3];
+        let mut part_total = [0.0; 3];
         for chunk in demos.chunks(self.config.batch_size.clamp(1, 16)) {
             let batch = self.batch(&self.whole(chunk), &vec![0; chunk.len()], 1.0)?;
             let logits = self.model.forward(&batch.embedding, &batch.states)?;
@@ -626,31 +709,50 @@ impl BehaviorTrainer {
             for (sum, head) in head_correct.iter_mut().zip(&heads) {
                 *sum += head.mul(&batch.weights)?.sum_all()?.to_scalar::<f32>()? as f64;
             }
-            let per_demo = all_correct(&heads)?
-                .mul(&batch.weights)?
-                .sum(1)?
-                .to_vec1::<f32>()?;
+            let per_tick = all_correct(&heads)?.mul(&batch.weights)?;
+            let per_demo = per_tick.sum(1)?.to_vec1::<f32>()?;
             let lengths = batch.weights.sum(1)?.to_vec1::<f32>()?;
-            for ((&k, c), n) in chunk.iter().zip(per_demo).zip(lengths) {
-                let category = self.dataset.index.demos[k].category;
+            for (((&k, c), n), ticks) in chunk
+                .iter()
+                .zip(per_demo)
+                .zip(lengths)
+                .zip(per_tick.to_vec2::<f32>()?)
+            {
+                let demo = &self.dataset.index.demos[k];
                 let slot = Category::ALL
                     .iter()
-                    .position(|&x| x == category)
+                    .position(|&x| x == demo.category)
                     .unwrap_or(0);
                 correct[slot] += c as f64;
                 total[slot] += n as f64;
+                if !trained.contains(demo.instruction.as_str()) {
+                    new_correct += c as f64;
+                    new_total += n as f64;
+                }
+                if demo.category == Category::Composition {
+                    let targets =
+                        &self.dataset.targets[demo.offset * 4..(demo.offset + demo.length) * 4];
+                    for (part, right) in ProgramPart::of_ticks(targets).into_iter().zip(ticks) {
+                        let p = ProgramPart::ALL
+                            .iter()
+                            .position(|&x| x == part)
+                            .unwrap_or(0);
+                        part_correct[p] += right as f64;
+                        part_total[p] += 1.0;
+                    }
+                }
             }
         }
+        let share = |c: f64, n: f64| if n > 0.0 { c / n } else { f64::NAN };
         let ticks = total.iter().sum::<f64>().max(1.0);
-        let overall = correct.iter().sum::<f64>() / ticks;
-        let by_category = std::array::from_fn(|i| {
-            if total[i] > 0.0 {
-                correct[i] / total[i]
-            } else {
-                f64::NAN
-            }
-        });
-        Ok((overall, by_category, head_correct.map(|c| c / ticks)))
+        Ok(Accuracy {
+            overall: correct.iter().sum::<f64>() / ticks,
+            by_category: std::array::from_fn(|i| share(correct[i], total[i])),
+            by_head: head_correct.map(|c| c / ticks),
+            composition_by_part: std::array::from_fn(|i| share(part_correct[i], part_total[i])),
+            new_instructions: share(new_correct, new_total),
+            new_instruction_share: new_total / ticks,
+        })
     }
 
     /// One epoch over the training split; then train and test accuracy.
@@ -715,15 +817,17 @@ impl BehaviorTrainer {
     /// candle errors.
     pub fn evaluate(&self) -> Result<EpochStats, BehaviorError> {
         let started = std::time::Instant::now();
-        let (test_accuracy, test_accuracy_by_category, test_accuracy_by_head) =
-            self.accuracy(&self.test)?;
+        let test = self.accuracy(&self.test)?;
         Ok(EpochStats {
             epoch: self.epoch,
             train_loss: f64::NAN,
-            train_accuracy: self.accuracy(&self.train)?.0,
-            test_accuracy,
-            test_accuracy_by_category,
-            test_accuracy_by_head,
+            train_accuracy: self.accuracy(&self.train)?.overall,
+            test_accuracy: test.overall,
+            test_accuracy_by_category: test.by_category,
+            test_accuracy_by_head: test.by_head,
+            test_composition_by_part: test.composition_by_part,
+            test_accuracy_new_instructions: test.new_instructions,
+            test_new_instruction_share: test.new_instruction_share,
             probe_accuracy: self.probe_accuracy()?,
             seconds: started.elapsed().as_secs_f64(),
         })

@@ -2,7 +2,7 @@
 //! oracle, a footstep count that follows the touchdowns and a clock since the instruction,
 //! reproducibility, and a save/load round trip that detects inconsistent files.
 
-use ilc_behavior::demonstrations::{Dataset, STATE_DIM, generate};
+use ilc_behavior::demonstrations::{Dataset, DemoEntry, STATE_DIM, generate};
 use ilc_behavior::grammar::Category;
 use ilc_sim::{CassieModel, SimConfig};
 
@@ -20,10 +20,40 @@ fn demonstrations_are_balanced_labelled_and_reproducible() -> anyhow::Result<()>
         physics_rate_hz: 1000.0,
         ..SimConfig::default()
     };
-    let a = generate(&model, &sim, &shipped_policy(), 6, 11, 2, &|| {})?;
-    let b = generate(&model, &sim, &shipped_policy(), 6, 11, 1, &|| {})?;
+    let numbers: Vec<usize> = (0..6).collect();
+    let a = generate(&model, &sim, &shipped_policy(), &numbers, 11, 2, &|| {})?;
+    let b = generate(&model, &sim, &shipped_policy(), &numbers, 11, 1, &|| {})?;
     assert_eq!(a.states, b.states, "same seed, any thread count, same data");
     assert_eq!(a.targets, b.targets);
+    let later = generate(&model, &sim, &shipped_policy(), &[5, 2], 11, 1, &|| {})?;
+    let joined = Dataset::concat(vec![
+        a.subset(|d| d.category == Category::Primitive),
+        later.clone(),
+    ])?;
+    let ticks = |d: &Dataset, e: &DemoEntry| {
+        (
+            d.targets[e.offset * 4..(e.offset + e.length) * 4].to_vec(),
+            d.states[e.offset * STATE_DIM..(e.offset + e.length) * STATE_DIM].to_vec(),
+        )
+    };
+    assert_eq!(joined.index.demos.len(), 4);
+    for (demo, k) in joined.index.demos.iter().zip([0, 3, 5, 2]) {
+        let original = &a.index.demos[k];
+        assert_eq!(
+            (&demo.instruction, demo.seed),
+            (&original.instruction, original.seed),
+            "demonstration {k} is the same in any run of the seed"
+        );
+        assert_eq!(
+            ticks(&joined, demo),
+            ticks(&a, original),
+            "demonstration {k}"
+        );
+    }
+    let mut other_policy = later;
+    other_policy.index.policy.push_str(" (another)");
+    assert!(Dataset::concat(vec![a.clone(), other_policy]).is_err());
+    assert!(Dataset::concat(vec![]).is_err());
     let per_category = |c: Category| a.index.demos.iter().filter(|d| d.category == c).count();
     assert_eq!(
         [

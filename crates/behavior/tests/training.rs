@@ -10,7 +10,7 @@ use ilc_behavior::generator;
 use ilc_behavior::grammar::Category;
 use ilc_behavior::training::{
     BehaviorError, BehaviorTrainConfig, BehaviorTrainer, BehaviorWeightsConfig, EpochStats,
-    ProbeExample, TrainedBehavior, WordingEmbeddings, model_state_dim,
+    ProbeExample, ProgramPart, TrainedBehavior, WordingEmbeddings, model_state_dim,
 };
 use ilc_behavior::transformer::BehaviorConfig;
 
@@ -68,6 +68,7 @@ fn synthetic() -> (Dataset, WordingEmbeddings) {
             index,
             states,
             targets,
+            parts: Vec::new(),
         },
         embeddings,
     )
@@ -139,6 +140,14 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
         "every test demonstration is a primitive"
     );
     assert!(
+        last.test_composition_by_part.iter().all(|a| a.is_nan()),
+        "no composition, no parts measured"
+    );
+    assert!(
+        last.test_accuracy_new_instructions.is_nan() && last.test_new_instruction_share == 0.0,
+        "both instructions are trained on"
+    );
+    assert!(
         last.test_accuracy_by_category[1..]
             .iter()
             .all(|a| a.is_nan())
@@ -186,6 +195,20 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
     assert_eq!(measured.train_accuracy, last.train_accuracy);
     assert!(measured.train_loss.is_nan());
     assert_eq!(resumed.epoch()?.test_accuracy, last.test_accuracy);
+    let one_wording: WordingEmbeddings = embeddings
+        .iter()
+        .map(|(text, wordings)| (text.clone(), wordings[..1].to_vec()))
+        .collect();
+    let mut reread =
+        BehaviorTrainer::new(config.clone(), model.clone(), dataset.clone(), one_wording)?;
+    reread.init_from(&dir)?;
+    let scratch = dir.join("reread");
+    reread.save(&scratch, "test")?;
+    assert_eq!(
+        TrainedBehavior::load(&scratch)?.config.embedding_mean,
+        loaded.config.embedding_mean,
+        "the saved weights bring their own input statistics, whatever wordings this run reads"
+    );
     let spanned = BehaviorConfig {
         attention_ticks: Some(3),
         ..model.clone()
@@ -393,5 +416,70 @@ fn the_progress_code_marks_whole_counts_and_travels_with_the_weights() -> anyhow
     ));
     assert!(trained.test_accuracy.is_finite());
     std::fs::remove_dir_all(&dir)?;
+    Ok(())
+}
+
+#[test]
+fn program_parts_follow_the_targets() {
+    let walk = [2, 1, 1, 0];
+    let turn = [1, 1, 2, 0];
+    let finished = [1, 1, 1, 1];
+    let targets: Vec<u8> = [walk, walk, walk, turn, turn, walk, finished, finished].concat();
+    use ProgramPart::{Finished, First, Later};
+    assert_eq!(
+        ProgramPart::of_ticks(&targets),
+        [First, First, First, Later, Later, Later, Finished, Finished],
+        "a return to the first target is still the later part"
+    );
+    assert!(ProgramPart::of_ticks(&[]).is_empty());
+}
+
+#[test]
+fn joined_sets_are_split_each_on_its_own() -> anyhow::Result<()> {
+    let (dataset, embeddings) = synthetic();
+    let config = BehaviorTrainConfig::default();
+    let alone = BehaviorTrainer::new(
+        config.clone(),
+        toy_model(),
+        dataset.clone(),
+        embeddings.clone(),
+    )?;
+    let joined = Dataset::concat(vec![dataset.clone(), dataset.subset(|d| d.seed < 10)])?;
+    assert_eq!(joined.parts, [20, 10]);
+    assert_eq!(joined.index.demos[25].offset, 20 * 12 + 5 * 12);
+    let forward = joined.subset(|d| d.instruction == "walk forward");
+    assert_eq!(forward.parts, [10, 5], "a subset keeps the sets apart");
+    let trainer = BehaviorTrainer::new(config, toy_model(), joined, embeddings)?;
+    assert_eq!(
+        trainer.split_sizes(),
+        (16 + 8, 4 + 2),
+        "80:20 within each set"
+    );
+    assert_eq!(
+        &trainer.test_demos()[..4],
+        alone.test_demos(),
+        "adding a set keeps the first set's test demonstrations"
+    );
+    assert!(trainer.test_demos()[4..].iter().all(|&k| k >= 20));
+    Ok(())
+}
+
+#[test]
+fn accuracy_on_new_instructions_counts_only_sentences_absent_from_training() -> anyhow::Result<()> {
+    let (mut dataset, embeddings) = synthetic();
+    let mut unique = WordingEmbeddings::new();
+    for (k, demo) in dataset.index.demos.iter_mut().enumerate() {
+        let wordings = embeddings[&demo.instruction].clone();
+        demo.instruction = format!("{} {k}", demo.instruction);
+        unique.insert(demo.instruction.clone(), wordings);
+    }
+    let trainer =
+        BehaviorTrainer::new(BehaviorTrainConfig::default(), toy_model(), dataset, unique)?;
+    let stats = trainer.evaluate()?;
+    assert_eq!(
+        stats.test_new_instruction_share, 1.0,
+        "every sentence is new"
+    );
+    assert_eq!(stats.test_accuracy_new_instructions, stats.test_accuracy);
     Ok(())
 }

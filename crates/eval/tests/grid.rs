@@ -35,6 +35,7 @@ fn untrained_behavior(embedder: &dyn Embedder, dir: &Path) -> anyhow::Result<Tra
         index,
         states: vec![0.5; 12 * STATE_DIM],
         targets: [2, 1, 1, 0].repeat(12),
+        parts: Vec::new(),
     };
     let embeddings = HashMap::from([(text.to_string(), vec![embedder.embed(text)?])]);
     let model = BehaviorConfig {
