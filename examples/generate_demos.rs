@@ -50,16 +50,13 @@ fn main() -> anyhow::Result<()> {
         .category
         .as_deref()
         .map(|name| {
-            Category::ALL
-                .iter()
-                .position(|c| format!("{c:?}").eq_ignore_ascii_case(name))
-                .with_context(|| {
-                    format!("--category {name}: use primitive, constrained or composition")
-                })
+            Category::from_name(name).with_context(|| {
+                format!("--category {name}: use primitive, constrained or composition")
+            })
         })
         .transpose()?;
     let numbers: Vec<usize> = (args.first..args.count)
-        .filter(|k| category.is_none_or(|c| k % 3 == c))
+        .filter(|&k| category.is_none_or(|c| Category::ALL[k % 3] == c))
         .collect();
     anyhow::ensure!(
         !numbers.is_empty(),

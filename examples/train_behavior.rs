@@ -123,12 +123,9 @@ fn main() -> anyhow::Result<()> {
         .category
         .as_deref()
         .map(|name| {
-            Category::ALL
-                .into_iter()
-                .find(|c| format!("{c:?}").eq_ignore_ascii_case(name))
-                .with_context(|| {
-                    format!("--category {name}: use primitive, constrained or composition")
-                })
+            Category::from_name(name).with_context(|| {
+                format!("--category {name}: use primitive, constrained or composition")
+            })
         })
         .transpose()?;
     let parts = args

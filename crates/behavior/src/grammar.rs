@@ -242,6 +242,13 @@ pub enum Category {
 impl Category {
     /// All categories.
     pub const ALL: [Category; 3] = [Self::Primitive, Self::Constrained, Self::Composition];
+
+    /// The category named `name` ("primitive", "constrained" or "composition", any case).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|c| format!("{c:?}").eq_ignore_ascii_case(name))
+    }
 }
 
 /// What an instruction means: segments executed in order; after the last finite one the
