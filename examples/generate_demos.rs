@@ -10,7 +10,6 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
 use clap::Parser;
 use ilc_behavior::demonstrations::generate;
 use ilc_behavior::grammar::Category;
@@ -32,7 +31,7 @@ struct Args {
     first: usize,
     /// Only the numbers of this category (primitive, constrained or composition).
     #[arg(long)]
-    category: Option<String>,
+    category: Option<Category>,
     /// Output folder (states.bin, targets.bin, index.json).
     #[arg(long, default_value = "runs/demos")]
     out: PathBuf,
@@ -46,24 +45,16 @@ struct Args {
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    let category = args
-        .category
-        .as_deref()
-        .map(|name| {
-            Category::from_name(name).with_context(|| {
-                format!("--category {name}: use primitive, constrained or composition")
-            })
-        })
-        .transpose()?;
     let numbers: Vec<usize> = (args.first..args.count)
-        .filter(|&k| category.is_none_or(|c| Category::ALL[k % 3] == c))
+        .filter(|&k| args.category.is_none_or(|c| Category::ALL[k % 3] == c))
         .collect();
     anyhow::ensure!(
         !numbers.is_empty(),
         "no demonstration numbered from --first {} below --count {} (of --category {:?}): raise --count",
         args.first,
         args.count,
-        args.category.as_deref().unwrap_or("any")
+        args.category
+            .map_or("any".to_string(), |c| format!("{c:?}"))
     );
     let mut sim = PolicyConfig::load(&args.policy.join("policy.json"))?.sim;
     sim.physics_rate_hz = 2000.0;

@@ -93,7 +93,7 @@ struct Args {
     /// Train on the demonstrations of this category only (primitive, constrained or
     /// composition; default: all).
     #[arg(long)]
-    category: Option<String>,
+    category: Option<Category>,
     /// Train on the demonstrations whose instruction contains this text only (e.g. "second":
     /// with `--category constrained`, the "for N seconds" commands).
     #[arg(long)]
@@ -119,15 +119,6 @@ fn main() -> anyhow::Result<()> {
     if args.replot {
         return plot_accuracy(&args.out);
     }
-    let category = args
-        .category
-        .as_deref()
-        .map(|name| {
-            Category::from_name(name).with_context(|| {
-                format!("--category {name}: use primitive, constrained or composition")
-            })
-        })
-        .transpose()?;
     let parts = args
         .demos
         .iter()
@@ -140,7 +131,7 @@ fn main() -> anyhow::Result<()> {
         .collect::<Vec<_>>()
         .join(" + ");
     let dataset = Dataset::concat(parts)?.subset(|demo| {
-        category.is_none_or(|c| demo.category == c)
+        args.category.is_none_or(|c| demo.category == c)
             && args
                 .containing
                 .as_deref()
@@ -266,7 +257,8 @@ fn main() -> anyhow::Result<()> {
         let provenance = format!(
             "train_behavior on {} (category {}, containing {:?}: {demos} demonstrations, {train} train / {test} test, policy: {policy}), embedder {}, progress code {}, position code {}, layer norms {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), windows of {} ticks (0: the default), {} wordings per instruction, program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
             demos_display,
-            args.category.as_deref().unwrap_or("any"),
+            args.category
+                .map_or("any".to_string(), |c| format!("{c:?}")),
             args.containing.as_deref().unwrap_or(""),
             embedder.model_id(),
             if args.progress_code { "on" } else { "off" },

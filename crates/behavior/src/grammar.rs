@@ -242,12 +242,18 @@ pub enum Category {
 impl Category {
     /// All categories.
     pub const ALL: [Category; 3] = [Self::Primitive, Self::Constrained, Self::Composition];
+}
 
-    /// The category named `name` ("primitive", "constrained" or "composition", any case).
-    pub fn from_name(name: &str) -> Option<Self> {
+impl std::str::FromStr for Category {
+    type Err = String;
+
+    /// The category named `name` ("primitive", "constrained" or "composition", any case), e.g.
+    /// from a command line; the error names the choices.
+    fn from_str(name: &str) -> Result<Self, Self::Err> {
         Self::ALL
             .into_iter()
             .find(|c| format!("{c:?}").eq_ignore_ascii_case(name))
+            .ok_or_else(|| format!("{name:?}: use primitive, constrained or composition"))
     }
 }
 

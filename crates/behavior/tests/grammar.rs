@@ -86,3 +86,17 @@ fn check_paraphrase_set(file: &str) {
         "primitives, constrained commands and compositions alike"
     );
 }
+
+#[test]
+fn categories_are_named_in_any_case_and_a_wrong_name_lists_the_choices() {
+    for category in Category::ALL {
+        let name = format!("{category:?}");
+        assert_eq!(name.to_uppercase().parse::<Category>(), Ok(category));
+        assert_eq!(name.to_lowercase().parse::<Category>(), Ok(category));
+    }
+    let error = "compositions".parse::<Category>().unwrap_err();
+    assert!(
+        error.contains("primitive, constrained or composition"),
+        "{error}"
+    );
+}
