@@ -6,9 +6,11 @@
 //! (8 heads of 48, feed-forward 1024, causal attention) read the tokens; four linear heads give,
 //! per tick, logits for the x-velocity (4 classes), y-velocity (3), turn-rate (3) and the stop
 //! flag (2). Context 300 ticks. [`BehaviorConfig::position_code`] can zero the position part
-//! and [`BehaviorConfig::layer_norm`] can drop every layer norm (ablations; the second, with
-//! the progress code of [`crate::training::BehaviorWeightsConfig::progress_code`], is what
-//! makes "for N seconds" learnable: see the README).
+//! and [`BehaviorConfig::layer_norm`] can drop every layer norm (ablations). The layer norms
+//! and the attention's softmax are differentiable under training (candle-nn's fused kernels,
+//! which record no backward op, run only at inference; until session 12 they silently kept
+//! every weight below the final norm, and the queries and keys, from training: see the
+//! README).
 //!
 //! [`BehaviorSession`] runs it incrementally at 50 Hz with a key/value cache: one new token per
 //! tick. Beyond the context it slides: the oldest cached token is dropped and new tokens keep the
@@ -139,19 +141,45 @@ impl Mlp {
     }
 }
 
+/// The layer norms' epsilon.
+const LAYER_NORM_EPS: f64 = 1e-5;
+
+/// Softmax over the last dimension. candle-nn's fused `softmax_last_dim` records no backward
+/// op (queries and keys would never learn), so where a gradient can flow the softmax is
+/// composed of differentiable ops; at inference the fused kernel runs.
+fn softmax_last_dim(scores: &Tensor) -> candle_core::Result<Tensor> {
+    if scores.track_op() {
+        candle_nn::ops::softmax(scores, D::Minus1)
+    } else {
+        candle_nn::ops::softmax_last_dim(scores)
+    }
+}
+
 /// A layer norm over the token, or (with [`BehaviorConfig::layer_norm`] off) the identity.
 struct Norm(Option<LayerNorm>);
 
 impl Norm {
     fn new(cfg: &BehaviorConfig, vb: VarBuilder) -> candle_core::Result<Self> {
         Ok(Self(if cfg.layer_norm {
-            Some(candle_nn::layer_norm(cfg.model_dim(), 1e-5, vb)?)
+            Some(candle_nn::layer_norm(cfg.model_dim(), LAYER_NORM_EPS, vb)?)
         } else {
             None
         }))
     }
+
+    /// candle-nn's `LayerNorm::forward` takes a fused kernel for contiguous inputs that
+    /// records no backward op: under training it would silently cut the gradient to
+    /// everything below the norm (its own scale and shift included). So where a gradient can
+    /// flow (the input or the norm's weights carry a graph) the norm is composed of
+    /// differentiable ops; at inference the fused kernel runs.
     fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
         match &self.0 {
+            Some(norm) if x.track_op() || norm.weight().track_op() => {
+                let bias = norm
+                    .bias()
+                    .ok_or_else(|| candle_core::Error::Msg("layer norm without a bias".into()))?;
+                candle_nn::ops::layer_norm_slow(x, norm.weight(), bias, LAYER_NORM_EPS as f32)
+            }
             Some(norm) => norm.forward(x),
             None => Ok(x.clone()),
         }
@@ -211,7 +239,7 @@ impl Block {
         if let Some(m) = mask {
             scores = scores.broadcast_add(m)?;
         }
-        let weights = candle_nn::ops::softmax_last_dim(&scores)?;
+        let weights = softmax_last_dim(&scores)?;
         let mixed = weights.matmul(v)?.transpose(1, 2)?.reshape((b, t, d))?;
         self.finish(x, &mixed)
     }

@@ -275,6 +275,78 @@ fn the_paper_sizes_build_and_the_loss_falls_on_a_toy_task() -> anyhow::Result<()
     Ok(())
 }
 
+/// The regression test of two silent cuts: candle-nn's fused layer norm and softmax record no
+/// backward op, so a model that took them trained only its output heads.
+#[test]
+fn every_weight_learns_through_the_layer_norms_and_inference_equals_training() -> anyhow::Result<()>
+{
+    let device = Device::Cpu;
+    assert!(small().layer_norm);
+    let (varmap, model) = seeded(small())?;
+    let (b, t) = (3, 4);
+    let e = Tensor::from_vec(
+        (0..b * 8).map(|i| (i as f32 * 0.7).sin()).collect(),
+        (b, 8),
+        &device,
+    )?;
+    let s = Tensor::from_vec(
+        (0..b * t * 5).map(|i| (i as f32 * 0.3).cos()).collect(),
+        (b, t, 5),
+        &device,
+    )?;
+    let class =
+        |n: u32| Tensor::from_vec((0..b * t).map(|i| i as u32 % n).collect(), (b, t), &device);
+    let targets = [class(4)?, class(3)?, class(3)?, class(2)?];
+    let weights = Tensor::ones((b, t), DType::F32, &device)?;
+    let training = model.forward(&e, &s)?;
+    let grads = loss(&training, &targets, &weights)?.backward()?;
+    let vars = varmap
+        .data()
+        .lock()
+        .map_err(|_| anyhow::anyhow!("poisoned"))?
+        .clone();
+    assert!(vars.keys().any(|name| name.contains("norm")));
+    for (name, var) in &vars {
+        let grad = grads
+            .get(var)
+            .ok_or_else(|| anyhow::anyhow!("{name} gets no gradient"))?;
+        let size = grad.abs()?.sum_all()?.to_scalar::<f32>()?;
+        assert!(size > 0.0, "{name}: zero gradient");
+        if name.ends_with("qkv.weight") {
+            // The query and key rows learn only through the attention's softmax.
+            let d = small().model_dim();
+            let queries_keys = grad.narrow(0, 0, 2 * d)?.abs()?.sum_all()?;
+            assert!(
+                queries_keys.to_scalar::<f32>()? > 0.0,
+                "{name}: queries and keys get no gradient"
+            );
+        }
+    }
+    // The same weights without a graph (as loaded from a file) take the fused kernel.
+    let loaded: std::collections::HashMap<String, Tensor> = vars
+        .iter()
+        .map(|(name, var)| (name.clone(), var.as_tensor().detach()))
+        .collect();
+    let inference = BehaviorTransformer::new(
+        small(),
+        candle_nn::VarBuilder::from_tensors(loaded, DType::F32, &device),
+    )?
+    .forward(&e, &s)?;
+    for (a, b) in [
+        (&training.x, &inference.x),
+        (&training.y, &inference.y),
+        (&training.turn, &inference.turn),
+        (&training.stop, &inference.stop),
+    ] {
+        let diff = a.sub(b)?.abs()?.max_all()?.to_scalar::<f32>()?;
+        assert!(
+            diff < 1e-4,
+            "training and inference forwards differ by {diff}"
+        );
+    }
+    Ok(())
+}
+
 /// What happens to one lane at one tick of [`lanes_run`].
 #[derive(Clone, Copy)]
 enum LaneEvent {
