@@ -1,6 +1,7 @@
 //! The interruption protocol over the paper's grid.
 //!
 //! `cargo run --release --example eval_interruptions -- --distribution both --episodes-per-cell 16 --json out.json --plot out/ [--shard 0/4] [--seed 1]`
+//! `cargo run --release --example eval_interruptions -- --distribution adversarial --frequencies 1.5,1.75 --counts 4 --episodes-per-cell 256 --json cells.json` (other cells)
 //! `cargo run --release --example eval_interruptions -- merge --json all.json --plot out/ shard0.json shard1.json ...`
 
 use std::path::{Path, PathBuf};
@@ -65,6 +66,13 @@ struct RunArgs {
     /// Base seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Interruption frequencies f (1/s), comma-separated; default: the paper's. An episode's
+    /// seed reads f rounded to 0.1, so frequencies that round alike run the same episodes.
+    #[arg(long, value_delimiter = ',', default_values_t = FREQUENCIES)]
+    frequencies: Vec<f64>,
+    /// Interruption counts n, comma-separated; default: the paper's.
+    #[arg(long, value_delimiter = ',', default_values_t = COUNTS)]
+    counts: Vec<u32>,
     #[command(flatten)]
     stack: StackArgs,
     /// Mitigation: none, or the learned detector.
@@ -132,7 +140,10 @@ fn plot_cells(dir: &Path, cells: &[CellResult]) -> anyhow::Result<()> {
                 "interruption frequency f (1/s)",
                 "interruptions n",
                 &counts.iter().map(|n| n.to_string()).collect::<Vec<_>>(),
-                &freqs.iter().map(|f| format!("{f:.1}")).collect::<Vec<_>>(),
+                &freqs
+                    .iter()
+                    .map(|f| format!("{}", (f * 1e3).round() / 1e3))
+                    .collect::<Vec<_>>(),
                 &values,
             )?;
         }
@@ -285,8 +296,8 @@ fn main() -> anyhow::Result<()> {
     let (policy_config, behavior, embedder) = (&loaded.policy, &loaded.behavior, &loaded.embedder);
     let config = GridConfig {
         distributions,
-        frequencies: FREQUENCIES.to_vec(),
-        counts: COUNTS.to_vec(),
+        frequencies: args.frequencies,
+        counts: args.counts,
         episodes_per_cell: args.episodes_per_cell,
         seed: args.seed,
         shard,
@@ -350,9 +361,9 @@ fn main() -> anyhow::Result<()> {
     }
     for c in &cells {
         println!(
-            "{:?} f={:.1} n={} failures {}/{} = {:.2}% [{:.2}, {:.2}]",
+            "{:?} f={} n={} failures {}/{} = {:.2}% [{:.2}, {:.2}]",
             c.distribution,
-            c.frequency,
+            (c.frequency * 1e3).round() / 1e3,
             c.interruptions,
             c.failures,
             c.episodes,
