@@ -1,14 +1,110 @@
 //! Surface variants of a grammar instruction with the same meaning, for training the
-//! transformer to read meaning rather than one exact wording: politeness and filler, number
-//! words, other connectives for "then" and "while". The program of a variant is the program of
-//! its instruction, so a demonstration recorded for the instruction is a demonstration of every
-//! variant (no new physics).
+//! transformer to read meaning rather than one exact wording: phrasings of the primitives that
+//! the grammar does not have, politeness and filler, number words, other connectives for "then"
+//! and "while". The program of a variant is the program of its instruction, so a demonstration
+//! recorded for the instruction is a demonstration of every variant (no new physics).
 //!
-//! The word lists avoid the words of the development paraphrases in
-//! `assets/language/paraphrases.jsonl` except the commonest English ones ("please", "and then"),
-//! so that set keeps measuring generalisation.
+//! The word lists avoid the words of the paraphrase sets in `assets/language/` (development
+//! and held-out) except the commonest English ones ("please", "and then") and the grammar's own,
+//! so that both sets keep measuring generalisation; a test checks the primitives' phrasings
+//! against both files.
 
 use rand::Rng;
+
+use crate::grammar::Primitive;
+
+/// Phrasings of `primitive` beyond the grammar's ([`Primitive::phrasings`]), for variants.
+pub fn extra_phrasings(primitive: Primitive) -> &'static [&'static str] {
+    match primitive {
+        Primitive::Stop => &[
+            "remain stationary",
+            "cease all motion",
+            "be still",
+            "remain in place",
+            "come to a standstill",
+            "wait here",
+        ],
+        Primitive::WalkForward => &[
+            "stride forward",
+            "amble forward",
+            "walk onward",
+            "travel forward",
+            "saunter ahead",
+        ],
+        Primitive::WalkBackward => &[
+            "stride backward",
+            "travel backward",
+            "amble backward",
+            "walk rearward",
+            "step back",
+            "withdraw",
+        ],
+        Primitive::StepLeft => &[
+            "sidle left",
+            "sidle to the left",
+            "glide left",
+            "translate left",
+            "move laterally to the left",
+            "crab walk left",
+        ],
+        Primitive::StepRight => &[
+            "sidle right",
+            "sidle to the right",
+            "glide right",
+            "translate right",
+            "move laterally to the right",
+            "crab walk right",
+        ],
+        Primitive::TurnLeft => &[
+            "swivel left",
+            "yaw left",
+            "twist to the left",
+            "wheel left",
+            "rotate counterclockwise",
+            "turn your body left",
+        ],
+        Primitive::TurnRight => &[
+            "swivel right",
+            "yaw right",
+            "twist to the right",
+            "wheel right",
+            "rotate clockwise",
+            "turn your body right",
+        ],
+        Primitive::RunForward => &[
+            "race forward",
+            "hurry forward",
+            "rush forward",
+            "charge forward",
+            "bolt forward",
+            "sprint ahead",
+        ],
+    }
+}
+
+/// Gerunds of a turn beyond the grammar's ([`Primitive::gerunds`]); empty for translations.
+pub fn extra_gerunds(primitive: Primitive) -> &'static [&'static str] {
+    match primitive {
+        Primitive::TurnLeft => &[
+            "swiveling left",
+            "yawing left",
+            "twisting to the left",
+            "wheeling left",
+            "turning counterclockwise",
+        ],
+        Primitive::TurnRight => &[
+            "swiveling right",
+            "yawing right",
+            "twisting to the right",
+            "wheeling right",
+            "turning clockwise",
+        ],
+        _ => &[],
+    }
+}
+
+/// Probability that a variant swaps one grammar phrasing for one of its extra phrasings.
+const SWAP_PROBABILITY: f64 = 0.5;
 
 const NUMBER_WORDS: [&str; 6] = ["one", "two", "three", "four", "five", "six"];
 const PREFIXES: [&str; 8] = [
@@ -29,7 +125,7 @@ const PARALLEL_CONNECTIVES: [&str; 3] = [" while ", " while also ", " whilst "];
 /// wording is one of the possible outcomes.
 pub fn variant(instruction: &str, rng: &mut impl Rng) -> String {
     let mut words: Vec<String> = Vec::new();
-    for word in instruction.split(' ') {
+    for word in swap_phrasings(instruction, rng).split(' ') {
         match word.parse::<usize>() {
             Ok(n) if (1..=NUMBER_WORDS.len()).contains(&n) && rng.random_bool(0.5) => {
                 words.push(NUMBER_WORDS[n - 1].to_string());
@@ -56,6 +152,45 @@ pub fn variant(instruction: &str, rng: &mut impl Rng) -> String {
     text
 }
 
+/// `instruction` with each grammar phrasing of a primitive (or gerund of a turn) replaced, with
+/// probability [`SWAP_PROBABILITY`], by one of its extra ones; phrasings are matched as whole
+/// words, longest first ("side step left" before "step left", "run forward" before "run").
+fn swap_phrasings(instruction: &str, rng: &mut impl Rng) -> String {
+    let mut candidates: Vec<(Vec<&str>, &[&str])> = Primitive::ALL
+        .iter()
+        .flat_map(|&p| {
+            let phrasings = p.phrasings().iter().map(move |s| (*s, extra_phrasings(p)));
+            let gerunds = p.gerunds().iter().map(move |s| (*s, extra_gerunds(p)));
+            phrasings.chain(gerunds)
+        })
+        .map(|(phrase, extras)| (phrase.split(' ').collect(), extras))
+        .collect();
+    candidates.sort_by_key(|(words, _)| std::cmp::Reverse(words.len()));
+    let words: Vec<&str> = instruction.split(' ').collect();
+    let mut out: Vec<&str> = Vec::new();
+    let mut i = 0;
+    while i < words.len() {
+        match candidates
+            .iter()
+            .find(|(phrase, _)| words[i..].starts_with(phrase))
+        {
+            Some((phrase, extras)) => {
+                if !extras.is_empty() && rng.random_bool(SWAP_PROBABILITY) {
+                    out.push(extras[rng.random_range(0..extras.len())]);
+                } else {
+                    out.extend_from_slice(phrase);
+                }
+                i += phrase.len();
+            }
+            None => {
+                out.push(words[i]);
+                i += 1;
+            }
+        }
+    }
+    out.join(" ")
+}
+
 /// `count` distinct wordings of `instruction`, the instruction itself first (fewer when the
 /// variants run out after a bounded number of draws).
 pub fn wordings(instruction: &str, count: usize, rng: &mut impl Rng) -> Vec<String> {
@@ -78,6 +213,67 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
+    /// `text` with every extra phrasing put back as its primitive's canonical phrasing (and
+    /// every extra gerund as the turn's first gerund), longest first.
+    fn canonical_phrasings(text: &str) -> String {
+        let mut pairs: Vec<(&str, &str)> = Primitive::ALL
+            .iter()
+            .flat_map(|&p| {
+                let phrasings = extra_phrasings(p)
+                    .iter()
+                    .map(move |e| (*e, p.phrasings()[0]));
+                let gerunds = extra_gerunds(p).iter().map(move |e| (*e, p.gerunds()[0]));
+                phrasings.chain(gerunds)
+            })
+            .collect();
+        pairs.sort_by_key(|(extra, _)| std::cmp::Reverse(extra.len()));
+        pairs
+            .iter()
+            .fold(text.to_string(), |t, (extra, canonical)| {
+                t.replace(extra, canonical)
+            })
+    }
+
+    #[test]
+    fn extra_phrasings_avoid_the_words_of_the_paraphrase_sets() {
+        let grammar_words: std::collections::HashSet<&str> = Primitive::ALL
+            .iter()
+            .flat_map(|p| p.phrasings().iter().chain(p.gerunds()))
+            .flat_map(|s| s.split(' '))
+            .collect();
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/language");
+        let mut paraphrase_words = std::collections::HashSet::new();
+        for file in ["paraphrases.jsonl", "paraphrases_heldout.jsonl"] {
+            let text = std::fs::read_to_string(root.join(file)).expect("paraphrase set");
+            for line in text.lines().filter(|l| !l.trim().is_empty()) {
+                let value: serde_json::Value = serde_json::from_str(line).expect("JSON line");
+                let paraphrase = value["text"].as_str().expect("text").to_lowercase();
+                paraphrase_words.extend(
+                    paraphrase
+                        .split(|c: char| !c.is_ascii_alphabetic())
+                        .filter(|w| !w.is_empty())
+                        .map(str::to_string),
+                );
+            }
+        }
+        for p in Primitive::ALL {
+            for extra in extra_phrasings(p).iter().chain(extra_gerunds(p)) {
+                assert!(
+                    crate::parse(extra).is_err(),
+                    "'{extra}' is already in the grammar"
+                );
+                for word in extra.split(' ') {
+                    assert!(
+                        grammar_words.contains(word)
+                            || ["a", "the", "your"].contains(&word)
+                            || !paraphrase_words.contains(word),
+                        "'{word}' of '{extra}' is a word of the paraphrase sets"
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn variants_keep_the_meaning_the_parser_reads() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
@@ -86,6 +282,7 @@ mod tests {
         assert_eq!(all[0], instruction);
         assert!(all.len() > 6, "{all:?}");
         let mut seen_number_word = false;
+        let mut seen_extra_phrasing = false;
         for v in &all {
             let core = PREFIXES.iter().fold(v.clone(), |t, p| {
                 t.strip_prefix(p).unwrap_or(&t).to_string()
@@ -96,6 +293,11 @@ mod tests {
             let core = SEQUENCE_CONNECTIVES
                 .iter()
                 .fold(core, |t, c| t.replace(c, " then "));
+            let core = canonical_phrasings(&core);
+            seen_extra_phrasing |= Primitive::ALL
+                .iter()
+                .flat_map(|&p| extra_phrasings(p))
+                .any(|e| v.contains(e));
             seen_number_word |= core.contains("three");
             assert_eq!(
                 crate::parse(&core.replace("three", "3").replace("two", "2")),
@@ -104,7 +306,30 @@ mod tests {
             );
         }
         assert!(seen_number_word, "{all:?}");
+        assert!(seen_extra_phrasing, "{all:?}");
         let again = wordings(instruction, 12, &mut ChaCha8Rng::seed_from_u64(1));
         assert_eq!(all, again, "same seed, same wordings");
+    }
+
+    #[test]
+    fn a_parallel_composition_gets_other_turn_gerunds_and_keeps_its_meaning() {
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let instruction = "walk backward while turning right";
+        let swapped: Vec<String> = (0..40)
+            .map(|_| swap_phrasings(instruction, &mut rng))
+            .collect();
+        assert!(
+            swapped.iter().any(|s| extra_gerunds(Primitive::TurnRight)
+                .iter()
+                .any(|g| s.ends_with(g))),
+            "{swapped:?}"
+        );
+        for s in &swapped {
+            assert_eq!(
+                crate::parse(&canonical_phrasings(s)),
+                crate::parse(instruction),
+                "{s}"
+            );
+        }
     }
 }
