@@ -63,6 +63,10 @@ struct Args {
     /// number words, connectives); training draws one per demonstration and batch. 1 = none.
     #[arg(long, default_value_t = 8)]
     wordings: usize,
+    /// Let the wordings (and the probe's) also swap a primitive's grammar phrasing for one the
+    /// grammar does not have (`ilc_behavior::augment::extra_phrasings`).
+    #[arg(long)]
+    extra_phrasings: bool,
     /// Grammar instructions (each in one random wording) for the program probe on the
     /// instruction encoder: every primitive and constrained command, compositions drawn for
     /// the rest. 0 = no probe.
@@ -158,7 +162,7 @@ fn main() -> anyhow::Result<()> {
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed ^ 0x3bd5);
     let wordings: Vec<Vec<String>> = texts
         .iter()
-        .map(|t| augment::wordings(t, args.wordings.max(1), &mut rng))
+        .map(|t| augment::wordings(t, args.wordings.max(1), args.extra_phrasings, &mut rng))
         .collect();
     let flat: Vec<&str> = wordings.iter().flatten().map(String::as_str).collect();
     eprintln!(
@@ -204,7 +208,12 @@ fn main() -> anyhow::Result<()> {
             .with_context(|| format!("starting from the weights in {}", init.display()))?;
     }
     if args.probe_instructions > 0 {
-        let probe = probe_examples(&embedder, args.probe_instructions, &mut rng)?;
+        let probe = probe_examples(
+            &embedder,
+            args.probe_instructions,
+            args.extra_phrasings,
+            &mut rng,
+        )?;
         let (kept, held_out) = trainer.set_program_probe(probe);
         eprintln!("program probe: {kept} training and {held_out} held-out instructions");
     }
@@ -255,7 +264,7 @@ fn main() -> anyhow::Result<()> {
             stats.train_loss, stats.train_accuracy, stats.test_accuracy
         ));
         let provenance = format!(
-            "train_behavior on {} (category {}, containing {:?}: {demos} demonstrations, {train} train / {test} test, policy: {policy}), embedder {}, progress code {}, position code {}, layer norms {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), windows of {} ticks (0: the default), {} wordings per instruction, program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
+            "train_behavior on {} (category {}, containing {:?}: {demos} demonstrations, {train} train / {test} test, policy: {policy}), embedder {}, progress code {}, position code {}, layer norms {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), windows of {} ticks (0: the default), {} wordings per instruction (extra phrasings {}), program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
             demos_display,
             args.category
                 .map_or("any".to_string(), |c| format!("{c:?}")),
@@ -275,6 +284,7 @@ fn main() -> anyhow::Result<()> {
             args.attention_ticks,
             args.window_ticks,
             args.wordings,
+            if args.extra_phrasings { "on" } else { "off" },
             args.probe_instructions,
             args.probe_weight,
             args.switch_weight,
@@ -297,6 +307,7 @@ fn main() -> anyhow::Result<()> {
 fn probe_examples(
     embedder: &impl Embedder,
     count: usize,
+    extra_phrasings: bool,
     rng: &mut ChaCha8Rng,
 ) -> anyhow::Result<Vec<ProbeExample>> {
     let mut instructions: Vec<&str> = [Category::Primitive, Category::Constrained]
@@ -308,7 +319,7 @@ fn probe_examples(
     }
     let wordings: Vec<String> = instructions
         .iter()
-        .map(|i| augment::variant(i, rng))
+        .map(|i| augment::variant(i, extra_phrasings, rng))
         .collect();
     let texts: Vec<&str> = wordings.iter().map(String::as_str).collect();
     let bar = ProgressBar::new(texts.len() as u64);

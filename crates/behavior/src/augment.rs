@@ -122,10 +122,17 @@ const SEQUENCE_CONNECTIVES: [&str; 4] = [" then ", " and then ", " then next ", 
 const PARALLEL_CONNECTIVES: [&str; 3] = [" while ", " while also ", " whilst "];
 
 /// A random surface variant of `instruction` (a canonical grammar instruction); the original
-/// wording is one of the possible outcomes.
-pub fn variant(instruction: &str, rng: &mut impl Rng) -> String {
+/// wording is one of the possible outcomes. With `extra_phrasings`, a primitive's grammar
+/// phrasing may also give way to one of its [`extra_phrasings`] (off, the random draws are
+/// exactly those of the variants without them).
+pub fn variant(instruction: &str, extra_phrasings: bool, rng: &mut impl Rng) -> String {
+    let instruction = if extra_phrasings {
+        swap_phrasings(instruction, rng)
+    } else {
+        instruction.to_string()
+    };
     let mut words: Vec<String> = Vec::new();
-    for word in swap_phrasings(instruction, rng).split(' ') {
+    for word in instruction.split(' ') {
         match word.parse::<usize>() {
             Ok(n) if (1..=NUMBER_WORDS.len()).contains(&n) && rng.random_bool(0.5) => {
                 words.push(NUMBER_WORDS[n - 1].to_string());
@@ -192,14 +199,19 @@ fn swap_phrasings(instruction: &str, rng: &mut impl Rng) -> String {
 }
 
 /// `count` distinct wordings of `instruction`, the instruction itself first (fewer when the
-/// variants run out after a bounded number of draws).
-pub fn wordings(instruction: &str, count: usize, rng: &mut impl Rng) -> Vec<String> {
+/// variants run out after a bounded number of draws); `extra_phrasings` as for [`variant`].
+pub fn wordings(
+    instruction: &str,
+    count: usize,
+    extra_phrasings: bool,
+    rng: &mut impl Rng,
+) -> Vec<String> {
     let mut out = vec![instruction.to_string()];
     for _ in 0..count.saturating_mul(8) {
         if out.len() >= count {
             break;
         }
-        let v = variant(instruction, rng);
+        let v = variant(instruction, extra_phrasings, rng);
         if !out.contains(&v) {
             out.push(v);
         }
@@ -278,7 +290,7 @@ mod tests {
     fn variants_keep_the_meaning_the_parser_reads() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let instruction = "walk forward for 3 steps then turn left for 2 seconds";
-        let all = wordings(instruction, 12, &mut rng);
+        let all = wordings(instruction, 12, true, &mut rng);
         assert_eq!(all[0], instruction);
         assert!(all.len() > 6, "{all:?}");
         let mut seen_number_word = false;
@@ -307,8 +319,16 @@ mod tests {
         }
         assert!(seen_number_word, "{all:?}");
         assert!(seen_extra_phrasing, "{all:?}");
-        let again = wordings(instruction, 12, &mut ChaCha8Rng::seed_from_u64(1));
+        let again = wordings(instruction, 12, true, &mut ChaCha8Rng::seed_from_u64(1));
         assert_eq!(all, again, "same seed, same wordings");
+    }
+
+    #[test]
+    fn without_extra_phrasings_only_the_grammar_phrasings_appear() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for v in wordings("run forward for 2 seconds then stop", 12, false, &mut rng) {
+            assert!(v.contains("run forward") && v.contains("stop"), "{v}");
+        }
     }
 
     #[test]
