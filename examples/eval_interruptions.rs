@@ -100,6 +100,11 @@ fn parse_shard(text: &str) -> anyhow::Result<(usize, usize)> {
     Ok((i, n))
 }
 
+/// An interruption frequency (1/s) as a label: at most three decimals ("0.4", "1.667").
+fn frequency_label(frequency: f64) -> String {
+    format!("{}", (frequency * 1e3).round() / 1e3)
+}
+
 fn plot_cells(dir: &Path, cells: &[CellResult]) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir)?;
     for distribution in [Distribution::Random, Distribution::Adversarial] {
@@ -142,7 +147,7 @@ fn plot_cells(dir: &Path, cells: &[CellResult]) -> anyhow::Result<()> {
                 &counts.iter().map(|n| n.to_string()).collect::<Vec<_>>(),
                 &freqs
                     .iter()
-                    .map(|f| format!("{}", (f * 1e3).round() / 1e3))
+                    .map(|f| frequency_label(*f))
                     .collect::<Vec<_>>(),
                 &values,
             )?;
@@ -363,7 +368,7 @@ fn main() -> anyhow::Result<()> {
         println!(
             "{:?} f={} n={} failures {}/{} = {:.2}% [{:.2}, {:.2}]",
             c.distribution,
-            (c.frequency * 1e3).round() / 1e3,
+            frequency_label(c.frequency),
             c.interruptions,
             c.failures,
             c.episodes,
