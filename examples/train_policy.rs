@@ -165,14 +165,21 @@ fn main() -> anyhow::Result<()> {
             trainer.save_checkpoint(&args.out)?;
             let p = trainer.progress();
             let provenance = format!(
-                "train_policy, config {}, iteration {}, {} samples, {:.0} s wall, seed {}",
+                "train_policy, config {}, iteration {}, {} samples, {:.0} s wall, seed {}{}",
                 args.config
                     .as_ref()
                     .map_or("default".into(), |c| c.display().to_string()),
                 p.iteration,
                 p.samples,
                 p.wall_seconds,
-                config.ppo.seed
+                config.ppo.seed,
+                config
+                    .init_policy
+                    .as_ref()
+                    .map_or(String::new(), |dir| format!(
+                        ", actor initialised from {}",
+                        dir.display()
+                    ))
             );
             let policy_config =
                 locomotion_policy_config(&model, &config, trainer.actor_normalizer(), provenance);

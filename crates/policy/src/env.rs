@@ -8,7 +8,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::command::PRIMITIVES;
+use crate::command::{CommandRamp, PRIMITIVES};
 use crate::observation::{VelocityObservation, actor_observation, critic_observation};
 use crate::reward::{RewardConfig, RewardInput, RewardTerms, terms};
 use crate::{PolicyError, VelocityCommand};
@@ -41,6 +41,12 @@ pub struct EnvConfig {
     pub action_scale: f64,
     /// Reward weights.
     pub reward: RewardConfig,
+    /// When present, the policy tracks the command through this ramp, as the policy distilled
+    /// from the footstep teacher does: the actor and the critic observe the ramped reference
+    /// and the reward measures tracking of it. The command itself still changes abruptly; the
+    /// ramp is part of the policy (its `policy.json` carries the same ramp). Default absent:
+    /// the raw command.
+    pub command_ramp: Option<CommandRamp>,
 }
 
 impl Default for EnvConfig {
@@ -56,6 +62,7 @@ impl Default for EnvConfig {
             clock_period: 0.8,
             action_scale: 1.0,
             reward: RewardConfig::default(),
+            command_ramp: None,
         }
     }
 }
@@ -102,6 +109,8 @@ pub struct LocomotionEnv {
     neutral: [f64; NUM_MOTORS],
     rng: ChaCha8Rng,
     command: VelocityCommand,
+    /// The command after [`EnvConfig::command_ramp`] (the command itself without a ramp).
+    reference: VelocityCommand,
     ticks_to_next_command: u64,
     previous_action: [f64; NUM_MOTORS],
     previous_feet: [[f64; 3]; 2],
@@ -122,6 +131,7 @@ impl LocomotionEnv {
             config,
             rng: ChaCha8Rng::seed_from_u64(seed),
             command: VelocityCommand::STOP,
+            reference: VelocityCommand::STOP,
             ticks_to_next_command: 0,
             previous_action: [0.0; NUM_MOTORS],
             previous_feet: [[0.0; 3]; 2],
@@ -142,8 +152,23 @@ impl LocomotionEnv {
         self.previous_feet = state.foot_position_world;
         self.previous_action = [0.0; NUM_MOTORS];
         self.episode_return = 0.0;
+        self.reference = VelocityCommand::STOP;
         self.draw_command();
+        self.advance_reference();
         Ok(())
+    }
+
+    /// Moves the reference one tick towards the command (as `GruPolicy` does before it
+    /// observes), or sets it to the command without a ramp.
+    fn advance_reference(&mut self) {
+        match &self.config.command_ramp {
+            Some(ramp) => ramp.advance(
+                &mut self.reference,
+                &self.command,
+                1.0 / self.config.sim.control_rate_hz,
+            ),
+            None => self.reference = self.command,
+        }
     }
 
     fn draw_command(&mut self) {
@@ -169,9 +194,14 @@ impl LocomotionEnv {
             (seconds * self.config.sim.control_rate_hz).round().max(1.0) as u64;
     }
 
-    /// The command being tracked.
+    /// The command drawn (what a user asked for).
     pub fn command(&self) -> VelocityCommand {
         self.command
+    }
+
+    /// What the policy tracks: the command after the ramp (the command without one).
+    pub fn tracked_command(&self) -> VelocityCommand {
+        self.reference
     }
 
     /// Gait phase in [0, 1).
@@ -194,10 +224,10 @@ impl LocomotionEnv {
             actor,
             self.sim.measured_state(),
             phase,
-            &self.command,
+            &self.reference,
             self.config.velocity_observation,
         )?;
-        critic_observation(critic, self.sim.state(), phase, &self.command);
+        critic_observation(critic, self.sim.state(), phase, &self.reference);
         Ok(())
     }
 
@@ -223,7 +253,7 @@ impl LocomotionEnv {
                 self.previous_feet = state.foot_position_world;
                 let input = RewardInput {
                     state,
-                    command: &self.command,
+                    command: &self.reference,
                     phase: (state.time / self.config.clock_period).rem_euclid(1.0),
                     foot_velocity_world,
                     action: &action,
@@ -233,7 +263,7 @@ impl LocomotionEnv {
                     (0.0, RewardTerms::default(), true)
                 } else {
                     forward_velocity = Some((
-                        self.command.x_velocity,
+                        self.reference.x_velocity,
                         state.pelvis_linear_velocity_heading_frame[0],
                     ));
                     let t = terms(&input, &self.config.reward);
@@ -259,6 +289,7 @@ impl LocomotionEnv {
             if self.ticks_to_next_command == 0 {
                 self.draw_command();
             }
+            self.advance_reference();
         }
         Ok(StepOutcome {
             reward,

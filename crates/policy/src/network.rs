@@ -206,6 +206,29 @@ impl Critic {
     }
 }
 
+/// Reads a deployable policy folder: `policy.json` (validated) and the tensors of
+/// `policy.safetensors` (shapes not yet checked).
+///
+/// # Errors
+/// [`PolicyError::Io`], [`PolicyError::Config`] or [`PolicyError::Weights`].
+pub fn load_policy_files(
+    dir: &Path,
+) -> Result<(PolicyConfig, HashMap<String, Tensor>), PolicyError> {
+    let config = PolicyConfig::load(&dir.join("policy.json"))?;
+    let weights_path = dir.join("policy.safetensors");
+    let bytes = std::fs::read(&weights_path).map_err(|source| PolicyError::Io {
+        path: weights_path.display().to_string(),
+        source,
+    })?;
+    let tensors = candle_core::safetensors::load_buffer(&bytes, &Device::Cpu).map_err(|e| {
+        PolicyError::Weights {
+            path: weights_path.display().to_string(),
+            message: e.to_string(),
+        }
+    })?;
+    Ok((config, tensors))
+}
+
 /// A trained GRU policy for deployment: deterministic (the Gaussian's mean), batched over
 /// `batch` robots that each keep their own hidden state.
 pub struct GruPolicy {
@@ -226,19 +249,8 @@ impl GruPolicy {
     /// [`PolicyError::Io`], [`PolicyError::Config`], [`PolicyError::Weights`] or
     /// [`PolicyError::Shape`].
     pub fn load(dir: &Path) -> Result<Self, PolicyError> {
-        let config = PolicyConfig::load(&dir.join("policy.json"))?;
+        let (config, tensors) = load_policy_files(dir)?;
         let weights_path = dir.join("policy.safetensors");
-        let bytes = std::fs::read(&weights_path).map_err(|source| PolicyError::Io {
-            path: weights_path.display().to_string(),
-            source,
-        })?;
-        let device = Device::Cpu;
-        let tensors = candle_core::safetensors::load_buffer(&bytes, &device).map_err(|e| {
-            PolicyError::Weights {
-                path: weights_path.display().to_string(),
-                message: e.to_string(),
-            }
-        })?;
         Self::from_tensors(config, tensors, &weights_path.display().to_string())
     }
 

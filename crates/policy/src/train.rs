@@ -103,6 +103,22 @@ pub struct PpoConfig {
     pub critic_hidden: Vec<usize>,
     /// Threads stepping environments. Default 0 = every core.
     pub threads: usize,
+    /// Factor on every reward before the returns are computed, so that the critic's targets
+    /// are of order one (about `mean reward per tick / (1 - gamma)` unscaled: 120 for a robot
+    /// that earns 0.6 a tick at gamma 0.995, far from an untrained critic's zero; `1 - gamma`
+    /// brings them to the reward per tick). Logged rewards stay unscaled. Default 1.
+    pub reward_scale: f64,
+    /// Bounds of the KL-adapted learning rate. Default 1e-5 and 1e-2.
+    pub min_learning_rate: f64,
+    /// See `min_learning_rate`.
+    pub max_learning_rate: f64,
+    /// First iterations of a run (counted from iteration 0) in which only the critic learns,
+    /// at `critic_warmup_learning_rate`: a policy initialised from trained weights
+    /// ([`LocomotionTrainConfig::init_policy`]) would otherwise be pushed around by the
+    /// advantages of an untrained critic. Default 0.
+    pub critic_warmup_iterations: u64,
+    /// Learning rate of the critic warm-up. Default 1e-3.
+    pub critic_warmup_learning_rate: f64,
 }
 
 impl Default for PpoConfig {
@@ -129,6 +145,11 @@ impl Default for PpoConfig {
             gru_layers: 2,
             critic_hidden: vec![256, 256],
             threads: 0,
+            reward_scale: 1.0,
+            min_learning_rate: 1e-5,
+            max_learning_rate: 1e-2,
+            critic_warmup_iterations: 0,
+            critic_warmup_learning_rate: 1e-3,
         }
     }
 }
@@ -262,6 +283,8 @@ pub struct Trainer<E: TrainEnv> {
     log_std: Var,
     optimizer: AdamW,
     actor_normalizer: ObsNormalizer,
+    /// The actor's normaliser is part of trained weights the run started from: kept as is.
+    actor_normalizer_frozen: bool,
     critic_normalizer: ObsNormalizer,
     hidden: Vec<Tensor>,
     next_masks: Vec<f32>,
@@ -378,6 +401,7 @@ impl<E: TrainEnv> Trainer<E> {
             next_masks: vec![0.0; config.num_envs],
             noise: vec![0.0; config.num_envs * dims.action],
             actor_normalizer: ObsNormalizer::new(dims.actor),
+            actor_normalizer_frozen: false,
             critic_normalizer: ObsNormalizer::new(dims.critic),
             config,
             dims,
@@ -401,6 +425,51 @@ impl<E: TrainEnv> Trainer<E> {
     /// The actor's observation normaliser.
     pub fn actor_normalizer(&self) -> &ObsNormalizer {
         &self.actor_normalizer
+    }
+
+    /// Starts the actor from trained weights: every `actor.*` tensor of the actor from
+    /// `tensors` (as a deployable policy stores them) and the normaliser they were trained
+    /// with, which then stays frozen (the weights expect exactly its scaling).
+    ///
+    /// # Errors
+    /// [`PolicyError::Shape`] naming the first missing or misshapen tensor, or a normaliser of
+    /// the wrong size.
+    pub fn init_actor(
+        &mut self,
+        tensors: &HashMap<String, Tensor>,
+        normalizer: ObsNormalizer,
+        source: &str,
+    ) -> Result<(), PolicyError> {
+        if normalizer.dim() != self.dims.actor {
+            return Err(PolicyError::InvalidTrainConfig(format!(
+                "{source}: normaliser of {} values for an actor observing {}",
+                normalizer.dim(),
+                self.dims.actor
+            )));
+        }
+        let data = self
+            .varmap
+            .data()
+            .lock()
+            .map_err(|_| PolicyError::InvalidTrainConfig("variable map poisoned".into()))?;
+        for (name, var) in data.iter().filter(|(k, _)| k.starts_with("actor.")) {
+            match tensors.get(name) {
+                Some(t) if t.dims() == var.dims() => var.set(&t.to_dtype(DType::F32)?)?,
+                other => {
+                    return Err(PolicyError::Shape {
+                        path: source.to_string(),
+                        name: name.clone(),
+                        expected: var.dims().to_vec(),
+                        found: other
+                            .map_or("nothing (missing)".into(), |t| format!("{:?}", t.dims())),
+                    });
+                }
+            }
+        }
+        drop(data);
+        self.actor_normalizer = normalizer;
+        self.actor_normalizer_frozen = true;
+        Ok(())
     }
 
     /// One iteration: a rollout of `num_envs * rollout_steps` samples and the PPO update.
@@ -459,7 +528,9 @@ impl<E: TrainEnv> Trainer<E> {
             log_std.iter().sum::<f32>() + 0.5 * a as f32 * (std::f32::consts::TAU).ln();
         for _ in 0..self.config.rollout_steps {
             let (mut actor_obs, mut critic_obs) = self.observe_all()?;
-            self.actor_normalizer.update(&actor_obs);
+            if !self.actor_normalizer_frozen {
+                self.actor_normalizer.update(&actor_obs);
+            }
             self.critic_normalizer.update(&critic_obs);
             self.actor_normalizer.normalize(&mut actor_obs);
             self.critic_normalizer.normalize(&mut critic_obs);
@@ -516,7 +587,9 @@ impl<E: TrainEnv> Trainer<E> {
                 } else {
                     0.0
                 };
-                self.storage.rewards.push(outcome.reward as f32 + bootstrap);
+                self.storage
+                    .rewards
+                    .push((outcome.reward * self.config.reward_scale) as f32 + bootstrap);
                 self.storage.dones.push(outcome.done);
                 self.next_masks[e] = if outcome.done { 0.0 } else { 1.0 };
                 stats.mean_reward += outcome.reward;
@@ -572,6 +645,12 @@ impl<E: TrainEnv> Trainer<E> {
 
     fn update(&mut self, stats: &mut IterationStats) -> Result<(), PolicyError> {
         let vars = sorted_vars(&self.varmap)?;
+        let warming_up = self.progress.iteration < self.config.critic_warmup_iterations;
+        self.optimizer.set_learning_rate(if warming_up {
+            self.config.critic_warmup_learning_rate
+        } else {
+            self.progress.learning_rate
+        });
         let mut updates = 0.0;
         let (mut kl_sum, mut clip_sum, mut value_sum, mut policy_sum) = (0.0, 0.0, 0.0, 0.0);
         for _ in 0..self.config.epochs {
@@ -596,9 +675,15 @@ impl<E: TrainEnv> Trainer<E> {
                 let values = self.critic.forward(&batch.critic_obs)?;
                 let value_loss = values.sub(&batch.returns)?.sqr()?.mean_all()?;
                 let entropy = gaussian_entropy(log_std)?;
-                let loss = policy_loss
-                    .add(&value_loss.affine(self.config.value_coef, 0.0)?)?
-                    .sub(&entropy.affine(self.config.entropy_coef, 0.0)?)?;
+                let value_term = value_loss.affine(self.config.value_coef, 0.0)?;
+                // Warming up, the actor and log_std receive no gradient at all.
+                let loss = if warming_up {
+                    value_term
+                } else {
+                    policy_loss
+                        .add(&value_term)?
+                        .sub(&entropy.affine(self.config.entropy_coef, 0.0)?)?
+                };
                 let mut grads = loss.backward()?;
                 crate::optim::clip_grad_norm(&mut grads, &vars, self.config.max_grad_norm)?;
                 self.optimizer.step(&grads)?;
@@ -612,12 +697,15 @@ impl<E: TrainEnv> Trainer<E> {
                 value_sum += value_loss.to_scalar::<f32>()? as f64;
                 policy_sum += policy_loss.to_scalar::<f32>()? as f64;
                 updates += 1.0;
+                if warming_up {
+                    continue;
+                }
                 // Adaptive learning rate (rsl_rl): keep the KL near its target.
                 let lr = &mut self.progress.learning_rate;
                 if kl > 2.0 * self.config.desired_kl {
-                    *lr = (*lr / 1.5).max(1e-5);
+                    *lr = (*lr / 1.5).max(self.config.min_learning_rate);
                 } else if kl < 0.5 * self.config.desired_kl && kl > 0.0 {
-                    *lr = (*lr * 1.5).min(1e-2);
+                    *lr = (*lr * 1.5).min(self.config.max_learning_rate);
                 }
                 self.optimizer.set_learning_rate(*lr);
             }
@@ -761,6 +849,11 @@ pub struct LocomotionTrainConfig {
     pub total_samples: u64,
     /// Minutes between checkpoints. Default 5.
     pub checkpoint_minutes: f64,
+    /// A deployable policy folder (`policy.json` + `policy.safetensors`) whose actor and
+    /// normaliser the run starts from (a PPO fine-tune of the distilled policy); its sizes,
+    /// clock, action scale, velocity observation and command ramp must equal this
+    /// configuration's. Default absent: a fresh actor.
+    pub init_policy: Option<std::path::PathBuf>,
 }
 
 impl Default for LocomotionTrainConfig {
@@ -770,6 +863,7 @@ impl Default for LocomotionTrainConfig {
             env: crate::env::EnvConfig::default(),
             total_samples: 60_000_000,
             checkpoint_minutes: 5.0,
+            init_policy: None,
         }
     }
 }
@@ -800,7 +894,31 @@ pub fn locomotion_trainer(
         critic: crate::observation::CRITIC_OBS_DIM,
         action: ilc_sim::constants::NUM_MOTORS,
     };
-    Trainer::new(config.ppo.clone(), dims, envs)
+    let mut trainer = Trainer::new(config.ppo.clone(), dims, envs)?;
+    if let Some(dir) = &config.init_policy {
+        let (policy, tensors) = crate::network::load_policy_files(dir)?;
+        let source = dir.display().to_string();
+        let env = &config.env;
+        let mismatches = [
+            ("hidden_dim", policy.hidden_dim != config.ppo.hidden_dim),
+            ("gru_layers", policy.gru_layers != config.ppo.gru_layers),
+            ("clock_period", policy.clock_period != env.clock_period),
+            ("action_scale", policy.action_scale != env.action_scale),
+            (
+                "velocity_observation",
+                policy.velocity_observation != env.velocity_observation,
+            ),
+            ("command_ramp", policy.command_ramp != env.command_ramp),
+        ];
+        if let Some((field, _)) = mismatches.iter().find(|(_, differs)| *differs) {
+            return Err(PolicyError::InvalidTrainConfig(format!(
+                "init_policy {source}: its {field} differs from the training config's; set the \
+                 config's {field} to the policy's"
+            )));
+        }
+        trainer.init_actor(&tensors, policy.normalizer, &source)?;
+    }
+    Ok(trainer)
 }
 
 /// The [`crate::PolicyConfig`] for exporting a locomotion trainer's actor.
@@ -820,7 +938,7 @@ pub fn locomotion_policy_config(
         neutral_motor_positions: model.neutral_motor_positions(),
         normalizer: normalizer.clone(),
         velocity_observation: config.env.velocity_observation,
-        command_ramp: None,
+        command_ramp: config.env.command_ramp,
         sim: config.env.sim.clone(),
         provenance,
     }

@@ -1,6 +1,7 @@
 //! Checkpoint and policy round trips, and clear errors for corrupt or misshapen weights.
 
-use ilc_policy::env::EnvConfig;
+use ilc_policy::command::CommandRamp;
+use ilc_policy::env::{EnvConfig, LocomotionEnv};
 use ilc_policy::train::{
     LocomotionTrainConfig, PpoConfig, locomotion_policy_config, locomotion_trainer,
 };
@@ -67,6 +68,104 @@ fn exported_policy_reloads_and_acts_identically() -> anyhow::Result<()> {
         resumed.actor_tensors()?.len(),
         trainer.actor_tensors()?.len()
     );
+    Ok(())
+}
+
+#[test]
+fn a_run_initialised_from_a_policy_starts_from_its_actor_and_keeps_its_normaliser()
+-> anyhow::Result<()> {
+    let model = CassieModel::embedded()?;
+    let mut config = small_config();
+    config.env.command_ramp = Some(CommandRamp {
+        limits: ((-1.0, 1.5), 0.35, 0.4),
+        max_acceleration: [0.5, 0.5, 0.5],
+    });
+    let mut source = locomotion_trainer(&model, &config)?;
+    source.iterate()?;
+    let dir = tempdir("policy_init");
+    let policy_config =
+        locomotion_policy_config(&model, &config, source.actor_normalizer(), "test".into());
+    assert_eq!(policy_config.command_ramp, config.env.command_ramp);
+    source.export_policy(&dir, &policy_config)?;
+
+    let mut fine_tune = config.clone();
+    fine_tune.init_policy = Some(dir.clone());
+    fine_tune.ppo.seed = 7;
+    fine_tune.ppo.critic_warmup_iterations = 1;
+    let mut trainer = locomotion_trainer(&model, &fine_tune)?;
+    let expected = source.actor_tensors()?;
+    // As stored (a JSON round trip may change the last bit of a float).
+    let stored = ilc_policy::PolicyConfig::load(&dir.join("policy.json"))?.normalizer;
+    let same_actor = |trainer: &ilc_policy::train::Trainer<_>| -> anyhow::Result<bool> {
+        let got = trainer.actor_tensors()?;
+        for (name, tensor) in &expected {
+            let diff = (got[name].clone() - tensor)?
+                .abs()?
+                .max_all()?
+                .to_scalar::<f32>()?;
+            if diff != 0.0 {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    };
+    assert!(same_actor(&trainer)?, "the actor starts as the policy's");
+    assert_eq!(trainer.actor_normalizer(), &stored);
+    trainer.iterate()?;
+    assert!(same_actor(&trainer)?, "the critic warm-up leaves the actor");
+    assert_eq!(trainer.actor_normalizer(), &stored);
+    trainer.iterate()?;
+    assert!(!same_actor(&trainer)?, "after the warm-up the actor learns");
+    assert_eq!(
+        trainer.actor_normalizer(),
+        &stored,
+        "the normaliser stays frozen"
+    );
+
+    let mut mismatched = fine_tune.clone();
+    mismatched.env.command_ramp = None;
+    match locomotion_trainer(&model, &mismatched) {
+        Err(PolicyError::InvalidTrainConfig(message)) => {
+            assert!(message.contains("command_ramp"), "{message}");
+        }
+        other => panic!("expected a config error, got {:?}", other.err()),
+    }
+    Ok(())
+}
+
+#[test]
+fn the_environment_tracks_its_command_through_the_ramp() -> anyhow::Result<()> {
+    let model = CassieModel::embedded()?;
+    let mut config = small_config().env;
+    config.command_interval = [0.2, 0.2];
+    config.command_ramp = Some(CommandRamp {
+        limits: ((-1.0, 1.5), 0.35, 0.4),
+        max_acceleration: [0.5, 0.5, 0.5],
+    });
+    let mut env = LocomotionEnv::new(&model, config, 3)?;
+    let bound = 0.5 / 50.0 + 1e-12;
+    let mut previous = VelocityCommand::STOP;
+    let mut lagged = false;
+    for _ in 0..50 {
+        let reference = env.tracked_command();
+        for (now, before) in [
+            (reference.x_velocity, previous.x_velocity),
+            (reference.y_velocity, previous.y_velocity),
+            (reference.turn_rate, previous.turn_rate),
+        ] {
+            assert!(
+                (now - before).abs() <= bound,
+                "{previous:?} -> {reference:?}"
+            );
+        }
+        lagged |= reference != env.command();
+        previous = reference;
+        let outcome = env.step(&[0.0; 10])?;
+        if outcome.done {
+            previous = VelocityCommand::STOP;
+        }
+    }
+    assert!(lagged, "the reference never differed from the command");
     Ok(())
 }
 
