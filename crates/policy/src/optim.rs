@@ -156,11 +156,22 @@ impl SeededVarMap {
 /// # Errors
 /// A poisoned variable map (a panic while it was locked).
 pub fn sorted_vars(varmap: &VarMap) -> candle_core::Result<Vec<Var>> {
+    sorted_vars_where(varmap, |_| true)
+}
+
+/// [`sorted_vars`] of the variables whose names pass `keep`.
+///
+/// # Errors
+/// A poisoned variable map.
+pub fn sorted_vars_where(
+    varmap: &VarMap,
+    keep: impl Fn(&str) -> bool,
+) -> candle_core::Result<Vec<Var>> {
     let data = varmap
         .data()
         .lock()
         .map_err(|_| candle_core::Error::Msg("variable map poisoned".into()))?;
-    let mut named: Vec<(&String, &Var)> = data.iter().collect();
+    let mut named: Vec<(&String, &Var)> = data.iter().filter(|(k, _)| keep(k)).collect();
     named.sort_by(|a, b| a.0.cmp(b.0));
     Ok(named.into_iter().map(|(_, v)| v.clone()).collect())
 }
@@ -225,9 +236,17 @@ pub fn load_into_varmap(
 /// # Errors
 /// candle errors.
 pub fn adam(varmap: &VarMap, learning_rate: f64) -> candle_core::Result<candle_nn::AdamW> {
+    adam_over(sorted_vars(varmap)?, learning_rate)
+}
+
+/// Adam (no weight decay) over `vars`.
+///
+/// # Errors
+/// candle errors.
+pub fn adam_over(vars: Vec<Var>, learning_rate: f64) -> candle_core::Result<candle_nn::AdamW> {
     use candle_nn::Optimizer;
     candle_nn::AdamW::new(
-        sorted_vars(varmap)?,
+        vars,
         candle_nn::ParamsAdamW {
             lr: learning_rate,
             weight_decay: 0.0,

@@ -119,6 +119,10 @@ pub struct PpoConfig {
     pub critic_warmup_iterations: u64,
     /// Learning rate of the critic warm-up. Default 1e-3.
     pub critic_warmup_learning_rate: f64,
+    /// When present, the critic has its own Adam at this fixed rate, apart from the actor's
+    /// KL-adapted one (a fine-tune keeps the actor's rate near 1e-5, at which a shared critic
+    /// would barely follow the changing policy). Default absent: one optimiser, one rate.
+    pub critic_learning_rate: Option<f64>,
 }
 
 impl Default for PpoConfig {
@@ -150,6 +154,7 @@ impl Default for PpoConfig {
             max_learning_rate: 1e-2,
             critic_warmup_iterations: 0,
             critic_warmup_learning_rate: 1e-3,
+            critic_learning_rate: None,
         }
     }
 }
@@ -281,7 +286,10 @@ pub struct Trainer<E: TrainEnv> {
     actor: Actor,
     critic: Critic,
     log_std: Var,
+    /// Every variable, or (with [`PpoConfig::critic_learning_rate`]) the actor's and `log_std`.
     optimizer: AdamW,
+    /// The critic's own optimiser, with [`PpoConfig::critic_learning_rate`].
+    critic_optimizer: Option<AdamW>,
     actor_normalizer: ObsNormalizer,
     /// The actor's normaliser is part of trained weights the run started from: kept as is.
     actor_normalizer_frozen: bool,
@@ -381,7 +389,20 @@ impl<E: TrainEnv> Trainer<E> {
             .cloned()
             .ok_or_else(|| PolicyError::InvalidTrainConfig("log_std was not registered".into()))?;
         drop(log_std_tensor);
-        let optimizer = crate::optim::adam(&varmap, config.learning_rate)?;
+        let is_critic = |name: &str| name.starts_with("critic.");
+        let (optimizer, critic_optimizer) = match config.critic_learning_rate {
+            Some(rate) => (
+                crate::optim::adam_over(
+                    crate::optim::sorted_vars_where(&varmap, |k| !is_critic(k))?,
+                    config.learning_rate,
+                )?,
+                Some(crate::optim::adam_over(
+                    crate::optim::sorted_vars_where(&varmap, is_critic)?,
+                    rate,
+                )?),
+            ),
+            None => (crate::optim::adam(&varmap, config.learning_rate)?, None),
+        };
         let hidden = actor.zero_hidden(config.num_envs, &device)?;
         let storage = RolloutStorage::new(StorageShape {
             envs: config.num_envs,
@@ -412,6 +433,7 @@ impl<E: TrainEnv> Trainer<E> {
             critic,
             log_std,
             optimizer,
+            critic_optimizer,
             hidden,
             storage,
         })
@@ -646,11 +668,21 @@ impl<E: TrainEnv> Trainer<E> {
     fn update(&mut self, stats: &mut IterationStats) -> Result<(), PolicyError> {
         let vars = sorted_vars(&self.varmap)?;
         let warming_up = self.progress.iteration < self.config.critic_warmup_iterations;
-        self.optimizer.set_learning_rate(if warming_up {
+        let critic_rate = if warming_up {
             self.config.critic_warmup_learning_rate
         } else {
-            self.progress.learning_rate
-        });
+            self.config
+                .critic_learning_rate
+                .unwrap_or(self.progress.learning_rate)
+        };
+        match &mut self.critic_optimizer {
+            Some(critic) => {
+                critic.set_learning_rate(critic_rate);
+                self.optimizer
+                    .set_learning_rate(self.progress.learning_rate);
+            }
+            None => self.optimizer.set_learning_rate(critic_rate),
+        }
         let mut updates = 0.0;
         let (mut kl_sum, mut clip_sum, mut value_sum, mut policy_sum) = (0.0, 0.0, 0.0, 0.0);
         for _ in 0..self.config.epochs {
@@ -687,6 +719,9 @@ impl<E: TrainEnv> Trainer<E> {
                 let mut grads = loss.backward()?;
                 crate::optim::clip_grad_norm(&mut grads, &vars, self.config.max_grad_norm)?;
                 self.optimizer.step(&grads)?;
+                if let Some(critic) = &mut self.critic_optimizer {
+                    critic.step(&grads)?;
+                }
                 self.log_std
                     .set(&self.log_std.as_tensor().maximum(self.config.min_log_std)?)?;
 

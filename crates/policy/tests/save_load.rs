@@ -92,6 +92,7 @@ fn a_run_initialised_from_a_policy_starts_from_its_actor_and_keeps_its_normalise
     fine_tune.init_policy = Some(dir.clone());
     fine_tune.ppo.seed = 7;
     fine_tune.ppo.critic_warmup_iterations = 1;
+    fine_tune.ppo.critic_learning_rate = Some(1e-3);
     let mut trainer = locomotion_trainer(&model, &fine_tune)?;
     let expected = source.actor_tensors()?;
     // As stored (a JSON round trip may change the last bit of a float).
