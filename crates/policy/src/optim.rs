@@ -1,5 +1,6 @@
 //! Optimisation helpers shared by every trainer in the workspace.
 
+use std::collections::HashMap;
 use std::sync::Mutex;
 
 use candle_core::backprop::GradStore;
@@ -211,16 +212,30 @@ pub fn load_into_varmap(
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
+    set_vars_from(varmap, &tensors, |_| true, &path.display().to_string())
+}
+
+/// Sets the variables of `varmap` whose names pass `keep` from `tensors` (by name, as f32),
+/// checking each shape; `source` names where the tensors came from in errors.
+///
+/// # Errors
+/// [`crate::PolicyError::Shape`] naming the first missing or misshapen tensor.
+pub fn set_vars_from(
+    varmap: &VarMap,
+    tensors: &HashMap<String, Tensor>,
+    keep: impl Fn(&str) -> bool,
+    source: &str,
+) -> Result<(), crate::PolicyError> {
     let data = varmap
         .data()
         .lock()
         .map_err(|_| crate::PolicyError::InvalidTrainConfig("variable map poisoned".into()))?;
-    for (name, var) in data.iter() {
+    for (name, var) in data.iter().filter(|(k, _)| keep(k)) {
         match tensors.get(name) {
-            Some(t) if t.dims() == var.dims() => var.set(t)?,
+            Some(t) if t.dims() == var.dims() => var.set(&t.to_dtype(DType::F32)?)?,
             other => {
                 return Err(crate::PolicyError::Shape {
-                    path: path.display().to_string(),
+                    path: source.to_string(),
                     name: name.clone(),
                     expected: var.dims().to_vec(),
                     found: other.map_or("nothing (missing)".into(), |t| format!("{:?}", t.dims())),

@@ -469,26 +469,7 @@ impl<E: TrainEnv> Trainer<E> {
                 self.dims.actor
             )));
         }
-        let data = self
-            .varmap
-            .data()
-            .lock()
-            .map_err(|_| PolicyError::InvalidTrainConfig("variable map poisoned".into()))?;
-        for (name, var) in data.iter().filter(|(k, _)| k.starts_with("actor.")) {
-            match tensors.get(name) {
-                Some(t) if t.dims() == var.dims() => var.set(&t.to_dtype(DType::F32)?)?,
-                other => {
-                    return Err(PolicyError::Shape {
-                        path: source.to_string(),
-                        name: name.clone(),
-                        expected: var.dims().to_vec(),
-                        found: other
-                            .map_or("nothing (missing)".into(), |t| format!("{:?}", t.dims())),
-                    });
-                }
-            }
-        }
-        drop(data);
+        crate::optim::set_vars_from(&self.varmap, tensors, |k| k.starts_with("actor."), source)?;
         self.actor_normalizer = normalizer;
         self.actor_normalizer_frozen = true;
         Ok(())
