@@ -97,8 +97,9 @@ pub struct StepOutcome {
     pub timeout: bool,
     /// Length (ticks) and return of the episode that ended, when `done`.
     pub episode: Option<(u64, f64)>,
-    /// Commanded and measured forward velocity of the tick (m/s), for the tracking slope of
-    /// the learning curve; `None` for a failed tick or an environment without velocities.
+    /// Tracked (the command after any ramp) and measured forward velocity of the tick (m/s),
+    /// for the tracking slope of the learning curve; `None` for a failed tick or an
+    /// environment without velocities.
     pub forward_velocity: Option<(f64, f64)>,
 }
 
