@@ -868,7 +868,9 @@ pub struct LocomotionTrainConfig {
     /// A deployable policy folder (`policy.json` + `policy.safetensors`) whose actor and
     /// normaliser the run starts from (a PPO fine-tune of the distilled policy); its sizes,
     /// clock, action scale, velocity observation and command ramp must equal this
-    /// configuration's. Default absent: a fresh actor.
+    /// configuration's, except the ramp's limits: widening them teaches the policy a larger
+    /// command range (the run at 2 m/s), and the exported policy carries the configuration's
+    /// ramp. Default absent: a fresh actor.
     pub init_policy: Option<std::path::PathBuf>,
 }
 
@@ -924,7 +926,11 @@ pub fn locomotion_trainer(
                 "velocity_observation",
                 policy.velocity_observation != env.velocity_observation,
             ),
-            ("command_ramp", policy.command_ramp != env.command_ramp),
+            (
+                "command_ramp",
+                policy.command_ramp.map(|ramp| ramp.max_acceleration)
+                    != env.command_ramp.map(|ramp| ramp.max_acceleration),
+            ),
         ];
         if let Some((field, _)) = mismatches.iter().find(|(_, differs)| *differs) {
             return Err(PolicyError::InvalidTrainConfig(format!(

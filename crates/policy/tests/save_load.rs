@@ -123,13 +123,29 @@ fn a_run_initialised_from_a_policy_starts_from_its_actor_and_keeps_its_normalise
         "the normaliser stays frozen"
     );
 
-    let mut mismatched = fine_tune.clone();
-    mismatched.env.command_ramp = None;
-    match locomotion_trainer(&model, &mismatched) {
-        Err(PolicyError::InvalidTrainConfig(message)) => {
-            assert!(message.contains("command_ramp"), "{message}");
+    let mut widened = fine_tune.clone();
+    widened.env.command_ramp = Some(CommandRamp {
+        limits: ((-1.0, 2.0), 0.35, 0.4),
+        max_acceleration: [0.5, 0.5, 0.5],
+    });
+    assert!(
+        locomotion_trainer(&model, &widened).is_ok(),
+        "the ramp's limits may be widened"
+    );
+    let mut faster = fine_tune.clone();
+    faster.env.command_ramp = Some(CommandRamp {
+        limits: ((-1.0, 1.5), 0.35, 0.4),
+        max_acceleration: [1.0, 0.5, 0.5],
+    });
+    let mut absent = fine_tune.clone();
+    absent.env.command_ramp = None;
+    for mismatched in [faster, absent] {
+        match locomotion_trainer(&model, &mismatched) {
+            Err(PolicyError::InvalidTrainConfig(message)) => {
+                assert!(message.contains("command_ramp"), "{message}");
+            }
+            other => panic!("expected a config error, got {:?}", other.err()),
         }
-        other => panic!("expected a config error, got {:?}", other.err()),
     }
     Ok(())
 }
