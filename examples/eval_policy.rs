@@ -186,17 +186,20 @@ fn main() -> anyhow::Result<()> {
     });
     std::fs::write(&args.json, serde_json::to_string_pretty(&report)?)?;
     println!(
-        "{:<14} {:>9} {:>8} {:>8} {:>8}",
-        "primitive", "survival", "err_vx", "err_vy", "err_yaw"
+        "{:<14} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "primitive", "survival", "err_vx", "err_vy", "err_yaw", "mean_vx", "mean_vy", "mean_yaw"
     );
     for p in &primitives {
         println!(
-            "{:<14} {:>8.1}% {:>8.3} {:>8.3} {:>8.3}",
+            "{:<14} {:>8.1}% {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3}",
             p.primitive,
             100.0 * p.survival_rate,
             p.x_velocity_error,
             p.y_velocity_error,
-            p.turn_rate_error
+            p.turn_rate_error,
+            p.mean_velocity[0],
+            p.mean_velocity[1],
+            p.mean_velocity[2]
         );
     }
     if let Some(survival) = switching_survival {

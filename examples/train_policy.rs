@@ -60,32 +60,42 @@ fn plot_curve(csv: &std::path::Path, png: &std::path::Path) -> anyhow::Result<()
                 .collect()
         }),
     };
+    let mut panels = vec![
+        Panel {
+            y_label: "reward per tick",
+            series: vec![series("mean_reward")],
+        },
+        Panel {
+            y_label: "episode length (ticks)",
+            series: vec![series("mean_episode_length")],
+        },
+        Panel {
+            y_label: "reward terms, forward-velocity slope",
+            series: vec![
+                series("velocity_tracking"),
+                series("turn_rate_tracking"),
+                series("swing_foot_velocity"),
+                series("forward_velocity_slope"),
+                series("orientation"),
+                series("swing_foot_force"),
+                series("stance_foot_speed"),
+                series("stride_velocity_tracking"),
+                series("stride_turn_rate_tracking"),
+            ],
+        },
+    ];
+    let mirror = series("mirror_loss");
+    if mirror.points.iter().any(|&(_, v)| v > 0.0) {
+        panels.push(Panel {
+            y_label: "mirror-symmetry loss (rad^2)",
+            series: vec![mirror],
+        });
+    }
     stacked_panels(
         png,
         "GRU locomotion policy: PPO learning curve",
         "samples (millions)",
-        &[
-            Panel {
-                y_label: "reward per tick",
-                series: vec![series("mean_reward")],
-            },
-            Panel {
-                y_label: "episode length (ticks)",
-                series: vec![series("mean_episode_length")],
-            },
-            Panel {
-                y_label: "reward terms, forward-velocity slope",
-                series: vec![
-                    series("velocity_tracking"),
-                    series("turn_rate_tracking"),
-                    series("swing_foot_velocity"),
-                    series("forward_velocity_slope"),
-                    series("orientation"),
-                    series("swing_foot_force"),
-                    series("stance_foot_speed"),
-                ],
-            },
-        ],
+        &panels,
     )
 }
 
@@ -97,10 +107,12 @@ fn main() -> anyhow::Result<()> {
     let model = CassieModel::embedded()?;
     let mut trainer = locomotion_trainer(&model, &config)?;
     let csv_path = args.out.join("learning_curve.csv");
+    let mut resumed_at = None;
     if args.resume {
         trainer
             .load_checkpoint(&args.out)
             .context("resuming: no usable checkpoint in --out")?;
+        resumed_at = Some(trainer.progress().iteration);
         // Rows written after the checkpoint by the interrupted run are redone: drop them.
         // Rows of an earlier configuration are re-laid under the current header by column name
         // (a term that did not exist then is left empty).
@@ -165,7 +177,7 @@ fn main() -> anyhow::Result<()> {
             trainer.save_checkpoint(&args.out)?;
             let p = trainer.progress();
             let provenance = format!(
-                "train_policy, config {}, iteration {}, {} samples, {:.0} s wall, seed {}{}",
+                "train_policy, config {}, iteration {}, {} samples, {:.0} s wall, seed {}{}{}",
                 args.config
                     .as_ref()
                     .map_or("default".into(), |c| c.display().to_string()),
@@ -179,7 +191,10 @@ fn main() -> anyhow::Result<()> {
                     .map_or(String::new(), |dir| format!(
                         ", actor initialised from {}",
                         dir.display()
-                    ))
+                    )),
+                resumed_at.map_or(String::new(), |iteration| format!(
+                    ", this configuration from the checkpoint of iteration {iteration}"
+                ))
             );
             let policy_config =
                 locomotion_policy_config(&model, &config, trainer.actor_normalizer(), provenance);

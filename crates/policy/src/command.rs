@@ -44,6 +44,7 @@ pub const PRIMITIVES: [(&str, VelocityCommand); 8] = [
 /// footstep teacher walks on this reference, and a GRU distilled from it receives the same
 /// reference as its command input, so student and teacher see one signal.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CommandRamp {
     /// Forward velocity range (m/s), lateral speed bound (m/s), turn-rate bound (rad/s).
     pub limits: ((f64, f64), f64, f64),

@@ -11,6 +11,7 @@ use crate::observation::{ACTOR_OBS_DIM, ObsNormalizer, VelocityObservation};
 /// Everything needed to run a trained [`crate::GruPolicy`]: `policy.json` beside
 /// `policy.safetensors`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PolicyConfig {
     /// Observation size (must be [`ACTOR_OBS_DIM`]).
     pub obs_dim: usize,

@@ -10,12 +10,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::command::{CommandRamp, PRIMITIVES};
 use crate::observation::{VelocityObservation, actor_observation, critic_observation};
-use crate::reward::{RewardConfig, RewardInput, RewardTerms, terms};
+use crate::reward::{RewardConfig, RewardInput, RewardTerms, StrideMeans, terms};
 use crate::{PolicyError, VelocityCommand};
 
 /// The environment's configuration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct EnvConfig {
     /// Simulator configuration (physics rate, PD gains, randomisation).
     pub sim: SimConfig,
@@ -115,6 +115,8 @@ pub struct LocomotionEnv {
     ticks_to_next_command: u64,
     previous_action: [f64; NUM_MOTORS],
     previous_feet: [[f64; 3]; 2],
+    /// The last gait cycle's ticks: measured `[vx, vy, turn-rate]` then the tracked command's.
+    stride: std::collections::VecDeque<[f64; 6]>,
     episode_return: f64,
     instabilities: u64,
 }
@@ -136,6 +138,7 @@ impl LocomotionEnv {
             ticks_to_next_command: 0,
             previous_action: [0.0; NUM_MOTORS],
             previous_feet: [[0.0; 3]; 2],
+            stride: std::collections::VecDeque::new(),
             episode_return: 0.0,
             instabilities: 0,
         };
@@ -152,6 +155,7 @@ impl LocomotionEnv {
         let state = self.sim.reset(episode_seed)?;
         self.previous_feet = state.foot_position_world;
         self.previous_action = [0.0; NUM_MOTORS];
+        self.stride.clear();
         self.episode_return = 0.0;
         self.reference = VelocityCommand::STOP;
         self.draw_command();
@@ -252,6 +256,12 @@ impl LocomotionEnv {
                     std::array::from_fn(|k| (p[k] - q[k]) / dt)
                 });
                 self.previous_feet = state.foot_position_world;
+                let stride = push_stride(
+                    &mut self.stride,
+                    (self.config.clock_period * self.config.sim.control_rate_hz).round() as usize,
+                    state,
+                    &self.reference,
+                );
                 let input = RewardInput {
                     state,
                     command: &self.reference,
@@ -259,6 +269,7 @@ impl LocomotionEnv {
                     foot_velocity_world,
                     action: &action,
                     previous_action: &self.previous_action,
+                    stride,
                 };
                 if state.fallen() {
                     (0.0, RewardTerms::default(), true)
@@ -300,5 +311,33 @@ impl LocomotionEnv {
             episode,
             forward_velocity,
         })
+    }
+}
+
+/// Appends this tick's measured and commanded velocities to the stride window (keeping its last
+/// `ticks`, at least one) and returns the window's means.
+fn push_stride(
+    window: &mut std::collections::VecDeque<[f64; 6]>,
+    ticks: usize,
+    state: &ilc_sim::CassieState,
+    command: &VelocityCommand,
+) -> StrideMeans {
+    let [vx, vy, _] = state.pelvis_linear_velocity_heading_frame;
+    window.push_back([
+        vx,
+        vy,
+        state.yaw_rate(),
+        command.x_velocity,
+        command.y_velocity,
+        command.turn_rate,
+    ]);
+    while window.len() > ticks.max(1) {
+        window.pop_front();
+    }
+    let n = window.len() as f64;
+    let mean = |k: usize| window.iter().map(|row| row[k]).sum::<f64>() / n;
+    StrideMeans {
+        measured: [mean(0), mean(1), mean(2)],
+        commanded: [mean(3), mean(4), mean(5)],
     }
 }

@@ -276,6 +276,10 @@ pub struct PrimitiveSummary {
     pub y_velocity_error: f64,
     /// Same for turn-rate (rad/s).
     pub turn_rate_error: f64,
+    /// Mean over surviving episodes of the mean measured x-velocity, y-velocity (m/s) and
+    /// turn-rate (rad/s) over seconds 2 to the end, signed: where the errors come from (an
+    /// under-run, a drift to one side, a steady turn).
+    pub mean_velocity: [f64; 3],
 }
 
 /// Summarises the results of one primitive's episodes.
@@ -284,17 +288,14 @@ pub fn summarize_primitive(index: usize, results: &[&EpisodeResult]) -> Primitiv
     let survivors: Vec<_> = results.iter().filter(|r| r.fall_time.is_none()).collect();
     let n = survivors.len().max(1) as f64;
     let target = [command.x_velocity, command.y_velocity, command.turn_rate];
-    let error = |k: usize| {
+    let mean_of = |f: &dyn Fn(&EpisodeResult) -> f64| {
         if survivors.is_empty() {
             f64::NAN
         } else {
-            survivors
-                .iter()
-                .map(|r| (r.mean_velocity[k] - target[k]).abs())
-                .sum::<f64>()
-                / n
+            survivors.iter().map(|r| f(r)).sum::<f64>() / n
         }
     };
+    let error = |k: usize| mean_of(&|r| (r.mean_velocity[k] - target[k]).abs());
     PrimitiveSummary {
         primitive: id.to_string(),
         episodes: results.len(),
@@ -302,5 +303,46 @@ pub fn summarize_primitive(index: usize, results: &[&EpisodeResult]) -> Primitiv
         x_velocity_error: error(0),
         y_velocity_error: error(1),
         turn_rate_error: error(2),
+        mean_velocity: std::array::from_fn(|k| mean_of(&|r| r.mean_velocity[k])),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn result(fall_time: Option<f64>, mean_velocity: [f64; 3]) -> EpisodeResult {
+        EpisodeResult {
+            spec: EpisodeSpec {
+                kind: EpisodeKind::Primitive(5),
+                seed: 0,
+                seconds: 10.0,
+            },
+            fall_time,
+            mean_velocity,
+            trajectory: Vec::new(),
+        }
+    }
+
+    /// Turn left (+0.2 rad/s): two survivors at 0.15 and 0.35 rad/s have a mean error of 0.1
+    /// and a mean rate of 0.25; the fallen episode counts only against survival.
+    #[test]
+    fn summary_averages_errors_and_signed_means_over_survivors() {
+        let results = [
+            result(None, [0.1, -0.02, 0.15]),
+            result(None, [-0.1, 0.06, 0.35]),
+            result(Some(3.0), [2.0, 2.0, 2.0]),
+        ];
+        let refs: Vec<&EpisodeResult> = results.iter().collect();
+        let summary = summarize_primitive(5, &refs);
+        assert_eq!(summary.primitive, "turn_left");
+        assert!((summary.survival_rate - 2.0 / 3.0).abs() < 1e-12);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(close(summary.x_velocity_error, 0.1));
+        assert!(close(summary.y_velocity_error, 0.04));
+        assert!(close(summary.turn_rate_error, 0.1));
+        assert!(close(summary.mean_velocity[0], 0.0));
+        assert!(close(summary.mean_velocity[1], 0.02));
+        assert!(close(summary.mean_velocity[2], 0.25));
     }
 }

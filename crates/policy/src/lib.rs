@@ -9,7 +9,8 @@
 //! - [`footstep`]: a model-based walking controller (capture-point footstep placement), the
 //!   teacher the shipped GRU is distilled from; [`distill`]: that DAgger distillation.
 //! - [`env`], [`reward`], [`ppo`], [`storage`], [`train`]: the PPO training environment, reward
-//!   terms, PPO maths, rollout storage and the runner.
+//!   terms, PPO maths, rollout storage and the runner; [`mirror`]: Cassie's left-right mirror
+//!   maps and the mirror-symmetry loss.
 //! - [`evaluation`]: the acceptance evaluation of any [`LocomotionPolicy`].
 
 pub mod command;
@@ -19,6 +20,7 @@ pub mod env;
 mod error;
 pub mod evaluation;
 pub mod footstep;
+pub mod mirror;
 pub mod network;
 pub mod observation;
 pub mod optim;

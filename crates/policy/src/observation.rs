@@ -159,9 +159,11 @@ pub struct ObsNormalizer {
 }
 
 const NORMALIZER_EPS: f64 = 1e-8;
-const NORMALIZER_CLIP: f32 = 10.0;
 
 impl ObsNormalizer {
+    /// Bound of normalised values: `[-CLIP, CLIP]`.
+    pub const CLIP: f32 = 10.0;
+
     /// Identity-like start: mean 0, variance 1, no samples.
     pub fn new(dim: usize) -> Self {
         Self {
@@ -197,18 +199,21 @@ impl ObsNormalizer {
         self.count += n;
     }
 
+    /// Per-dimension scale `sqrt(var + eps)` that normalised values are divided by.
+    pub fn std(&self) -> Vec<f64> {
+        self.var
+            .iter()
+            .map(|v| (v + NORMALIZER_EPS).sqrt())
+            .collect()
+    }
+
     /// Normalises rows in place.
     pub fn normalize(&self, rows: &mut [f32]) {
         let d = self.dim();
-        let scale: Vec<f32> = self
-            .var
-            .iter()
-            .map(|v| (1.0 / (v + NORMALIZER_EPS).sqrt()) as f32)
-            .collect();
+        let scale: Vec<f32> = self.std().iter().map(|s| (1.0 / s) as f32).collect();
         for row in rows.chunks_mut(d) {
             for j in 0..d {
-                row[j] = ((row[j] - self.mean[j] as f32) * scale[j])
-                    .clamp(-NORMALIZER_CLIP, NORMALIZER_CLIP);
+                row[j] = ((row[j] - self.mean[j] as f32) * scale[j]).clamp(-Self::CLIP, Self::CLIP);
             }
         }
     }

@@ -14,7 +14,7 @@ use crate::VelocityCommand;
 
 /// Weights and scales of the reward terms.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct RewardConfig {
     /// Weight of [`velocity_tracking`].
     pub velocity_tracking: f64,
@@ -34,6 +34,10 @@ pub struct RewardConfig {
     pub action_smoothness: f64,
     /// Weight of [`torque`].
     pub torque: f64,
+    /// Weight of [`stride_velocity_tracking`]. Default 0.
+    pub stride_velocity_tracking: f64,
+    /// Weight of [`stride_turn_rate_tracking`]. Default 0.
+    pub stride_turn_rate_tracking: f64,
     /// Fraction of the gait cycle each foot swings (the rest is stance). Default 0.4.
     pub swing_ratio: f64,
     /// Pelvis height the gait should keep (m). Default 0.95.
@@ -52,6 +56,8 @@ impl Default for RewardConfig {
             pelvis_height: 0.05,
             action_smoothness: 0.1,
             torque: 0.05,
+            stride_velocity_tracking: 0.0,
+            stride_turn_rate_tracking: 0.0,
             swing_ratio: 0.4,
             target_height: 0.95,
         }
@@ -59,7 +65,7 @@ impl Default for RewardConfig {
 }
 
 /// Names of the terms, in [`RewardTerms::values`] order.
-pub const TERM_NAMES: [&str; 9] = [
+pub const TERM_NAMES: [&str; 11] = [
     "velocity_tracking",
     "turn_rate_tracking",
     "swing_foot_velocity",
@@ -69,6 +75,8 @@ pub const TERM_NAMES: [&str; 9] = [
     "pelvis_height",
     "action_smoothness",
     "torque",
+    "stride_velocity_tracking",
+    "stride_turn_rate_tracking",
 ];
 
 /// The value of every term at one tick, each in [0, 1].
@@ -92,11 +100,15 @@ pub struct RewardTerms {
     pub action_smoothness: f64,
     /// See [`torque`].
     pub torque: f64,
+    /// See [`stride_velocity_tracking`].
+    pub stride_velocity_tracking: f64,
+    /// See [`stride_turn_rate_tracking`].
+    pub stride_turn_rate_tracking: f64,
 }
 
 impl RewardTerms {
     /// Term values in [`TERM_NAMES`] order.
-    pub fn values(&self) -> [f64; 9] {
+    pub fn values(&self) -> [f64; TERM_NAMES.len()] {
         [
             self.velocity_tracking,
             self.turn_rate_tracking,
@@ -107,6 +119,8 @@ impl RewardTerms {
             self.pelvis_height,
             self.action_smoothness,
             self.torque,
+            self.stride_velocity_tracking,
+            self.stride_turn_rate_tracking,
         ]
     }
 
@@ -122,6 +136,8 @@ impl RewardTerms {
             c.pelvis_height,
             c.action_smoothness,
             c.torque,
+            c.stride_velocity_tracking,
+            c.stride_turn_rate_tracking,
         ];
         self.values().iter().zip(w).map(|(v, w)| v * w).sum()
     }
@@ -141,6 +157,20 @@ pub struct RewardInput<'a> {
     pub action: &'a [f64; NUM_MOTORS],
     /// The previous tick's policy output.
     pub previous_action: &'a [f64; NUM_MOTORS],
+    /// Means over the last gait cycle, this tick included.
+    pub stride: StrideMeans,
+}
+
+/// Means over the last gait cycle (or the episode so far, when shorter): measured and
+/// commanded heading-frame x- and y-velocity (m/s) and turn-rate (rad/s). A gait sways within
+/// each stride, so the per-tick tracking terms average a sharp optimum into a flat one; the means
+/// over a stride keep it sharp, and a steady drift or shortfall is what they see.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StrideMeans {
+    /// Mean measured `[vx, vy, turn-rate]`.
+    pub measured: [f64; 3],
+    /// Mean tracked command `[vx, vy, turn-rate]` over the same ticks.
+    pub commanded: [f64; 3],
 }
 
 /// Smooth indicator of `phase` lying in the swing window `[0, ratio)` (1 inside, 0 outside).
@@ -173,6 +203,20 @@ pub fn velocity_tracking(i: &RewardInput) -> f64 {
 pub fn turn_rate_tracking(i: &RewardInput) -> f64 {
     let error = (i.state.yaw_rate() - i.command.turn_rate).abs();
     (-error / 0.25).exp()
+}
+
+/// `exp(-|mean v_xy - mean command_xy| / 0.1 m/s)` over the last stride ([`StrideMeans`]).
+pub fn stride_velocity_tracking(i: &RewardInput) -> f64 {
+    let [vx, vy, _] = i.stride.measured;
+    let [cx, cy, _] = i.stride.commanded;
+    let error = ((vx - cx).powi(2) + (vy - cy).powi(2)).sqrt();
+    (-error / 0.1).exp()
+}
+
+/// `exp(-|mean turn-rate - mean command| / 0.05 rad/s)` over the last stride.
+pub fn stride_turn_rate_tracking(i: &RewardInput) -> f64 {
+    let error = (i.stride.measured[2] - i.stride.commanded[2]).abs();
+    (-error / 0.05).exp()
 }
 
 /// `exp(-sum_feet swing(phase) * |v_foot_xy - command_xy / swing_ratio| / 1 m/s)`, foot
@@ -260,6 +304,8 @@ pub fn terms(i: &RewardInput, c: &RewardConfig) -> RewardTerms {
         pelvis_height: pelvis_height(i, c),
         action_smoothness: action_smoothness(i),
         torque: torque(i),
+        stride_velocity_tracking: stride_velocity_tracking(i),
+        stride_turn_rate_tracking: stride_turn_rate_tracking(i),
     }
 }
 
@@ -294,6 +340,7 @@ mod tests {
             foot_velocity_world: [left_foot, [0.0; 3]],
             action: &zero,
             previous_action: &zero,
+            stride: StrideMeans::default(),
         };
         // Facing +y in the world: forward at 0.8 / 0.4 = 2 m/s is +y.
         let carried = swing_foot_velocity(&input([0.0, 2.0, 0.0]), &c);
@@ -317,7 +364,47 @@ mod tests {
             pelvis_height: 1.0,
             action_smoothness: 1.0,
             torque: 1.0,
+            stride_velocity_tracking: 1.0,
+            stride_turn_rate_tracking: 1.0,
         };
         assert!((ones.total(&c) - 1.0).abs() < 1e-12);
+    }
+
+    /// A side-step that sways by 0.3 m/s around its 0.25 m/s command earns the whole stride
+    /// reward, a steady 0.1 m/s shortfall loses most of it; the per-tick term cannot tell the
+    /// sway from a shortfall of 0.15 m/s.
+    #[test]
+    fn stride_terms_see_the_mean_not_the_sway() {
+        use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
+        let model = CassieModel::embedded().unwrap();
+        let mut sim = CassieSim::new(&model, SimConfig::nominal()).unwrap();
+        let mut state = sim.reset(0).unwrap().clone();
+        let command = VelocityCommand::new(0.0, 0.25, 0.0);
+        let zero = [0.0; NUM_MOTORS];
+        let input = |state: &CassieState, measured_y: f64| {
+            terms(
+                &RewardInput {
+                    state,
+                    command: &command,
+                    phase: 0.0,
+                    foot_velocity_world: [[0.0; 3]; 2],
+                    action: &zero,
+                    previous_action: &zero,
+                    stride: StrideMeans {
+                        measured: [0.0, measured_y, 0.0],
+                        commanded: [0.0, 0.25, 0.0],
+                    },
+                },
+                &RewardConfig::default(),
+            )
+        };
+        state.pelvis_linear_velocity_heading_frame = [0.0, 0.25 + 0.15, 0.0];
+        let swaying = input(&state, 0.25);
+        state.pelvis_linear_velocity_heading_frame = [0.0, 0.25 - 0.15, 0.0];
+        let short = input(&state, 0.15);
+        assert!((swaying.velocity_tracking - short.velocity_tracking).abs() < 1e-12);
+        assert!((swaying.stride_velocity_tracking - 1.0).abs() < 1e-12);
+        assert!((short.stride_velocity_tracking - (-1.0f64).exp()).abs() < 1e-9);
+        assert!((swaying.stride_turn_rate_tracking - 1.0).abs() < 1e-12);
     }
 }

@@ -35,6 +35,9 @@ pub struct RolloutStorage {
     pub critic_obs: Vec<f32>,
     /// Hidden state entering each step, before the mask: `[step][layer][env][hidden]`.
     pub hidden: Vec<f32>,
+    /// With a mirror-symmetry loss, the same for the actor run on the mirrored observations
+    /// (the memory of the mirrored trajectory); empty otherwise.
+    pub mirror_hidden: Vec<f32>,
     /// 0 where a new episode starts at this step (hidden state reset), else 1.
     pub masks: Vec<f32>,
     /// Sampled actions.
@@ -61,6 +64,8 @@ pub struct MiniBatch {
     pub critic_obs: Tensor,
     /// Per layer `[B, hidden]`.
     pub initial_hidden: Vec<Tensor>,
+    /// Per layer `[B, hidden]`: the mirrored trajectory's memory (empty without a mirror loss).
+    pub initial_mirror_hidden: Vec<Tensor>,
     /// `[B, L]`.
     pub masks: Tensor,
     /// `[B, L, action_dim]`.
@@ -82,6 +87,7 @@ impl RolloutStorage {
             actor_obs: Vec::with_capacity(n * shape.actor_dim),
             critic_obs: Vec::with_capacity(n * shape.critic_dim),
             hidden: Vec::with_capacity(n * shape.layers * shape.hidden_dim),
+            mirror_hidden: Vec::new(),
             masks: Vec::with_capacity(n),
             actions: Vec::with_capacity(n * shape.action_dim),
             log_probs: Vec::with_capacity(n),
@@ -99,6 +105,7 @@ impl RolloutStorage {
             &mut self.actor_obs,
             &mut self.critic_obs,
             &mut self.hidden,
+            &mut self.mirror_hidden,
             &mut self.masks,
             &mut self.actions,
             &mut self.log_probs,
@@ -164,6 +171,12 @@ impl RolloutStorage {
         let mut adv = Vec::with_capacity(b * len);
         let mut ret = Vec::with_capacity(b * len);
         let mut hidden: Vec<Vec<f32>> = vec![Vec::with_capacity(b * s.hidden_dim); s.layers];
+        let mirrored = !self.mirror_hidden.is_empty();
+        let mut mirror_hidden: Vec<Vec<f32>> = if mirrored {
+            vec![Vec::with_capacity(b * s.hidden_dim); s.layers]
+        } else {
+            Vec::new()
+        };
         for &(e, start) in batch {
             for t in start..start + len {
                 let k = row(t, e);
@@ -180,14 +193,22 @@ impl RolloutStorage {
                 let base = ((start * s.layers + layer) * s.envs + e) * s.hidden_dim;
                 h.extend_from_slice(&self.hidden[base..base + s.hidden_dim]);
             }
+            for (layer, h) in mirror_hidden.iter_mut().enumerate() {
+                let base = ((start * s.layers + layer) * s.envs + e) * s.hidden_dim;
+                h.extend_from_slice(&self.mirror_hidden[base..base + s.hidden_dim]);
+            }
         }
+        let to_tensors = |layers: Vec<Vec<f32>>| {
+            layers
+                .into_iter()
+                .map(|h| Tensor::from_vec(h, (b, s.hidden_dim), device))
+                .collect::<candle_core::Result<Vec<_>>>()
+        };
         Ok(MiniBatch {
             actor_obs: Tensor::from_vec(actor, (b, len, s.actor_dim), device)?,
             critic_obs: Tensor::from_vec(critic, (b * len, s.critic_dim), device)?,
-            initial_hidden: hidden
-                .into_iter()
-                .map(|h| Tensor::from_vec(h, (b, s.hidden_dim), device))
-                .collect::<candle_core::Result<_>>()?,
+            initial_hidden: to_tensors(hidden)?,
+            initial_mirror_hidden: to_tensors(mirror_hidden)?,
             masks: Tensor::from_vec(masks, (b, len), device)?,
             actions: Tensor::from_vec(actions, (b, len, s.action_dim), device)?,
             old_log_probs: Tensor::from_vec(old, (b, len), device)?,

@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::PolicyError;
 use crate::env::StepOutcome;
+use crate::mirror::{TensorMirror, mirror_loss};
 use crate::network::{Actor, Critic};
 use crate::observation::ObsNormalizer;
 use crate::optim::{SeededVarMap, sorted_vars, varmap_tensors};
@@ -53,7 +54,7 @@ impl TrainEnv for crate::env::LocomotionEnv {
 
 /// PPO hyper-parameters (one documented struct, cleanrl style).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct PpoConfig {
     /// Seed of everything random in training (environments, action noise, mini-batches).
     pub seed: u64,
@@ -123,6 +124,11 @@ pub struct PpoConfig {
     /// KL-adapted one (a fine-tune keeps the actor's rate near 1e-5, at which a shared critic
     /// would barely follow the changing policy). Default absent: one optimiser, one rate.
     pub critic_learning_rate: Option<f64>,
+    /// Weight of the mirror-symmetry loss ([`crate::mirror::mirror_loss`]): how far the actor's
+    /// action for the mirrored observation sequence is from the mirror of its action, in
+    /// squared action units (rad^2). Only for environments with the locomotion observation and
+    /// action layout. Default 0 (off).
+    pub mirror_coef: f64,
 }
 
 impl Default for PpoConfig {
@@ -155,6 +161,7 @@ impl Default for PpoConfig {
             critic_warmup_iterations: 0,
             critic_warmup_learning_rate: 1e-3,
             critic_learning_rate: None,
+            mirror_coef: 0.0,
         }
     }
 }
@@ -223,6 +230,8 @@ pub struct IterationStats {
     pub value_loss: f64,
     /// Mean surrogate loss.
     pub policy_loss: f64,
+    /// Mean mirror-symmetry loss (0 when [`PpoConfig::mirror_coef`] is 0).
+    pub mirror_loss: f64,
     /// Learning rate after adaptation.
     pub learning_rate: f64,
 }
@@ -237,7 +246,7 @@ impl IterationStats {
             h.push(',');
             h.push_str(name);
         }
-        h.push_str(",forward_velocity_slope,approx_kl,clip_fraction,explained_variance,entropy,value_loss,policy_loss,learning_rate");
+        h.push_str(",forward_velocity_slope,approx_kl,clip_fraction,explained_variance,entropy,value_loss,policy_loss,mirror_loss,learning_rate");
         h
     }
 
@@ -262,7 +271,7 @@ impl IterationStats {
             r.push_str(&format!(",{v:.5}"));
         }
         r.push_str(&format!(
-            ",{:.4},{:.5},{:.4},{:.4},{:.4},{:.5},{:.5},{:.2e}",
+            ",{:.4},{:.5},{:.4},{:.4},{:.4},{:.5},{:.5},{:.6},{:.2e}",
             self.forward_velocity_slope,
             self.approx_kl,
             self.clip_fraction,
@@ -270,6 +279,7 @@ impl IterationStats {
             self.entropy,
             self.value_loss,
             self.policy_loss,
+            self.mirror_loss,
             self.learning_rate
         ));
         r
@@ -295,6 +305,8 @@ pub struct Trainer<E: TrainEnv> {
     actor_normalizer_frozen: bool,
     critic_normalizer: ObsNormalizer,
     hidden: Vec<Tensor>,
+    /// The actor's memory of each environment's mirrored trajectory (with a mirror loss).
+    mirror_hidden: Vec<Tensor>,
     next_masks: Vec<f32>,
     /// Each environment's current standard-normal exploration noise (`num_envs x action`).
     noise: Vec<f32>,
@@ -358,6 +370,20 @@ impl<E: TrainEnv> Trainer<E> {
             return Err(PolicyError::InvalidTrainConfig(format!(
                 "noise_correlation {} must be in [0, 1)",
                 config.noise_correlation
+            )));
+        }
+        let locomotion_layout = dims.actor == crate::observation::ACTOR_OBS_DIM
+            && dims.action == ilc_sim::constants::NUM_MOTORS;
+        let valid = config.mirror_coef == 0.0 || (config.mirror_coef > 0.0 && locomotion_layout);
+        if !valid {
+            return Err(PolicyError::InvalidTrainConfig(format!(
+                "mirror_coef {} needs to be >= 0, and above 0 only with the locomotion \
+                 observation ({}) and action ({}) layout (here {} and {})",
+                config.mirror_coef,
+                crate::observation::ACTOR_OBS_DIM,
+                ilc_sim::constants::NUM_MOTORS,
+                dims.actor,
+                dims.action
             )));
         }
         if config.mini_batches == 0 || config.epochs == 0 {
@@ -434,6 +460,7 @@ impl<E: TrainEnv> Trainer<E> {
             log_std,
             optimizer,
             critic_optimizer,
+            mirror_hidden: hidden.clone(),
             hidden,
             storage,
         })
@@ -539,21 +566,26 @@ impl<E: TrainEnv> Trainer<E> {
             self.critic_normalizer.normalize(&mut critic_obs);
 
             let masks = Tensor::from_slice(&self.next_masks, (n, 1), &self.device)?;
-            for layer in &self.hidden {
-                self.storage
-                    .hidden
-                    .extend(layer.flatten_all()?.to_vec1::<f32>()?);
-            }
-            let masked: Vec<Tensor> = self
-                .hidden
-                .iter()
-                .map(|h| h.broadcast_mul(&masks))
-                .collect::<candle_core::Result<_>>()?;
             let obs = Tensor::from_slice(&actor_obs, (n, self.dims.actor), &self.device)?;
-            let (mean, next_hidden) = self.actor.step(&obs, &masked)?;
-            // Detached: the rollout needs no gradients, and a hidden state that kept its graph
-            // would chain every tick's graph to the next, growing memory without bound.
-            self.hidden = next_hidden.iter().map(Tensor::detach).collect();
+            let (mean, next_hidden) = step_recording(
+                &self.actor,
+                &self.hidden,
+                &masks,
+                &obs,
+                &mut self.storage.hidden,
+            )?;
+            self.hidden = next_hidden;
+            if self.config.mirror_coef > 0.0 {
+                let mirror = TensorMirror::new(&self.actor_normalizer, &self.device)?;
+                let (_, next_mirror_hidden) = step_recording(
+                    &self.actor,
+                    &self.mirror_hidden,
+                    &masks,
+                    &mirror.observations(&obs)?,
+                    &mut self.storage.mirror_hidden,
+                )?;
+                self.mirror_hidden = next_mirror_hidden;
+            }
             let mean = mean.flatten_all()?.to_vec1::<f32>()?;
             let mut actions = Vec::with_capacity(n * a);
             let mut log_probs = Vec::with_capacity(n);
@@ -664,8 +696,14 @@ impl<E: TrainEnv> Trainer<E> {
             }
             None => self.optimizer.set_learning_rate(critic_rate),
         }
+        let mirror = if self.config.mirror_coef > 0.0 && !warming_up {
+            Some(TensorMirror::new(&self.actor_normalizer, &self.device)?)
+        } else {
+            None
+        };
         let mut updates = 0.0;
         let (mut kl_sum, mut clip_sum, mut value_sum, mut policy_sum) = (0.0, 0.0, 0.0, 0.0);
+        let mut mirror_sum = 0.0;
         for _ in 0..self.config.epochs {
             let batches = self.storage.mini_batches(
                 self.config.chunk_len,
@@ -690,13 +728,25 @@ impl<E: TrainEnv> Trainer<E> {
                 let entropy = gaussian_entropy(log_std)?;
                 let value_term = value_loss.affine(self.config.value_coef, 0.0)?;
                 // Warming up, the actor and log_std receive no gradient at all.
-                let loss = if warming_up {
+                let mut loss = if warming_up {
                     value_term
                 } else {
                     policy_loss
                         .add(&value_term)?
                         .sub(&entropy.affine(self.config.entropy_coef, 0.0)?)?
                 };
+                if let Some(mirror) = &mirror {
+                    let symmetry = mirror_loss(
+                        &self.actor,
+                        mirror,
+                        &batch.actor_obs,
+                        &means,
+                        &batch.initial_mirror_hidden,
+                        &batch.masks,
+                    )?;
+                    mirror_sum += symmetry.to_scalar::<f32>()? as f64;
+                    loss = loss.add(&symmetry.affine(self.config.mirror_coef, 0.0)?)?;
+                }
                 let mut grads = loss.backward()?;
                 crate::optim::clip_grad_norm(&mut grads, &vars, self.config.max_grad_norm)?;
                 self.optimizer.step(&grads)?;
@@ -730,6 +780,7 @@ impl<E: TrainEnv> Trainer<E> {
         stats.clip_fraction = clip_sum / updates;
         stats.value_loss = value_sum / updates;
         stats.policy_loss = policy_sum / updates;
+        stats.mirror_loss = mirror_sum / updates;
         stats.entropy = gaussian_entropy(self.log_std.as_tensor())?.to_scalar::<f32>()? as f64;
         Ok(())
     }
@@ -820,6 +871,28 @@ impl<E: TrainEnv> Trainer<E> {
     }
 }
 
+/// One batched actor step from `hidden` (each row reset where `masks` `[n, 1]` is 0), with the
+/// hidden state entering it appended to `record`; returns the action means and the next hidden
+/// state, detached (the rollout needs no gradients, and a hidden state that kept its graph would
+/// chain every tick's graph to the next, growing memory without bound).
+fn step_recording(
+    actor: &Actor,
+    hidden: &[Tensor],
+    masks: &Tensor,
+    obs: &Tensor,
+    record: &mut Vec<f32>,
+) -> candle_core::Result<(Tensor, Vec<Tensor>)> {
+    for layer in hidden {
+        record.extend(layer.flatten_all()?.to_vec1::<f32>()?);
+    }
+    let masked: Vec<Tensor> = hidden
+        .iter()
+        .map(|h| h.broadcast_mul(masks))
+        .collect::<candle_core::Result<_>>()?;
+    let (mean, next) = actor.step(obs, &masked)?;
+    Ok((mean, next.iter().map(Tensor::detach).collect()))
+}
+
 /// Steps every environment with its slice of `actions`, the environments split over `threads`.
 fn step_parallel<E: TrainEnv>(
     envs: &mut [E],
@@ -855,7 +928,7 @@ fn step_parallel<E: TrainEnv>(
 
 /// The whole configuration of a locomotion training run (the `train_policy` config file).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct LocomotionTrainConfig {
     /// PPO hyper-parameters.
     pub ppo: PpoConfig,

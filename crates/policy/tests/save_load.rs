@@ -1,36 +1,15 @@
 //! Checkpoint and policy round trips, and clear errors for corrupt or misshapen weights.
 
 use ilc_policy::command::CommandRamp;
-use ilc_policy::env::{EnvConfig, LocomotionEnv};
+use ilc_policy::env::LocomotionEnv;
 use ilc_policy::train::{
     LocomotionTrainConfig, PpoConfig, locomotion_policy_config, locomotion_trainer,
 };
 use ilc_policy::{GruPolicy, LocomotionPolicy, PolicyError, VelocityCommand};
 use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
 
-fn small_config() -> LocomotionTrainConfig {
-    LocomotionTrainConfig {
-        ppo: PpoConfig {
-            num_envs: 2,
-            rollout_steps: 8,
-            chunk_len: 4,
-            epochs: 1,
-            mini_batches: 1,
-            hidden_dim: 8,
-            gru_layers: 2,
-            critic_hidden: vec![16],
-            ..PpoConfig::default()
-        },
-        env: EnvConfig {
-            sim: SimConfig {
-                physics_rate_hz: 1000.0,
-                ..SimConfig::default()
-            },
-            ..EnvConfig::default()
-        },
-        ..LocomotionTrainConfig::default()
-    }
-}
+mod common;
+use common::small_config;
 
 #[test]
 fn exported_policy_reloads_and_acts_identically() -> anyhow::Result<()> {
@@ -233,4 +212,55 @@ fn tempdir(name: &str) -> std::path::PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
     dir
+}
+
+/// Every training configuration, policy and checkpoint the repository ships loads with its
+/// fields checked, and a misspelt field is an error that names it (not a silently ignored
+/// setting).
+#[test]
+fn shipped_configs_load_and_a_misspelt_field_is_named() -> anyhow::Result<()> {
+    use anyhow::Context;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let read = |path: &std::path::Path| {
+        std::fs::read_to_string(path).with_context(|| path.display().to_string())
+    };
+    let mut train_configs: Vec<std::path::PathBuf> = std::fs::read_dir(root.join("configs"))?
+        .map(|entry| entry.map(|e| e.path()))
+        .collect::<Result<_, _>>()?;
+    train_configs.retain(|p| {
+        p.extension().is_some_and(|e| e == "json")
+            && p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("policy"))
+    });
+    for policy in [
+        "assets/policy",
+        "assets/policy/ppo_finetune",
+        "assets/policy/ppo_finetune_run",
+    ] {
+        GruPolicy::load(&root.join(policy)).with_context(|| policy.to_string())?;
+    }
+    for training in [
+        "assets/policy/training",
+        "assets/policy/ppo_finetune/training",
+        "assets/policy/ppo_finetune_run/training",
+    ] {
+        let dir = root.join(training);
+        train_configs.push(dir.join("config.json"));
+        let checkpoint: serde_json::Value =
+            serde_json::from_str(&read(&dir.join("checkpoint.json"))?)?;
+        serde_json::from_value::<PpoConfig>(checkpoint["config"].clone())
+            .with_context(|| format!("{training}/checkpoint.json"))?;
+    }
+    assert!(train_configs.len() >= 8, "{train_configs:?}");
+    for path in &train_configs {
+        serde_json::from_str::<LocomotionTrainConfig>(&read(path)?)
+            .with_context(|| path.display().to_string())?;
+    }
+    let misspelt = r#"{"env": {"reward": {"stride_velocity_trackin": 0.3}}}"#;
+    let message = serde_json::from_str::<LocomotionTrainConfig>(misspelt)
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(message.contains("stride_velocity_trackin"), "{message:?}");
+    Ok(())
 }

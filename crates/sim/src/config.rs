@@ -7,7 +7,7 @@ use crate::constants::NUM_MOTORS;
 
 /// Everything a [`crate::CassieSim`] needs besides the model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct SimConfig {
     /// Physics (PD) rate in Hz. Default 2000 (the paper: PD at 2 kHz, MuJoCo timestep 0.5 ms).
     pub physics_rate_hz: f64,
@@ -78,6 +78,7 @@ impl SimConfig {
 /// "Sim-to-real learning of all common bipedal gaits via periodic reward composition"):
 /// kp = 100, 100, 88, 96, 50 and kd = 10, 10, 8, 9.6, 5 per leg.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PdGains {
     /// Proportional gains, N m / rad.
     pub kp: [f64; NUM_MOTORS],
@@ -101,7 +102,7 @@ impl Default for PdGains {
 
 /// Fall detection, checked at the end of every control tick.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct FallConfig {
     /// The pelvis below this height (m) is a fall. Default 0.55 m: standing is about 1.0 m, a
     /// deep crouching gait about 0.75 m.
@@ -124,7 +125,7 @@ impl Default for FallConfig {
 
 /// How foot contact and footsteps are read from the contacts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ContactConfig {
     /// A foot is in contact when its normal force exceeds this (N). Default 20 N (6% of body weight).
     pub force_threshold: f64,
@@ -144,7 +145,7 @@ impl Default for ContactConfig {
 
 /// Randomised start: the standing keyframe with uniform perturbations.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct StartConfig {
     /// Uniform perturbation half-width of each motor joint angle (rad). Default 0.05.
     pub joint_noise: f64,
@@ -188,7 +189,7 @@ impl StartConfig {
 /// randomise link masses, centres of mass, joint damping, ground friction and sensor noise;
 /// here kept moderate so that a policy trained on two CPU cores can cover them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct DynamicsRandomization {
     /// Relative half-range of every link mass. Default 0.1 (±10%).
     pub mass_scale: f64,
