@@ -39,6 +39,12 @@ pub struct PolicyConfig {
     pub command_ramp: Option<CommandRamp>,
     /// The simulator configuration the policy was trained under (PD gains, rates, randomisation).
     pub sim: SimConfig,
+    /// Act with `(pi(o) + mirror pi(mirror o)) / 2` ([`crate::mirror`]): the network also runs
+    /// on the mirrored observations, with its own hidden state for the mirrored trajectory, and
+    /// the two actions are averaged. The result is left-right symmetric by construction, at
+    /// twice the network cost. Absent: false (the network's action as it is).
+    #[serde(default)]
+    pub mirror_averaged: bool,
     /// Free text: how these weights were produced.
     pub provenance: String,
 }

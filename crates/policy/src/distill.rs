@@ -528,6 +528,7 @@ impl Distiller {
             velocity_observation: VelocityObservation::Absolute,
             command_ramp: Some(self.config.teacher.command_ramp),
             sim: self.config.sim.clone(),
+            mirror_averaged: false,
             provenance,
         })
     }

@@ -80,8 +80,14 @@ impl TensorMirror {
     /// The maps for observations normalised by `normalizer`.
     ///
     /// # Errors
-    /// candle errors.
+    /// A normaliser not of [`ACTOR_OBS_DIM`] values, or candle errors.
     pub fn new(normalizer: &ObsNormalizer, device: &Device) -> candle_core::Result<Self> {
+        if normalizer.dim() != ACTOR_OBS_DIM {
+            return Err(candle_core::Error::Msg(format!(
+                "the mirror needs a normaliser of the {ACTOR_OBS_DIM} actor observations, not {}",
+                normalizer.dim()
+            )));
+        }
         let std = normalizer.std();
         let mean = &normalizer.mean;
         let observation = observation_mirror();

@@ -15,6 +15,7 @@ use candle_nn::{Init, Linear, RNN, VarBuilder};
 use ilc_sim::CassieState;
 use ilc_sim::constants::NUM_MOTORS;
 
+use crate::mirror::TensorMirror;
 use crate::observation::{ACTOR_OBS_DIM, actor_observation};
 use crate::{LocomotionPolicy, PolicyConfig, PolicyError, VelocityCommand};
 
@@ -234,7 +235,11 @@ pub fn load_policy_files(
 pub struct GruPolicy {
     actor: Actor,
     config: PolicyConfig,
+    /// Per layer `[batch, hidden]`, or with [`PolicyConfig::mirror_averaged`] `[2 batch, hidden]`:
+    /// the robots' memories, then those of their mirrored trajectories.
     hidden: Vec<Tensor>,
+    /// The mirror maps, with [`PolicyConfig::mirror_averaged`].
+    mirror: Option<TensorMirror>,
     /// Per robot: the command after [`PolicyConfig::command_ramp`] (unused without a ramp).
     references: Vec<VelocityCommand>,
     device: Device,
@@ -294,16 +299,31 @@ impl GruPolicy {
             config.action_dim,
             vb.pp("actor"),
         )?;
-        let hidden = actor.zero_hidden(1, &device)?;
+        let mirror = if config.mirror_averaged {
+            Some(TensorMirror::new(&config.normalizer, &device)?)
+        } else {
+            None
+        };
+        let hidden = actor.zero_hidden(if mirror.is_some() { 2 } else { 1 }, &device)?;
         Ok(Self {
             actor,
             config,
             hidden,
+            mirror,
             references: vec![VelocityCommand::STOP],
             device,
             batch: 1,
             scratch: Vec::new(),
         })
+    }
+
+    /// Rows of the hidden state: one per robot, two with the mirror average.
+    fn hidden_rows(&self) -> usize {
+        if self.mirror.is_some() {
+            2 * self.batch
+        } else {
+            self.batch
+        }
     }
 
     /// The configuration the policy was trained and exported with.
@@ -317,7 +337,7 @@ impl GruPolicy {
     /// candle allocation errors.
     pub fn set_batch_size(&mut self, batch: usize) -> Result<(), PolicyError> {
         self.batch = batch;
-        self.hidden = self.actor.zero_hidden(batch, &self.device)?;
+        self.hidden = self.actor.zero_hidden(self.hidden_rows(), &self.device)?;
         self.references = vec![VelocityCommand::STOP; batch];
         Ok(())
     }
@@ -328,6 +348,9 @@ impl GruPolicy {
     /// candle errors.
     pub fn reset_index(&mut self, index: usize) -> Result<(), PolicyError> {
         self.hidden = clear_hidden_row(&self.hidden, index)?;
+        if self.mirror.is_some() {
+            self.hidden = clear_hidden_row(&self.hidden, self.batch + index)?;
+        }
         if let Some(reference) = self.references.get_mut(index) {
             *reference = VelocityCommand::STOP;
         }
@@ -368,7 +391,16 @@ impl GruPolicy {
         }
         self.config.normalizer.normalize(&mut self.scratch);
         let obs = Tensor::from_slice(&self.scratch, (self.batch, ACTOR_OBS_DIM), &self.device)?;
-        let (mean, next) = self.actor.step(&obs, &self.hidden)?;
+        let (mean, next) = match &self.mirror {
+            Some(mirror) => {
+                let both = Tensor::cat(&[&obs, &mirror.observations(&obs)?], 0)?;
+                let (means, next) = self.actor.step(&both, &self.hidden)?;
+                let own = means.narrow(0, 0, self.batch)?;
+                let mirrored = mirror.actions(&means.narrow(0, self.batch, self.batch)?)?;
+                ((own + mirrored)?.affine(0.5, 0.0)?, next)
+            }
+            None => self.actor.step(&obs, &self.hidden)?,
+        };
         self.hidden = next.iter().map(Tensor::detach).collect();
         let rows = mean.to_vec2::<f32>()?;
         let neutral = self.config.neutral_motor_positions;
@@ -391,7 +423,7 @@ impl GruPolicy {
 
 impl LocomotionPolicy for GruPolicy {
     fn reset(&mut self) {
-        if let Ok(hidden) = self.actor.zero_hidden(self.batch, &self.device) {
+        if let Ok(hidden) = self.actor.zero_hidden(self.hidden_rows(), &self.device) {
             self.hidden = hidden;
         }
         self.references = vec![VelocityCommand::STOP; self.batch];

@@ -1035,6 +1035,7 @@ pub fn locomotion_policy_config(
         velocity_observation: config.env.velocity_observation,
         command_ramp: config.env.command_ramp,
         sim: config.env.sim.clone(),
+        mirror_averaged: false,
         provenance,
     }
 }

@@ -187,3 +187,76 @@ fn a_mirror_loss_needs_the_locomotion_layout() -> anyhow::Result<()> {
     ));
     Ok(())
 }
+
+/// `mirror_averaged` in `policy.json`: the action is `(pi(o) + mirror pi(mirror o)) / 2`, so a
+/// robot and its mirror image, driven step by step from mirrored observations, get mirrored
+/// setpoints; the plain policy does not.
+#[test]
+fn a_mirror_averaged_policy_acts_symmetrically() -> anyhow::Result<()> {
+    use ilc_policy::{GruPolicy, LocomotionPolicy, VelocityCommand};
+    let model = CassieModel::embedded()?;
+    let config = common::small_config();
+    let mut trainer = locomotion_trainer(&model, &config)?;
+    trainer.iterate()?;
+    let dir = std::env::temp_dir().join(format!("ilc_mirror_averaged_{}", std::process::id()));
+    let mut policy_config = ilc_policy::train::locomotion_policy_config(
+        &model,
+        &config,
+        trainer.actor_normalizer(),
+        "test".into(),
+    );
+    trainer.export_policy(&dir, &policy_config)?;
+    let plain = GruPolicy::load(&dir)?;
+    policy_config.mirror_averaged = true;
+    let averaged = GruPolicy::from_tensors(
+        policy_config,
+        candle_core::safetensors::load(dir.join("policy.safetensors"), &Device::Cpu)?,
+        "test",
+    )?;
+    let neutral = model.neutral_motor_positions();
+    let offsets = |targets: &[f64; NUM_MOTORS]| -> Vec<f32> {
+        targets
+            .iter()
+            .zip(&neutral)
+            .map(|(t, n)| (t - n) as f32)
+            .collect()
+    };
+    let mut asymmetry = Vec::new();
+    for mut policy in [plain, averaged] {
+        let mut sim = CassieSim::new(&model, SimConfig::nominal())?;
+        let mut mirrored_sim = CassieSim::new(&model, SimConfig::nominal())?;
+        sim.reset(0)?;
+        mirrored_sim.reset(0)?;
+        let command = VelocityCommand::new(0.3, 0.1, 0.1);
+        let mirrored_command = VelocityCommand::new(0.3, -0.1, -0.1);
+        let mut mirrored_policy = GruPolicy::from_tensors(
+            policy.config().clone(),
+            candle_core::safetensors::load(dir.join("policy.safetensors"), &Device::Cpu)?,
+            "test",
+        )?;
+        policy.reset();
+        let mut worst = 0.0f32;
+        for tick in 0..5 {
+            let phase = (tick as f64 * 0.02 / policy.clock_period()).rem_euclid(1.0);
+            let targets = policy.act(sim.measured_state(), phase, &command)?;
+            let mirrored_targets = mirrored_policy.act(
+                mirrored_sim.measured_state(),
+                (phase + 0.5).rem_euclid(1.0),
+                &mirrored_command,
+            )?;
+            let expected = apply(&action_mirror(), &offsets(&targets));
+            for (got, want) in offsets(&mirrored_targets).iter().zip(&expected) {
+                worst = worst.max((got - want).abs());
+            }
+            sim.step(&targets)?;
+            mirrored_sim.step(&mirrored_targets)?;
+        }
+        asymmetry.push(worst);
+    }
+    assert!(asymmetry[1] < 2e-3, "mirror-averaged: {asymmetry:?}");
+    assert!(
+        asymmetry[0] > 10.0 * asymmetry[1],
+        "plain against averaged: {asymmetry:?}"
+    );
+    Ok(())
+}
