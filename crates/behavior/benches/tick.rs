@@ -7,6 +7,10 @@
 //! average what the single-robot tick sees), whose time divided by 16 is what one robot's tick
 //! costs in the batched evaluations.
 //!
+//! `policy_step/{network_alone,mirror_averaged}` is the GRU policy's step alone for the mirror
+//! fine-tune's weights, as they are and with `mirror_averaged` (the network run on the robot's
+//! observation and on its mirror image in one batch of two): what the symmetric policy costs.
+//!
 //! `memory_floor/read_transformer_weights` reads as many f32 values as the transformer has
 //! parameters, once per iteration: a batch-1 step multiplies every weight once, so no
 //! implementation of the step on this core can be faster than streaming its weights.
@@ -84,6 +88,30 @@ fn full_tick(c: &mut Criterion) {
                 p(0.99)
             );
         }
+    }
+}
+
+fn policy_step(c: &mut Criterion) {
+    let policy_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/policy/ppo_finetune_mirror");
+    let shipped = GruPolicy::load(&policy_dir).expect("mirror fine-tune policy");
+    let tensors =
+        candle_core::safetensors::load(policy_dir.join("policy.safetensors"), &Device::Cpu)
+            .expect("weights");
+    let model = CassieModel::embedded().expect("model");
+    let sim = CassieSim::new(&model, SimConfig::nominal()).expect("sim");
+    let state = sim.measured_state().clone();
+    let command = VelocityCommand::new(0.8, 0.0, 0.0);
+    for (name, mirror_averaged) in [
+        ("policy_step/network_alone", false),
+        ("policy_step/mirror_averaged", true),
+    ] {
+        let mut config = shipped.config().clone();
+        config.mirror_averaged = mirror_averaged;
+        let mut policy = GruPolicy::from_tensors(config, tensors.clone(), "bench").expect("policy");
+        c.bench_function(name, |b| {
+            b.iter(|| black_box(policy.act(black_box(&state), 0.3, &command).expect("act")));
+        });
     }
 }
 
@@ -166,5 +194,5 @@ fn sixteen_lanes(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, full_tick, memory_floor, sixteen_lanes);
+criterion_group!(benches, full_tick, policy_step, memory_floor, sixteen_lanes);
 criterion_main!(benches);

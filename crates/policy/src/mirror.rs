@@ -137,25 +137,30 @@ impl TensorMirror {
             .index_select(&self.action_source, last)?
             .broadcast_mul(&self.action_sign)
     }
+
+    /// The mirror-averaged action `(pi(o) + mirror pi(mirror o)) / 2` from the means for the
+    /// observations and for their mirror (both `[.., NUM_MOTORS]`): left-right symmetric by
+    /// construction.
+    ///
+    /// # Errors
+    /// candle shape errors.
+    pub fn average(&self, means: &Tensor, mirrored_means: &Tensor) -> candle_core::Result<Tensor> {
+        means.add(&self.actions(mirrored_means)?)?.affine(0.5, 0.0)
+    }
 }
 
-/// The mirror-symmetry loss `mean |pi(mirror o) - mirror pi(o)|^2` over sequences: `means`
-/// `[B, L, NUM_MOTORS]` are the actor's means for the normalised observations `obs`
-/// `[B, L, ACTOR_OBS_DIM]`, and the mirrored sequence runs from `mirror_hidden` (per layer
-/// `[B, hidden]`), the memory the actor built on the mirrored trajectory during the rollout, with
-/// the same episode-start `masks` `[B, L]`. Gradients flow through both sides.
+/// The mirror-symmetry loss `mean |pi(mirror o) - mirror pi(o)|^2`: `means` `[.., NUM_MOTORS]`
+/// are the actor's means for the normalised observations, `mirrored_means` its means for their
+/// mirror (over sequences, run from the memory the actor built on the mirrored trajectory during
+/// the rollout). Gradients flow through both sides.
 ///
 /// # Errors
 /// candle shape errors.
 pub fn mirror_loss(
-    actor: &crate::network::Actor,
     mirror: &TensorMirror,
-    obs: &Tensor,
     means: &Tensor,
-    mirror_hidden: &[Tensor],
-    masks: &Tensor,
+    mirrored_means: &Tensor,
 ) -> candle_core::Result<Tensor> {
-    let mirrored_means = actor.sequence(&mirror.observations(obs)?, mirror_hidden, masks)?;
     mirrored_means
         .sub(&mirror.actions(means)?)?
         .sqr()?

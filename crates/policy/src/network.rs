@@ -395,9 +395,11 @@ impl GruPolicy {
             Some(mirror) => {
                 let both = Tensor::cat(&[&obs, &mirror.observations(&obs)?], 0)?;
                 let (means, next) = self.actor.step(&both, &self.hidden)?;
-                let own = means.narrow(0, 0, self.batch)?;
-                let mirrored = mirror.actions(&means.narrow(0, self.batch, self.batch)?)?;
-                ((own + mirrored)?.affine(0.5, 0.0)?, next)
+                let average = mirror.average(
+                    &means.narrow(0, 0, self.batch)?,
+                    &means.narrow(0, self.batch, self.batch)?,
+                )?;
+                (average, next)
             }
             None => self.actor.step(&obs, &self.hidden)?,
         };

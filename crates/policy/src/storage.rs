@@ -38,6 +38,9 @@ pub struct RolloutStorage {
     /// With a mirror-symmetry loss, the same for the actor run on the mirrored observations
     /// (the memory of the mirrored trajectory); empty otherwise.
     pub mirror_hidden: Vec<f32>,
+    /// With a mirror loss or average, the mirror of each normalised actor observation,
+    /// normalised as it was (the normaliser may move during a rollout); empty otherwise.
+    pub mirror_actor_obs: Vec<f32>,
     /// 0 where a new episode starts at this step (hidden state reset), else 1.
     pub masks: Vec<f32>,
     /// Sampled actions.
@@ -66,6 +69,8 @@ pub struct MiniBatch {
     pub initial_hidden: Vec<Tensor>,
     /// Per layer `[B, hidden]`: the mirrored trajectory's memory (empty without a mirror loss).
     pub initial_mirror_hidden: Vec<Tensor>,
+    /// `[B, L, actor_dim]`: the mirrored observations (empty `[B, L, 0]` without a mirror).
+    pub mirror_actor_obs: Tensor,
     /// `[B, L]`.
     pub masks: Tensor,
     /// `[B, L, action_dim]`.
@@ -88,6 +93,7 @@ impl RolloutStorage {
             critic_obs: Vec::with_capacity(n * shape.critic_dim),
             hidden: Vec::with_capacity(n * shape.layers * shape.hidden_dim),
             mirror_hidden: Vec::new(),
+            mirror_actor_obs: Vec::new(),
             masks: Vec::with_capacity(n),
             actions: Vec::with_capacity(n * shape.action_dim),
             log_probs: Vec::with_capacity(n),
@@ -106,6 +112,7 @@ impl RolloutStorage {
             &mut self.critic_obs,
             &mut self.hidden,
             &mut self.mirror_hidden,
+            &mut self.mirror_actor_obs,
             &mut self.masks,
             &mut self.actions,
             &mut self.log_probs,
@@ -164,6 +171,7 @@ impl RolloutStorage {
         let b = batch.len();
         let row = |t: usize, e: usize| t * s.envs + e;
         let mut actor = Vec::with_capacity(b * len * s.actor_dim);
+        let mut mirror_actor = Vec::new();
         let mut critic = Vec::with_capacity(b * len * s.critic_dim);
         let mut masks = Vec::with_capacity(b * len);
         let mut actions = Vec::with_capacity(b * len * s.action_dim);
@@ -181,6 +189,11 @@ impl RolloutStorage {
             for t in start..start + len {
                 let k = row(t, e);
                 actor.extend_from_slice(&self.actor_obs[k * s.actor_dim..(k + 1) * s.actor_dim]);
+                if mirrored {
+                    mirror_actor.extend_from_slice(
+                        &self.mirror_actor_obs[k * s.actor_dim..(k + 1) * s.actor_dim],
+                    );
+                }
                 critic
                     .extend_from_slice(&self.critic_obs[k * s.critic_dim..(k + 1) * s.critic_dim]);
                 actions.extend_from_slice(&self.actions[k * s.action_dim..(k + 1) * s.action_dim]);
@@ -209,6 +222,11 @@ impl RolloutStorage {
             critic_obs: Tensor::from_vec(critic, (b * len, s.critic_dim), device)?,
             initial_hidden: to_tensors(hidden)?,
             initial_mirror_hidden: to_tensors(mirror_hidden)?,
+            mirror_actor_obs: Tensor::from_vec(
+                mirror_actor,
+                (b, len, if mirrored { s.actor_dim } else { 0 }),
+                device,
+            )?,
             masks: Tensor::from_vec(masks, (b, len), device)?,
             actions: Tensor::from_vec(actions, (b, len, s.action_dim), device)?,
             old_log_probs: Tensor::from_vec(old, (b, len), device)?,

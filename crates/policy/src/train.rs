@@ -129,6 +129,10 @@ pub struct PpoConfig {
     /// squared action units (rad^2). Only for environments with the locomotion observation and
     /// action layout. Default 0 (off).
     pub mirror_coef: f64,
+    /// Train the mirror-averaged policy ([`crate::PolicyConfig::mirror_averaged`]): the action
+    /// mean is `(pi(o) + mirror pi(mirror o)) / 2` in the rollout and in the update, and the
+    /// exported `policy.json` acts the same way. Only with the locomotion layout. Default false.
+    pub mirror_averaged: bool,
 }
 
 impl Default for PpoConfig {
@@ -162,6 +166,7 @@ impl Default for PpoConfig {
             critic_warmup_learning_rate: 1e-3,
             critic_learning_rate: None,
             mirror_coef: 0.0,
+            mirror_averaged: false,
         }
     }
 }
@@ -305,7 +310,8 @@ pub struct Trainer<E: TrainEnv> {
     actor_normalizer_frozen: bool,
     critic_normalizer: ObsNormalizer,
     hidden: Vec<Tensor>,
-    /// The actor's memory of each environment's mirrored trajectory (with a mirror loss).
+    /// The actor's memory of each environment's mirrored trajectory (with a mirror loss or the
+    /// mirror average).
     mirror_hidden: Vec<Tensor>,
     next_masks: Vec<f32>,
     /// Each environment's current standard-normal exploration noise (`num_envs x action`).
@@ -374,12 +380,14 @@ impl<E: TrainEnv> Trainer<E> {
         }
         let locomotion_layout = dims.actor == crate::observation::ACTOR_OBS_DIM
             && dims.action == ilc_sim::constants::NUM_MOTORS;
-        let valid = config.mirror_coef == 0.0 || (config.mirror_coef > 0.0 && locomotion_layout);
+        let mirrored = config.mirror_coef != 0.0 || config.mirror_averaged;
+        let valid = config.mirror_coef >= 0.0 && (!mirrored || locomotion_layout);
         if !valid {
             return Err(PolicyError::InvalidTrainConfig(format!(
-                "mirror_coef {} needs to be >= 0, and above 0 only with the locomotion \
-                 observation ({}) and action ({}) layout (here {} and {})",
+                "mirror_coef {} needs to be >= 0, and above 0 (or mirror_averaged {}) only with \
+                 the locomotion observation ({}) and action ({}) layout (here {} and {})",
                 config.mirror_coef,
+                config.mirror_averaged,
                 crate::observation::ACTOR_OBS_DIM,
                 ilc_sim::constants::NUM_MOTORS,
                 dims.actor,
@@ -575,17 +583,28 @@ impl<E: TrainEnv> Trainer<E> {
                 &mut self.storage.hidden,
             )?;
             self.hidden = next_hidden;
-            if self.config.mirror_coef > 0.0 {
-                let mirror = TensorMirror::new(&self.actor_normalizer, &self.device)?;
-                let (_, next_mirror_hidden) = step_recording(
-                    &self.actor,
-                    &self.mirror_hidden,
-                    &masks,
-                    &mirror.observations(&obs)?,
-                    &mut self.storage.mirror_hidden,
-                )?;
-                self.mirror_hidden = next_mirror_hidden;
-            }
+            let mean = match self.mirror()? {
+                Some(mirror) => {
+                    let mirrored_obs = mirror.observations(&obs)?;
+                    self.storage
+                        .mirror_actor_obs
+                        .extend(mirrored_obs.flatten_all()?.to_vec1::<f32>()?);
+                    let (mirrored_mean, next_mirror_hidden) = step_recording(
+                        &self.actor,
+                        &self.mirror_hidden,
+                        &masks,
+                        &mirrored_obs,
+                        &mut self.storage.mirror_hidden,
+                    )?;
+                    self.mirror_hidden = next_mirror_hidden;
+                    if self.config.mirror_averaged {
+                        mirror.average(&mean, &mirrored_mean)?
+                    } else {
+                        mean
+                    }
+                }
+                None => mean,
+            };
             let mean = mean.flatten_all()?.to_vec1::<f32>()?;
             let mut actions = Vec::with_capacity(n * a);
             let mut log_probs = Vec::with_capacity(n);
@@ -696,8 +715,9 @@ impl<E: TrainEnv> Trainer<E> {
             }
             None => self.optimizer.set_learning_rate(critic_rate),
         }
-        let mirror = if self.config.mirror_coef > 0.0 && !warming_up {
-            Some(TensorMirror::new(&self.actor_normalizer, &self.device)?)
+        let symmetry_loss = self.config.mirror_coef > 0.0 && !warming_up;
+        let mirror = if symmetry_loss || self.config.mirror_averaged {
+            self.mirror()?
         } else {
             None
         };
@@ -712,9 +732,23 @@ impl<E: TrainEnv> Trainer<E> {
                 &self.device,
             )?;
             for batch in batches {
-                let means =
+                let network_means =
                     self.actor
                         .sequence(&batch.actor_obs, &batch.initial_hidden, &batch.masks)?;
+                let mirrored_means = match &mirror {
+                    Some(_) => Some(self.actor.sequence(
+                        &batch.mirror_actor_obs,
+                        &batch.initial_mirror_hidden,
+                        &batch.masks,
+                    )?),
+                    None => None,
+                };
+                let means = match (&mirror, &mirrored_means) {
+                    (Some(mirror), Some(mirrored)) if self.config.mirror_averaged => {
+                        mirror.average(&network_means, mirrored)?
+                    }
+                    _ => network_means.clone(),
+                };
                 let log_std = self.log_std.as_tensor();
                 let log_probs = gaussian_log_prob(&means, log_std, &batch.actions)?;
                 let (policy_loss, ratio) = clipped_surrogate_loss(
@@ -735,15 +769,10 @@ impl<E: TrainEnv> Trainer<E> {
                         .add(&value_term)?
                         .sub(&entropy.affine(self.config.entropy_coef, 0.0)?)?
                 };
-                if let Some(mirror) = &mirror {
-                    let symmetry = mirror_loss(
-                        &self.actor,
-                        mirror,
-                        &batch.actor_obs,
-                        &means,
-                        &batch.initial_mirror_hidden,
-                        &batch.masks,
-                    )?;
+                if let (Some(mirror), Some(mirrored), true) =
+                    (&mirror, &mirrored_means, symmetry_loss)
+                {
+                    let symmetry = mirror_loss(mirror, &network_means, mirrored)?;
                     mirror_sum += symmetry.to_scalar::<f32>()? as f64;
                     loss = loss.add(&symmetry.affine(self.config.mirror_coef, 0.0)?)?;
                 }
@@ -783,6 +812,19 @@ impl<E: TrainEnv> Trainer<E> {
         stats.mirror_loss = mirror_sum / updates;
         stats.entropy = gaussian_entropy(self.log_std.as_tensor())?.to_scalar::<f32>()? as f64;
         Ok(())
+    }
+
+    /// The mirror maps for the current normaliser, when a mirror loss or the mirror average
+    /// needs the actor on mirrored observations.
+    fn mirror(&self) -> Result<Option<TensorMirror>, PolicyError> {
+        if self.config.mirror_coef > 0.0 || self.config.mirror_averaged {
+            Ok(Some(TensorMirror::new(
+                &self.actor_normalizer,
+                &self.device,
+            )?))
+        } else {
+            Ok(None)
+        }
     }
 
     /// Writes `checkpoint.safetensors` and `checkpoint.json` into `dir`, each atomically.
@@ -1035,7 +1077,7 @@ pub fn locomotion_policy_config(
         velocity_observation: config.env.velocity_observation,
         command_ramp: config.env.command_ramp,
         sim: config.env.sim.clone(),
-        mirror_averaged: false,
+        mirror_averaged: config.ppo.mirror_averaged,
         provenance,
     }
 }

@@ -260,3 +260,33 @@ fn a_mirror_averaged_policy_acts_symmetrically() -> anyhow::Result<()> {
     );
     Ok(())
 }
+
+/// Training the mirror-averaged policy: the rollout samples around the averaged mean and the
+/// update scores the actions under the same average (with a zero learning rate every ratio is 1,
+/// which an update scoring them under the network's own mean would break), and the exported
+/// `policy.json` acts with the average.
+#[test]
+fn training_the_mirror_averaged_policy_scores_what_it_sampled() -> anyhow::Result<()> {
+    let model = CassieModel::embedded()?;
+    let mut config = small_config(0.0);
+    config.ppo.mirror_averaged = true;
+    config.ppo.learning_rate = 0.0;
+    config.ppo.min_learning_rate = 0.0;
+    config.ppo.max_learning_rate = 0.0;
+    let mut trainer = locomotion_trainer(&model, &config)?;
+    let stats = trainer.iterate()?;
+    assert!(
+        stats.approx_kl.abs() < 1e-6 && stats.clip_fraction == 0.0,
+        "approx-KL {} and clip fraction {} at a zero learning rate",
+        stats.approx_kl,
+        stats.clip_fraction
+    );
+    let policy_config = ilc_policy::train::locomotion_policy_config(
+        &model,
+        &config,
+        trainer.actor_normalizer(),
+        "test".into(),
+    );
+    assert!(policy_config.mirror_averaged);
+    Ok(())
+}

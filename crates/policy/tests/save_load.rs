@@ -232,25 +232,36 @@ fn shipped_configs_load_and_a_misspelt_field_is_named() -> anyhow::Result<()> {
             && p.file_name()
                 .is_some_and(|n| n.to_string_lossy().starts_with("policy"))
     });
-    for policy in [
-        "assets/policy",
-        "assets/policy/ppo_finetune",
-        "assets/policy/ppo_finetune_run",
-    ] {
-        GruPolicy::load(&root.join(policy)).with_context(|| policy.to_string())?;
+    // Every shipped policy folder (`assets/policy` and its subfolders with a `policy.json`) and
+    // every checkpoint folder beside them (`training/`).
+    let policy_root = root.join("assets/policy");
+    let mut folders = vec![policy_root.clone()];
+    for entry in std::fs::read_dir(&policy_root)? {
+        let path = entry?.path();
+        if path.is_dir() {
+            folders.push(path);
+        }
     }
-    for training in [
-        "assets/policy/training",
-        "assets/policy/ppo_finetune/training",
-        "assets/policy/ppo_finetune_run/training",
-    ] {
-        let dir = root.join(training);
-        train_configs.push(dir.join("config.json"));
-        let checkpoint: serde_json::Value =
-            serde_json::from_str(&read(&dir.join("checkpoint.json"))?)?;
-        serde_json::from_value::<PpoConfig>(checkpoint["config"].clone())
-            .with_context(|| format!("{training}/checkpoint.json"))?;
+    let (mut policies, mut checkpoints) = (0, 0);
+    for folder in &folders {
+        if folder.join("policy.json").exists() {
+            GruPolicy::load(folder).with_context(|| folder.display().to_string())?;
+            policies += 1;
+        }
+        let training = folder.join("training");
+        if training.join("checkpoint.json").exists() {
+            train_configs.push(training.join("config.json"));
+            let checkpoint: serde_json::Value =
+                serde_json::from_str(&read(&training.join("checkpoint.json"))?)?;
+            serde_json::from_value::<PpoConfig>(checkpoint["config"].clone())
+                .with_context(|| format!("{}/checkpoint.json", training.display()))?;
+            checkpoints += 1;
+        }
     }
+    assert!(
+        policies >= 4 && checkpoints >= 4,
+        "{policies} policies, {checkpoints} checkpoints"
+    );
     assert!(train_configs.len() >= 8, "{train_configs:?}");
     for path in &train_configs {
         serde_json::from_str::<LocomotionTrainConfig>(&read(path)?)
