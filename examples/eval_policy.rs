@@ -4,6 +4,7 @@
 //! `cargo run --release --example eval_policy -- --json eval.json [--episodes 100] [--trajectories DIR]`
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::Context;
 use clap::Parser;
@@ -14,6 +15,7 @@ use ilc_policy::evaluation::{
     EpisodeKind, EpisodeSpec, load_gru, run_episodes, summarize_primitive,
 };
 use ilc_policy::footstep::{FootstepConfig, FootstepController};
+use ilc_policy::odometry::{OdometryErrorSums, WithLegOdometry};
 use ilc_sim::CassieModel;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -52,6 +54,11 @@ struct Args {
     /// others are left out of the run and of the report. Default: all.
     #[arg(long, value_delimiter = ',')]
     only: Vec<String>,
+    /// The policy observes the pelvis velocity estimated by leg odometry (stance-leg kinematics,
+    /// gyro and orientation; `ilc_policy::odometry`) instead of the simulator's true value; the
+    /// JSON then reports the estimate's error (`odometry`).
+    #[arg(long, conflicts_with = "teacher")]
+    leg_odometry: bool,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -104,6 +111,7 @@ fn main() -> anyhow::Result<()> {
         "{elapsed_precise} [{bar:30}] {pos}/{len} episodes ({eta})",
     )?);
     let started = std::time::Instant::now();
+    let odometry_errors = Arc::new(OdometryErrorSums::default());
     let results = run_episodes(
         &model,
         &sim_config,
@@ -112,6 +120,12 @@ fn main() -> anyhow::Result<()> {
                 Ok(Box::new(FootstepController::new(
                     teacher_config.clone(),
                     model.neutral_motor_positions(),
+                )))
+            } else if args.leg_odometry {
+                Ok(Box::new(WithLegOdometry::new(
+                    load_gru(&args.policy)?,
+                    &model,
+                    odometry_errors.clone(),
                 )))
             } else {
                 load_gru(&args.policy)
@@ -183,6 +197,7 @@ fn main() -> anyhow::Result<()> {
         "primitives": primitives,
         "switching": { "episodes": switching.len(), "survival_rate": switching_survival },
         "wall_seconds": started.elapsed().as_secs_f64(),
+        "odometry": args.leg_odometry.then(|| odometry_errors.error()),
     });
     std::fs::write(&args.json, serde_json::to_string_pretty(&report)?)?;
     println!(
@@ -207,6 +222,19 @@ fn main() -> anyhow::Result<()> {
             "switching survival {:.1}% over {} episodes",
             100.0 * survival,
             switching.len()
+        );
+    }
+    if args.leg_odometry {
+        let error = odometry_errors.error();
+        println!(
+            "leg odometry over {} ticks: rms error x {:.3} y {:.3} z {:.3} m/s, mean error x {:.3} y {:.3} z {:.3} m/s",
+            error.ticks,
+            error.rms[0],
+            error.rms[1],
+            error.rms[2],
+            error.mean[0],
+            error.mean[1],
+            error.mean[2]
         );
     }
     println!("figures in {}", args.json.display());

@@ -11,7 +11,8 @@
 //! - [`env`], [`reward`], [`ppo`], [`storage`], [`train`]: the PPO training environment, reward
 //!   terms, PPO maths, rollout storage and the runner; [`mirror`]: Cassie's left-right mirror
 //!   maps and the mirror-symmetry loss.
-//! - [`evaluation`]: the acceptance evaluation of any [`LocomotionPolicy`].
+//! - [`evaluation`]: the acceptance evaluation of any [`LocomotionPolicy`]; [`odometry`]: the
+//!   pelvis velocity estimated from the legs, for a policy run without the true velocity.
 
 pub mod command;
 mod config;
@@ -23,6 +24,7 @@ pub mod footstep;
 pub mod mirror;
 pub mod network;
 pub mod observation;
+pub mod odometry;
 pub mod optim;
 pub mod ppo;
 pub mod reward;

@@ -13,6 +13,7 @@
 
 pub mod config;
 pub mod constants;
+pub mod encoder_kinematics;
 mod error;
 pub mod kinematics;
 pub mod math;
