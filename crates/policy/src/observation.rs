@@ -5,7 +5,7 @@
 //! |---|---|
 //! | pelvis orientation, heading removed, quaternion `[w, x, y, z]` | 4 |
 //! | pelvis angular velocity, body frame (rad/s) | 3 |
-//! | pelvis linear velocity, heading frame (m/s): Cassie's onboard EKF estimates it from IMU and leg kinematics | 3 |
+//! | pelvis linear velocity, heading frame (m/s): the simulator's value; [`crate::odometry`] estimates it from the encoders, gyro and stance as a deployed robot would | 3 |
 //! | motor positions (rad) | 10 |
 //! | motor velocities (rad/s) | 10 |
 //! | passive joint positions (rad) | 4 |

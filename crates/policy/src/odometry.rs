@@ -11,8 +11,9 @@
 //! longest in stance, once it has borne weight for more than one tick (a foot that lands this
 //! tick is still bouncing); stance is a measured foot force above a tenth of the robot's weight
 //! (Cassie infers it from its heel-spring deflection; here the force stands in for it). With no
-//! such foot (a running flight phase, the tick of a landing) the last estimate is held. The IMU's orientation turns the result into the heading
-//! frame. No filter: the estimate is of the same tick, as the true value is.
+//! such foot (a running flight phase, the tick of a landing) the last estimate is held. The
+//! IMU's orientation turns the result into the heading frame. No filter: the estimate is of the
+//! same tick, as the true value is.
 
 use std::sync::{Arc, Mutex};
 

@@ -7,6 +7,8 @@
 //! - [`CassieSim`]: one simulation (one per thread), implementing the narrow [`RobotSim`] trait.
 //!   It owns a copy of the compiled model because dynamics randomisation writes per-episode
 //!   masses, centres of mass, damping, friction and motor strength into it.
+//! - [`kinematics`]: closed-form leg kinematics for model-based controllers;
+//!   [`encoder_kinematics`]: the feet from measured joint angles through the model's own chain.
 //!
 //! Guarantees: same model, same config, same seed and same setpoints give bit-identical states;
 //! a NaN or a MuJoCo instability warning becomes [`SimError::Unstable`], never garbage.
