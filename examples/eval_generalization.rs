@@ -43,6 +43,9 @@ struct Args {
     /// Seed.
     #[arg(long, default_value_t = 12)]
     seed: u64,
+    /// Run the transformers' layers with f16 weights (`BehaviorTransformer::half_precision`).
+    #[arg(long)]
+    half_precision: bool,
 }
 
 fn mean_and_spread(v: &[f64]) -> (f64, f64) {
@@ -80,7 +83,10 @@ fn main() -> anyhow::Result<()> {
     let mut per_line: Vec<Vec<f64>> = vec![Vec::new(); lines.len()];
     let mut per_model = Vec::new();
     for behavior_dir in &args.behavior {
-        let loaded = LoadedStack::load(&args.policy, behavior_dir, args.model.as_deref())?;
+        let mut loaded = LoadedStack::load(&args.policy, behavior_dir, args.model.as_deref())?;
+        if args.half_precision {
+            loaded = loaded.into_half_precision()?;
+        }
         let mut sim = CassieSim::new(&loaded.model, loaded.sim.clone())?;
         let mut controller =
             LanguageController::new(&loaded.behavior, GruPolicy::load(&args.policy)?);
@@ -117,6 +123,7 @@ fn main() -> anyhow::Result<()> {
         "per_model_accuracy": per_model,
         "categories": categories.iter().map(|(c, v)| (c.clone(), serde_json::json!(mean_and_spread(v).0))).collect::<serde_json::Map<_, _>>(),
         "trials": args.trials,
+        "half_precision": args.half_precision,
         "behavior": args.behavior,
         "lines": line_reports,
     });

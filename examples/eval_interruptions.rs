@@ -178,7 +178,7 @@ fn write_atomically(path: &Path, text: &str) -> anyhow::Result<()> {
 }
 
 /// What made a run's results, apart from its shard and code version: shards merge only when
-/// these agree (policy, transformer, embedder, lanes, gate, grid and seed).
+/// these agree (policy, transformer and its precision, embedder, lanes, gate, grid and seed).
 fn run_identity(report: &serde_json::Value) -> serde_json::Value {
     let mut config = report["config"].clone();
     if let Some(c) = config.as_object_mut() {
@@ -187,6 +187,8 @@ fn run_identity(report: &serde_json::Value) -> serde_json::Value {
     serde_json::json!({
         "policy": report["policy"],
         "behavior": report["behavior"],
+        // Shards written before the option ran in f32.
+        "half_precision": report["half_precision"].as_bool().unwrap_or(false),
         "embedder": report["embedder"],
         "lanes": report["lanes"],
         "gate": report["gate"],
@@ -213,11 +215,18 @@ fn merge_shards(json: &Path, plot: Option<&Path>, inputs: &[PathBuf]) -> anyhow:
         match &identity {
             None => identity = Some(this),
             Some(first) if *first != this => {
-                let differing: Vec<&str> =
-                    ["policy", "behavior", "embedder", "lanes", "gate", "config"]
-                        .into_iter()
-                        .filter(|key| first[*key] != this[*key])
-                        .collect();
+                let differing: Vec<&str> = [
+                    "policy",
+                    "behavior",
+                    "half_precision",
+                    "embedder",
+                    "lanes",
+                    "gate",
+                    "config",
+                ]
+                .into_iter()
+                .filter(|key| first[*key] != this[*key])
+                .collect();
                 bail!(
                     "{} comes from another run than {} (they differ in: {})",
                     path.display(),
@@ -350,6 +359,7 @@ fn main() -> anyhow::Result<()> {
         "config": config,
         "policy": policy_config.provenance,
         "behavior": behavior.config.provenance,
+        "half_precision": args.stack.half_precision,
         "embedder": embedder.model_id(),
         "code_version": code_version(),
         "threads": threads,

@@ -32,6 +32,10 @@ pub struct StackArgs {
     /// (rounding of the batched products), not on `--threads` or `--shard`.
     #[arg(long, default_value_t = DEFAULT_LANES)]
     pub lanes: usize,
+    /// Run the behavior transformer's layers with f16 weights (faster; its logits move by the
+    /// rounding, see `BehaviorTransformer::half_precision`).
+    #[arg(long)]
+    pub half_precision: bool,
 }
 
 /// Lockstep lanes per thread by default: the batched tick costs 0.67 ms per robot at 16 lanes
@@ -44,7 +48,12 @@ impl StackArgs {
     /// # Errors
     /// As [`LoadedStack::load`].
     pub fn load(&self) -> anyhow::Result<LoadedStack> {
-        LoadedStack::load(&self.policy, &self.behavior, self.model.as_deref())
+        let stack = LoadedStack::load(&self.policy, &self.behavior, self.model.as_deref())?;
+        if self.half_precision {
+            stack.into_half_precision()
+        } else {
+            Ok(stack)
+        }
     }
 
     /// `--threads`, or every core.
@@ -105,6 +114,21 @@ impl LoadedStack {
             embedder,
             model: CassieModel::embedded()?,
             sim,
+        })
+    }
+
+    /// The same stack with the behavior transformer's layers in f16
+    /// ([`TrainedBehavior::half_precision`]).
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn into_half_precision(self) -> anyhow::Result<Self> {
+        Ok(Self {
+            behavior: self
+                .behavior
+                .half_precision()
+                .context("rounding the behavior transformer to f16")?,
+            ..self
         })
     }
 

@@ -7,6 +7,11 @@
 //! average what the single-robot tick sees), whose time divided by 16 is what one robot's tick
 //! costs in the batched evaluations.
 //!
+//! `shipped_transformer_step_plus_policy_step/{f32,f16}` is the same full tick for the shipped
+//! transformer (`assets/behavior`: one-tick attention, no layer norms, the progress code) as
+//! the robot runs it: its weights as trained, and its layers' weights in f16
+//! (`BehaviorTransformer::half_precision`).
+//!
 //! `policy_step/{network_alone,mirror_averaged}` is the GRU policy's step alone for the mirror
 //! fine-tune's weights, as they are and with `mirror_averaged` (the network run on the robot's
 //! observation and on its mirror image in one batch of two): what the symmetric policy costs.
@@ -22,9 +27,10 @@ use candle_core::{DType, Device};
 use candle_nn::{VarBuilder, VarMap};
 use criterion::{Criterion, criterion_group, criterion_main};
 use ilc_behavior::demonstrations::STATE_DIM;
+use ilc_behavior::training::TrainedBehavior;
 use ilc_behavior::transformer::{BehaviorConfig, BehaviorTransformer};
 use ilc_policy::{GruPolicy, LocomotionPolicy, VelocityCommand};
-use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
+use ilc_sim::{CassieModel, CassieSim, CassieState, RobotSim, SimConfig};
 
 /// Runs `tick` once, keeps its duration in `samples` and returns it.
 fn timed(samples: &mut Vec<Duration>, tick: impl FnOnce()) -> Duration {
@@ -35,15 +41,54 @@ fn timed(samples: &mut Vec<Duration>, tick: impl FnOnce()) -> Duration {
     elapsed
 }
 
+/// Benches one full tick (`transformer`'s step with `features`, then `policy`'s) under `name`,
+/// a new command every 300 ticks, and prints p50 and p99.
+fn bench_full_tick(
+    c: &mut Criterion,
+    name: &str,
+    transformer: &BehaviorTransformer,
+    features: &[f32],
+    policy: &mut GruPolicy,
+    state: &CassieState,
+) {
+    let embedding = vec![0.05f32; transformer.config().embedding_dim];
+    let command = VelocityCommand::new(0.8, 0.0, 0.0);
+    let mut samples = Vec::new();
+    c.bench_function(name, |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            let mut session = transformer.session(&embedding).expect("session");
+            for k in 0..iters {
+                if k % 300 == 0 {
+                    session = transformer.session(&embedding).expect("session");
+                }
+                total += timed(&mut samples, || {
+                    black_box(session.step(black_box(features)).expect("step"));
+                    black_box(policy.act(black_box(state), 0.3, &command).expect("act"));
+                });
+            }
+            total
+        });
+    });
+    samples.sort();
+    if !samples.is_empty() {
+        let p = |q: f64| samples[((samples.len() - 1) as f64 * q) as usize];
+        println!(
+            "{name}: full tick over {} ticks: p50 {:?}, p99 {:?}",
+            samples.len(),
+            p(0.5),
+            p(0.99)
+        );
+    }
+}
+
 fn full_tick(c: &mut Criterion) {
-    let policy_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/policy");
-    let mut policy = GruPolicy::load(&policy_dir).expect("shipped policy");
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+    let mut policy = GruPolicy::load(&assets.join("policy")).expect("shipped policy");
     let model = CassieModel::embedded().expect("model");
     let sim = CassieSim::new(&model, SimConfig::nominal()).expect("sim");
     let state = sim.measured_state().clone();
-    let embedding = vec![0.05f32; 384];
     let features = vec![0.1f32; STATE_DIM];
-    let command = VelocityCommand::new(0.8, 0.0, 0.0);
     for (name, attention_ticks) in [
         ("transformer_step_plus_policy_step", None),
         (
@@ -61,34 +106,30 @@ fn full_tick(c: &mut Criterion) {
             VarBuilder::from_varmap(&varmap, DType::F32, &Device::Cpu),
         )
         .expect("transformer");
-        let mut samples = Vec::new();
-        c.bench_function(name, |b| {
-            b.iter_custom(|iters| {
-                let mut total = Duration::ZERO;
-                let mut session = transformer.session(&embedding).expect("session");
-                for k in 0..iters {
-                    if k % 300 == 0 {
-                        session = transformer.session(&embedding).expect("session");
-                    }
-                    total += timed(&mut samples, || {
-                        black_box(session.step(black_box(&features)).expect("step"));
-                        black_box(policy.act(black_box(&state), 0.3, &command).expect("act"));
-                    });
-                }
-                total
-            });
-        });
-        samples.sort();
-        if !samples.is_empty() {
-            let p = |q: f64| samples[((samples.len() - 1) as f64 * q) as usize];
-            println!(
-                "{name}: full tick over {} ticks: p50 {:?}, p99 {:?}",
-                samples.len(),
-                p(0.5),
-                p(0.99)
-            );
-        }
+        bench_full_tick(c, name, &transformer, &features, &mut policy, &state);
     }
+    let shipped = TrainedBehavior::load(&assets.join("behavior")).expect("shipped transformer");
+    let features = vec![0.1f32; shipped.model.config().state_dim];
+    bench_full_tick(
+        c,
+        "shipped_transformer_step_plus_policy_step/f32",
+        &shipped.model,
+        &features,
+        &mut policy,
+        &state,
+    );
+    let half = shipped
+        .model
+        .half_precision()
+        .expect("half-precision transformer");
+    bench_full_tick(
+        c,
+        "shipped_transformer_step_plus_policy_step/f16",
+        &half,
+        &features,
+        &mut policy,
+        &state,
+    );
 }
 
 fn policy_step(c: &mut Criterion) {

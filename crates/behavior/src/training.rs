@@ -1008,4 +1008,16 @@ impl TrainedBehavior {
         let model = BehaviorTransformer::new(config.model.clone(), vb)?;
         Ok(Self { config, model })
     }
+
+    /// The same transformer with its layers' weights in f16, for faster inference
+    /// ([`BehaviorTransformer::half_precision`]).
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn half_precision(&self) -> Result<Self, BehaviorError> {
+        Ok(Self {
+            config: self.config.clone(),
+            model: self.model.half_precision()?,
+        })
+    }
 }

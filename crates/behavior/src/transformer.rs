@@ -16,7 +16,13 @@
 //! tick. Beyond the context it slides: the oldest cached token is dropped and new tokens keep the
 //! last position index (299), so a tick never costs more than 300 cached positions. A model
 //! with [`BehaviorConfig::attention_ticks`] set slides its cache at that span instead, its
-//! positions still counting the ticks since the command.
+//! positions still counting the ticks since the command. With an attention span of one tick a
+//! token attends only to itself, so each layer runs on the token's own value and the queries,
+//! keys and softmax are skipped (in training too; they would get no gradient).
+//!
+//! [`BehaviorTransformer::half_precision`] gives the same network for inference with the
+//! layers' weights in f16, run by `ilc-kernels`' few-row kernel: the batch-1 step is bound by
+//! streaming the weights, so this halves the bytes a tick reads.
 //!
 //! [`BehaviorLanes`] does the same for many robots stepped together (one token per robot per
 //! tick, each robot with its own command and history): every weight is read once per tick for
@@ -119,6 +125,76 @@ pub struct HeadLogits {
 /// Number of classes of each head, in [`HeadLogits`] order.
 pub const HEAD_CLASSES: [usize; 4] = [4, 3, 3, 2];
 
+/// A linear map `y = x W^T + b` (`W` `[out, in]`): in full precision (trainable, candle), or
+/// with `W` rounded to f16 and run by [`ilc_kernels`]' few-row kernel, which reads every weight
+/// once per call (inference only, see [`BehaviorTransformer::half_precision`]).
+#[derive(Clone)]
+enum Projection {
+    Full(Linear),
+    Half(ilc_kernels::Linear),
+}
+
+fn kernel_error(error: ilc_kernels::ShapeError) -> candle_core::Error {
+    candle_core::Error::Msg(error.to_string())
+}
+
+impl Projection {
+    fn new(input: usize, output: usize, vb: VarBuilder) -> candle_core::Result<Self> {
+        Ok(Self::Full(candle_nn::linear(input, output, vb)?))
+    }
+
+    fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        match self {
+            Self::Full(linear) => linear.forward(x),
+            Self::Half(linear) => {
+                let y = linear
+                    .apply(&x.flatten_all()?.to_vec1::<f32>()?)
+                    .map_err(kernel_error)?;
+                let mut dims = x.dims().to_vec();
+                if let Some(last) = dims.last_mut() {
+                    *last = linear.outputs();
+                }
+                Tensor::from_vec(y, dims, x.device())
+            }
+        }
+    }
+
+    /// Outputs `start..start + len` of a full-precision map, sharing its weights' storage (so
+    /// training updates reach both).
+    fn outputs(&self, start: usize, len: usize) -> candle_core::Result<Self> {
+        match self {
+            Self::Full(linear) => Ok(Self::Full(Linear::new(
+                linear.weight().narrow(0, start, len)?,
+                linear.bias().map(|b| b.narrow(0, start, len)).transpose()?,
+            ))),
+            Self::Half { .. } => Err(candle_core::Error::Msg(
+                "a half-precision projection cannot be split".into(),
+            )),
+        }
+    }
+
+    /// The map with its weight in f16 (unchanged if it is already).
+    fn half_precision(&self) -> candle_core::Result<Self> {
+        match self {
+            Self::Full(linear) => {
+                let (outputs, inputs) = linear.weight().dims2()?;
+                Ok(Self::Half(
+                    ilc_kernels::Linear::new(
+                        linear.weight().flatten_all()?.to_vec1::<f32>()?,
+                        linear.bias().map(Tensor::to_vec1::<f32>).transpose()?,
+                        outputs,
+                        inputs,
+                        ilc_kernels::Precision::F16,
+                    )
+                    .map_err(kernel_error)?,
+                ))
+            }
+            half => Ok(half.clone()),
+        }
+    }
+}
+
+#[derive(Clone)]
 struct Mlp {
     first: Linear,
     second: Linear,
@@ -156,6 +232,7 @@ fn softmax_last_dim(scores: &Tensor) -> candle_core::Result<Tensor> {
 }
 
 /// A layer norm over the token, or (with [`BehaviorConfig::layer_norm`] off) the identity.
+#[derive(Clone)]
 struct Norm(Option<LayerNorm>);
 
 impl Norm {
@@ -186,28 +263,56 @@ impl Norm {
     }
 }
 
+#[derive(Clone)]
 struct Block {
     norm1: Norm,
-    qkv: Linear,
-    out: Linear,
+    qkv: Projection,
+    /// The value rows of `qkv`: with an attention span of one tick a token attends only to
+    /// itself (softmax weight exactly 1), so its attention output is its value and the
+    /// queries and keys need not be computed at inference.
+    value: Projection,
+    out: Projection,
     norm2: Norm,
-    ff1: Linear,
-    ff2: Linear,
+    ff1: Projection,
+    ff2: Projection,
     heads: usize,
 }
 
 impl Block {
     fn new(cfg: &BehaviorConfig, vb: VarBuilder) -> candle_core::Result<Self> {
         let d = cfg.model_dim();
+        let qkv = Projection::new(d, 3 * d, vb.pp("qkv"))?;
         Ok(Self {
             norm1: Norm::new(cfg, vb.pp("norm1"))?,
-            qkv: candle_nn::linear(d, 3 * d, vb.pp("qkv"))?,
-            out: candle_nn::linear(d, d, vb.pp("out"))?,
+            value: qkv.outputs(2 * d, d)?,
+            qkv,
+            out: Projection::new(d, d, vb.pp("out"))?,
             norm2: Norm::new(cfg, vb.pp("norm2"))?,
-            ff1: candle_nn::linear(d, cfg.feed_forward, vb.pp("ff1"))?,
-            ff2: candle_nn::linear(cfg.feed_forward, d, vb.pp("ff2"))?,
+            ff1: Projection::new(d, cfg.feed_forward, vb.pp("ff1"))?,
+            ff2: Projection::new(cfg.feed_forward, d, vb.pp("ff2"))?,
             heads: cfg.heads,
         })
+    }
+
+    /// The block with its projections' weights in f16.
+    fn half_precision(&self) -> candle_core::Result<Self> {
+        Ok(Self {
+            norm1: self.norm1.clone(),
+            qkv: self.qkv.half_precision()?,
+            value: self.value.half_precision()?,
+            out: self.out.half_precision()?,
+            norm2: self.norm2.clone(),
+            ff1: self.ff1.half_precision()?,
+            ff2: self.ff2.half_precision()?,
+            heads: self.heads,
+        })
+    }
+
+    /// The whole layer for a token that attends only to itself (an attention span of one
+    /// tick): its attention output is its own value.
+    fn self_only(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        let value = self.value.forward(&self.norm1.forward(x)?)?;
+        self.finish(x, &value)
     }
 
     /// Splits `[B, T, 3d]` into q, k, v of `[B, heads, T, d/heads]`.
@@ -256,6 +361,7 @@ impl Block {
 }
 
 /// The behavior transformer.
+#[derive(Clone)]
 pub struct BehaviorTransformer {
     config: BehaviorConfig,
     embedding_encoder: Mlp,
@@ -348,6 +454,25 @@ impl BehaviorTransformer {
         &self.config
     }
 
+    /// The same network for inference with the transformer layers' weights in f16 (every
+    /// projection of every layer, 96 % of the parameters at the paper's sizes; the encoders,
+    /// the norms and the heads stay in f32): a batch-1 step streams half the bytes. Its logits
+    /// differ from the f32 network's by the rounding of those weights and of their inputs to
+    /// f16; it cannot be trained.
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn half_precision(&self) -> candle_core::Result<Self> {
+        Ok(Self {
+            blocks: self
+                .blocks
+                .iter()
+                .map(Block::half_precision)
+                .collect::<candle_core::Result<_>>()?,
+            ..self.clone()
+        })
+    }
+
     /// The language part of the tokens: `embedding` `[B, embedding_dim]` (standardised) to
     /// `[B, part_dim]`.
     ///
@@ -418,10 +543,18 @@ impl BehaviorTransformer {
         let t = states.dim(1)?;
         let encoded = self.encode_instruction(embedding)?;
         let mut x = self.tokens(&encoded, states, positions)?;
-        let mask = causal_mask(t, self.config.attention_span(), &self.device)?;
+        let span = self.config.attention_span();
+        let mask = (span > 1)
+            .then(|| causal_mask(t, span, &self.device))
+            .transpose()?;
         for block in &self.blocks {
-            let (q, k, v) = block.project(&x)?;
-            x = block.attend(&x, &q, &k, &v, Some(&mask))?;
+            x = match &mask {
+                None => block.self_only(&x)?,
+                Some(mask) => {
+                    let (q, k, v) = block.project(&x)?;
+                    block.attend(&x, &q, &k, &v, Some(mask))?
+                }
+            };
         }
         self.output(&x)
     }
@@ -524,6 +657,10 @@ impl BehaviorSession<'_> {
         let position = Tensor::from_slice(&[position as u32], (1, 1), &model.device)?;
         let mut x = model.tokens(&self.encoded, &s, &position)?;
         for (block, cache) in model.blocks.iter().zip(self.cache.iter_mut()) {
+            if span == 1 {
+                x = block.self_only(&x)?;
+                continue;
+            }
             let (q, k, v) = block.project(&x)?;
             let (k, v) = match cache.take() {
                 None => (k, v),
@@ -761,6 +898,10 @@ impl BehaviorLanes<'_> {
         let mut mixed = vec![0f32; lanes * d];
         let mut weights = vec![0f32; span];
         for (layer, block) in model.blocks.iter().enumerate() {
+            if span == 1 {
+                x = block.self_only(&x)?;
+                continue;
+            }
             let (q, k, v) = block.project(&x)?;
             let [q, k, v] = [q, k, v].map(|t| t.flatten_all().and_then(|t| t.to_vec1::<f32>()));
             let (q, k, v) = (q?, k?, v?);

@@ -184,6 +184,131 @@ fn a_session_with_an_attention_span_equals_the_banded_forward() -> anyhow::Resul
     Ok(())
 }
 
+/// A one-tick span runs each layer on the token's own value (no queries, keys or softmax): each
+/// tick must give what the attention of a full-attention model with the same weights gives
+/// over that one tick, also after training steps (through the value rows, a view of the
+/// query-key-value weights) have changed them.
+#[test]
+fn a_one_tick_span_equals_attention_over_one_tick_before_and_after_training() -> anyhow::Result<()>
+{
+    let device = Device::Cpu;
+    let (varmap, one_tick) = seeded(BehaviorConfig {
+        attention_ticks: Some(1),
+        ..small()
+    })?;
+    let full_attention = BehaviorTransformer::new(
+        small(),
+        candle_nn::VarBuilder::from_varmap(&varmap, DType::F32, &device),
+    )?;
+    let embedding: Vec<f32> = (0..8).map(|i| (i as f32 * 0.3).sin()).collect();
+    let e = Tensor::from_slice(&embedding, (1, 8), &device)?;
+    let t = 6;
+    let states: Vec<f32> = (0..t * 5).map(|i| (i as f32 * 0.17).cos()).collect();
+    let compare = || -> anyhow::Result<Vec<f32>> {
+        let mut session = one_tick.session(&embedding)?;
+        let mut stop_logits = Vec::new();
+        for tick in 0..t {
+            let state = &states[tick * 5..tick * 5 + 5];
+            let alone = full_attention.forward_at(
+                &e,
+                &Tensor::from_slice(state, (1, 1, 5), &device)?,
+                &Tensor::from_slice(&[tick as u32], (1, 1), &device)?,
+            )?;
+            let step = session.step_logits(state)?;
+            for (a, b) in tick_logits(&alone, 0)?.iter().zip(&tick_logits(&step, 0)?) {
+                let diff = a.sub(b)?.abs()?.max_all()?.to_scalar::<f32>()?;
+                assert!(diff < 1e-5, "tick {tick}: {diff}");
+            }
+            stop_logits.extend(step.stop.flatten_all()?.to_vec1::<f32>()?);
+        }
+        Ok(stop_logits)
+    };
+    let before = compare()?;
+    let s = Tensor::from_slice(&states, (1, t, 5), &device)?;
+    let class = |n: u32| Tensor::from_vec((0..t as u32).map(|i| i % n).collect(), (1, t), &device);
+    let targets = [class(4)?, class(3)?, class(3)?, class(2)?];
+    let weights = Tensor::ones((1, t), DType::F32, &device)?;
+    // The value rows learn through the view.
+    let grads = loss(&one_tick.forward(&e, &s)?, &targets, &weights)?.backward()?;
+    let d = small().model_dim();
+    for layer in 0..small().layers {
+        let name = format!("block{layer}.qkv.weight");
+        let var = varmap
+            .data()
+            .lock()
+            .map_err(|_| anyhow::anyhow!("poisoned"))?
+            .get(&name)
+            .cloned()
+            .ok_or_else(|| anyhow::anyhow!("no {name}"))?;
+        let grad = grads
+            .get(&var)
+            .ok_or_else(|| anyhow::anyhow!("{name} gets no gradient"))?;
+        let value_rows = grad
+            .narrow(0, 2 * d, d)?
+            .abs()?
+            .sum_all()?
+            .to_scalar::<f32>()?;
+        assert!(value_rows > 0.0, "{name}: the value rows get no gradient");
+    }
+    let mut opt = candle_nn::AdamW::new(
+        sorted_vars(&varmap)?,
+        candle_nn::ParamsAdamW {
+            lr: 1e-2,
+            weight_decay: 0.0,
+            ..Default::default()
+        },
+    )?;
+    for _ in 0..5 {
+        opt.backward_step(&loss(&one_tick.forward(&e, &s)?, &targets, &weights)?)?;
+    }
+    let after = compare()?;
+    let moved = before
+        .iter()
+        .zip(&after)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f32::max);
+    assert!(moved > 1e-3, "training did not change the logits ({moved})");
+    Ok(())
+}
+
+#[test]
+fn the_half_precision_network_keeps_the_logits_within_its_rounding() -> anyhow::Result<()> {
+    for attention_ticks in [None, Some(1)] {
+        let (_, model) = seeded(BehaviorConfig {
+            attention_ticks,
+            ..small()
+        })?;
+        let half = model.half_precision()?;
+        let embedding: Vec<f32> = (0..8).map(|i| (i as f32 * 0.3).sin()).collect();
+        let (mut full, mut rounded) = (model.session(&embedding)?, half.session(&embedding)?);
+        let (mut largest_logit, mut largest_gap) = (0f32, 0f32);
+        for tick in 0..16 {
+            let state: Vec<f32> = (0..5)
+                .map(|i| (i as f32 + tick as f32 * 0.4).cos())
+                .collect();
+            let (a, b) = (full.step_logits(&state)?, rounded.step_logits(&state)?);
+            for (a, b) in [
+                (&a.x, &b.x),
+                (&a.y, &b.y),
+                (&a.turn, &b.turn),
+                (&a.stop, &b.stop),
+            ] {
+                largest_logit = largest_logit.max(a.abs()?.max_all()?.to_scalar::<f32>()?);
+                largest_gap = largest_gap.max(a.sub(b)?.abs()?.max_all()?.to_scalar::<f32>()?);
+            }
+        }
+        assert!(
+            largest_gap > 0.0,
+            "{attention_ticks:?}: nothing was rounded"
+        );
+        assert!(
+            largest_gap < 0.005 * largest_logit,
+            "{attention_ticks:?}: logits up to {largest_logit} moved by {largest_gap}"
+        );
+    }
+    Ok(())
+}
+
 #[test]
 fn kv_cache_session_equals_full_causal_forward() -> anyhow::Result<()> {
     let (_, model) = seeded(small())?;
@@ -464,7 +589,7 @@ fn lanes_equal_one_session_per_lane_and_do_not_see_each_other() -> anyhow::Resul
         vec![(2, Instruct(2.3)), (20, Clear), (25, Instruct(0.3))],
     ];
     let seeds = [0.11, 0.23, 0.31];
-    for attention_ticks in [None, Some(4)] {
+    for attention_ticks in [None, Some(4), Some(1)] {
         let (_, model) = seeded(BehaviorConfig {
             attention_ticks,
             ..small()

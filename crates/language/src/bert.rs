@@ -169,7 +169,7 @@ impl BertEmbedder {
             });
         }
         let native = match options.engine {
-            BertEngine::Auto => device.is_cpu() && crate::kernels::simd_available(),
+            BertEngine::Auto => device.is_cpu() && ilc_kernels::simd_available(),
             BertEngine::Candle => false,
             BertEngine::Native | BertEngine::NativeF16 if device.is_cpu() => true,
             BertEngine::Native | BertEngine::NativeF16 => {

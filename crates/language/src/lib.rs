@@ -25,7 +25,6 @@ mod cache;
 mod e5_mistral;
 mod error;
 mod jsonl;
-mod kernels;
 mod native_bert;
 mod source;
 

@@ -16,7 +16,7 @@ use candle_core::{DType, Tensor};
 use candle_nn::VarBuilder;
 use candle_transformers::models::bert::{Config, HiddenAct};
 
-use crate::kernels::{Mat, MatMut, matmul_t};
+use ilc_kernels::{Linear, Mat, MatMut, Precision, ShapeError, matmul_t};
 
 /// BERT weights as plain vectors, ready for [`NativeBert::forward`].
 pub(crate) struct NativeBert {
@@ -28,19 +28,6 @@ pub(crate) struct NativeBert {
     hidden: usize,
     heads: usize,
     act: HiddenAct,
-}
-
-/// Linear weights, `(out, in)` row-major as in the checkpoint, in f32 or rounded to f16.
-enum Weights {
-    F32(Vec<f32>),
-    F16(Vec<half::f16>),
-}
-
-struct Linear {
-    weight: Weights,
-    bias: Vec<f32>,
-    out: usize,
-    inp: usize,
 }
 
 struct Norm {
@@ -94,6 +81,7 @@ impl NativeBert {
             );
         }
         let emb = vb.pp("embeddings");
+        let precision = if f16 { Precision::F16 } else { Precision::F32 };
         let layers = (0..config.num_hidden_layers)
             .map(|n| {
                 let vb = vb.pp(format!("encoder.layer.{n}"));
@@ -108,11 +96,11 @@ impl NativeBert {
                     inp: h,
                 };
                 Ok(Layer {
-                    qkv: qkv.rounded(f16),
-                    attn_out: linear(&attn.pp("output.dense"), h, h)?.rounded(f16),
+                    qkv: qkv.rounded(precision)?,
+                    attn_out: linear(&attn.pp("output.dense"), h, h)?.rounded(precision)?,
                     attn_norm: norm(&attn.pp("output.LayerNorm"), h, config.layer_norm_eps)?,
-                    up: linear(&vb.pp("intermediate.dense"), h, i)?.rounded(f16),
-                    down: linear(&vb.pp("output.dense"), i, h)?.rounded(f16),
+                    up: linear(&vb.pp("intermediate.dense"), h, i)?.rounded(precision)?,
+                    down: linear(&vb.pp("output.dense"), i, h)?.rounded(precision)?,
                     out_norm: norm(&vb.pp("output.LayerNorm"), h, config.layer_norm_eps)?,
                 })
             })
@@ -168,7 +156,9 @@ impl NativeBert {
         self.embed_norm.apply(&mut x, h);
         let lengths: Vec<usize> = texts.iter().map(|(ids, _)| ids.len()).collect();
         for layer in &self.layers {
-            x = self.layer(layer, x, n, &lengths);
+            x = self
+                .layer(layer, x, n, &lengths)
+                .map_err(|e| e.to_string())?;
         }
         let mut out = Vec::with_capacity(texts.len());
         let mut start = 0;
@@ -179,27 +169,33 @@ impl NativeBert {
         Ok(out)
     }
 
-    fn layer(&self, layer: &Layer, x: Vec<f32>, n: usize, lengths: &[usize]) -> Vec<f32> {
+    fn layer(
+        &self,
+        layer: &Layer,
+        x: Vec<f32>,
+        n: usize,
+        lengths: &[usize],
+    ) -> Result<Vec<f32>, ShapeError> {
         let h = self.hidden;
-        let qkv = layer.qkv.apply(&x, n);
-        let ctx = self.attention(&qkv, n, lengths);
-        let mut a = layer.attn_out.apply(&ctx, n);
+        let qkv = layer.qkv.apply(&x)?;
+        let ctx = self.attention(&qkv, n, lengths)?;
+        let mut a = layer.attn_out.apply(&ctx)?;
         add(&mut a, &x);
         layer.attn_norm.apply(&mut a, h);
-        let mut u = layer.up.apply(&a, n);
+        let mut u = layer.up.apply(&a)?;
         match self.act {
             HiddenAct::Gelu => u.iter_mut().for_each(|v| *v = gelu_erf(*v)),
             HiddenAct::GeluApproximate => u.iter_mut().for_each(|v| *v = gelu_tanh(*v)),
             HiddenAct::Relu => u.iter_mut().for_each(|v| *v = v.max(0.0)),
         }
-        let mut y = layer.down.apply(&u, n);
+        let mut y = layer.down.apply(&u)?;
         add(&mut y, &a);
         layer.out_norm.apply(&mut y, h);
-        y
+        Ok(y)
     }
 
     /// Multi-head self-attention of each text over its own tokens: `qkv` `(n, 3h)` → `(n, h)`.
-    fn attention(&self, qkv: &[f32], n: usize, lengths: &[usize]) -> Vec<f32> {
+    fn attention(&self, qkv: &[f32], n: usize, lengths: &[usize]) -> Result<Vec<f32>, ShapeError> {
         let h = self.hidden;
         let d = h / self.heads;
         let scale = 1.0 / (d as f32).sqrt();
@@ -226,7 +222,7 @@ impl NativeBert {
                         data: &mut scores,
                         stride: t,
                     },
-                );
+                )?;
                 for row in scores.chunks_exact_mut(t) {
                     softmax(row, scale);
                 }
@@ -246,38 +242,11 @@ impl NativeBert {
                         data: &mut ctx[start * h + head * d..],
                         stride: h,
                     },
-                );
+                )?;
             }
             start += t;
         }
-        ctx
-    }
-}
-
-impl Linear {
-    /// `x` `(n, in)` → `(n, out)`.
-    fn apply(&self, x: &[f32], n: usize) -> Vec<f32> {
-        let mut y = vec![0f32; n * self.out];
-        let x = Mat::new(x, n, self.inp);
-        let mut out = MatMut {
-            data: &mut y,
-            stride: self.out,
-        };
-        match &self.weight {
-            Weights::F32(w) => matmul_t(
-                x,
-                Mat::new(w, self.out, self.inp),
-                Some(&self.bias),
-                &mut out,
-            ),
-            Weights::F16(w) => matmul_t(
-                x,
-                Mat::new(w, self.out, self.inp),
-                Some(&self.bias),
-                &mut out,
-            ),
-        }
-        y
+        Ok(ctx)
     }
 }
 
@@ -348,23 +317,9 @@ struct RawLinear {
 }
 
 impl RawLinear {
-    fn rounded(self, f16: bool) -> Linear {
-        let weight = if f16 {
-            Weights::F16(
-                self.weight
-                    .iter()
-                    .map(|&v| half::f16::from_f32(v))
-                    .collect(),
-            )
-        } else {
-            Weights::F32(self.weight)
-        };
-        Linear {
-            weight,
-            bias: self.bias,
-            out: self.out,
-            inp: self.inp,
-        }
+    fn rounded(self, precision: Precision) -> candle_core::Result<Linear> {
+        Linear::new(self.weight, Some(self.bias), self.out, self.inp, precision)
+            .map_err(|e| candle_core::Error::Msg(e.to_string()))
     }
 }
 

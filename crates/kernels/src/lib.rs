@@ -1,25 +1,32 @@
-//! The one matrix kernel of the native CPU forward pass: `y = x · wᵀ (+ bias)` for row-major
-//! `x` `(rows, k)` and `w` `(outs, k)`, the shape of a linear layer (`w` is `(out, in)` as
-//! stored in checkpoints) and of attention scores.
+//! CPU matrix kernels for inference on a few rows at a time (a short command's tokens in the
+//! sentence embedder, one 50 Hz tick of the behavior transformer): `y = x · wᵀ (+ bias)` for
+//! row-major `x` `(rows, k)` and `w` `(outs, k)`, the shape of a linear layer (`w` is
+//! `(out, in)` as stored in checkpoints) and of attention scores, and [`Linear`], a layer held
+//! as plain vectors with its weights in f32 or rounded to f16.
 //!
-//! Why not gemm: for the few rows of a short command (7 tokens), candle's gemm re-packs the whole
-//! weight matrix on every call and reaches about 30 GFLOP/s on one core. This kernel reads each
-//! weight row in place and keeps a tile of outputs in registers: 3 weight rows and up to 8 input
-//! rows (AVX-512; 4 with AVX2 + FMA) are multiplied lane-wise over `k` in chunks of 16 (8)
-//! floats, then each accumulator is summed across its lanes in a fixed order. A 7-token command
-//! is one tile high, so every weight is read once per call; for such inputs the time is set by
-//! the memory traffic of the weights (42 MB in f32 for MiniLM-L6, half in f16). Other CPUs get a
-//! portable scalar loop.
+//! Why not gemm: for a few rows, candle's gemm re-packs the whole weight matrix on every call
+//! and reaches about 30 GFLOP/s on one core. This kernel reads each weight row in place and
+//! keeps a tile of outputs in registers: 3 weight rows and up to 8 input rows (AVX-512; 4 with
+//! AVX2 + FMA) are multiplied lane-wise over `k` in chunks of 16 (8) floats, then each
+//! accumulator is summed across its lanes in a fixed order. Up to 8 rows are one tile high, so
+//! every weight is read once per call; for such inputs the time is set by the memory traffic
+//! of the weights (half of it in f16). Other CPUs get a portable scalar loop.
 //!
 //! Guarantees: every output element is computed by the same sequence of operations whatever the
 //! number of rows, so a row's result does not depend on the other rows in the call (batch ==
-//! single, bit for bit, on one machine). All indexing is bounds-checked slicing; `unsafe` is
-//! limited to unaligned SIMD loads from checked slices and to calling the feature-specific
-//! kernels after runtime detection.
+//! single, bit for bit, on one machine). Shapes are checked before any work ([`ShapeError`]);
+//! all indexing is bounds-checked slicing; `unsafe` is limited to unaligned SIMD loads from
+//! checked slices and to calling the feature-specific kernels after runtime detection.
+
+/// Matrices whose shapes do not fit together (a caller's bug or a misshapen weight file).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("matrix shapes do not fit: {0}")]
+pub struct ShapeError(String);
 
 /// A weight element type: `f32`, or `f16` (half the memory traffic, converted to f32 in the
 /// kernel; all arithmetic is f32).
-pub(crate) trait Element: Copy + Sync + 'static {
+pub trait Element: Copy + Sync + 'static {
+    /// The value as f32.
     fn to_f32(self) -> f32;
 }
 
@@ -38,10 +45,14 @@ impl Element for half::f16 {
 }
 
 /// A row-major matrix view: `rows` rows of `cols` values, row `r` starting at `r * stride`.
-pub(crate) struct Mat<'a, E = f32> {
+pub struct Mat<'a, E = f32> {
+    /// The values; row `r` is `data[r * stride..r * stride + cols]`.
     pub data: &'a [E],
+    /// Number of rows.
     pub rows: usize,
+    /// Values per row.
     pub cols: usize,
+    /// Distance between row starts.
     pub stride: usize,
 }
 
@@ -55,7 +66,7 @@ impl<E> Copy for Mat<'_, E> {}
 
 impl<'a, E> Mat<'a, E> {
     /// A contiguous `(rows, cols)` matrix.
-    pub(crate) fn new(data: &'a [E], rows: usize, cols: usize) -> Self {
+    pub fn new(data: &'a [E], rows: usize, cols: usize) -> Self {
         Self {
             data,
             rows,
@@ -67,17 +78,28 @@ impl<'a, E> Mat<'a, E> {
     fn row(&self, r: usize) -> &'a [E] {
         &self.data[r * self.stride..r * self.stride + self.cols]
     }
+
+    /// Whether every row lies inside `data`.
+    fn fits(&self) -> bool {
+        self.rows == 0
+            || (self.rows - 1)
+                .checked_mul(self.stride)
+                .and_then(|start| start.checked_add(self.cols))
+                .is_some_and(|end| end <= self.data.len())
+    }
 }
 
 /// A mutable row-major output: row `r` of `cols` values starts at `r * stride`.
-pub(crate) struct MatMut<'a> {
+pub struct MatMut<'a> {
+    /// The values written.
     pub data: &'a mut [f32],
+    /// Distance between row starts.
     pub stride: usize,
 }
 
 /// Whether [`matmul_t`] has a SIMD kernel for this CPU (AVX-512F, or AVX2 with FMA and F16C);
 /// without one it runs portable scalar code, slower than candle's gemm.
-pub(crate) fn simd_available() -> bool {
+pub fn simd_available() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx512f")
@@ -93,16 +115,73 @@ pub(crate) fn simd_available() -> bool {
 
 /// `y[r][o] = bias[o] + Σ_c x[r][c] · w[o][c]` for `r < x.rows`, `o < w.rows`.
 ///
-/// # Panics
-/// If `x.cols != w.cols`, `bias` is shorter than `w.rows`, or `y` is too small: shapes are
-/// fixed by the model when it is loaded, so a mismatch is a bug in this crate, not user input.
-pub(crate) fn matmul_t<E: SimdElement>(
+/// # Errors
+/// [`ShapeError`] if `x.cols != w.cols`, a row of `x` or `w` lies outside its data, `bias` is
+/// shorter than `w.rows`, or `y` cannot hold `x.rows` rows of `w.rows` values; nothing is
+/// written then.
+pub fn matmul_t<E: SimdElement>(
     x: Mat<'_>,
     w: Mat<'_, E>,
     bias: Option<&[f32]>,
     y: &mut MatMut<'_>,
-) {
-    assert_eq!(x.cols, w.cols, "matmul_t: inner dimensions differ");
+) -> Result<(), ShapeError> {
+    check_shapes(&x, &w, bias, y)?;
+    run_tiles(x, w, bias, y);
+    Ok(())
+}
+
+fn check_shapes<E>(
+    x: &Mat<'_>,
+    w: &Mat<'_, E>,
+    bias: Option<&[f32]>,
+    y: &MatMut<'_>,
+) -> Result<(), ShapeError> {
+    if x.cols != w.cols {
+        return Err(ShapeError(format!(
+            "inputs of {} values for weight rows of {}",
+            x.cols, w.cols
+        )));
+    }
+    for (what, fits, rows, stride, len) in [
+        ("inputs", x.fits(), x.rows, x.stride, x.data.len()),
+        ("weights", w.fits(), w.rows, w.stride, w.data.len()),
+    ] {
+        if !fits {
+            return Err(ShapeError(format!(
+                "{rows} rows of {} {what} every {stride} values do not fit in {len}",
+                x.cols
+            )));
+        }
+    }
+    if let Some(bias) = bias
+        && bias.len() < w.rows
+    {
+        return Err(ShapeError(format!(
+            "a bias of {} values for {} outputs",
+            bias.len(),
+            w.rows
+        )));
+    }
+    let output = Mat {
+        data: &*y.data,
+        rows: x.rows,
+        cols: w.rows,
+        stride: y.stride,
+    };
+    if (x.rows > 1 && y.stride < w.rows) || !output.fits() {
+        return Err(ShapeError(format!(
+            "an output of {} values every {} cannot hold {} rows of {}",
+            y.data.len(),
+            y.stride,
+            x.rows,
+            w.rows
+        )));
+    }
+    Ok(())
+}
+
+/// The kernel for this CPU, on shapes [`check_shapes`] accepted.
+fn run_tiles<E: SimdElement>(x: Mat<'_>, w: Mat<'_, E>, bias: Option<&[f32]>, y: &mut MatMut<'_>) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
@@ -122,14 +201,118 @@ pub(crate) fn matmul_t<E: SimdElement>(
 }
 
 #[cfg(target_arch = "x86_64")]
-pub(crate) use x86::SimdElement;
+pub use x86::SimdElement;
 
 /// Off x86 there are no SIMD kernels: every element qualifies.
 #[cfg(not(target_arch = "x86_64"))]
-pub(crate) trait SimdElement: Element {}
+pub trait SimdElement: Element {}
 
 #[cfg(not(target_arch = "x86_64"))]
 impl<E: Element> SimdElement for E {}
+
+/// The precision a [`Linear`] keeps its weights in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Precision {
+    /// As given.
+    F32,
+    /// Rounded to f16: half the memory traffic; the arithmetic stays f32.
+    F16,
+}
+
+/// Weights `(out, in)` row-major in the layer's precision.
+#[derive(Debug, Clone)]
+enum Weights {
+    F32(Vec<f32>),
+    F16(Vec<half::f16>),
+}
+
+/// A linear layer `y = x · Wᵀ + b` as plain vectors, for inference on a few rows through
+/// [`matmul_t`].
+#[derive(Debug, Clone)]
+pub struct Linear {
+    weight: Weights,
+    bias: Option<Vec<f32>>,
+    outputs: usize,
+    inputs: usize,
+}
+
+impl Linear {
+    /// A layer of `weight` `(outputs, inputs)` row-major (as stored in checkpoints) and `bias`
+    /// (`outputs` values), its weights kept in `precision`.
+    ///
+    /// # Errors
+    /// [`ShapeError`] if `weight` does not hold `outputs * inputs` values or `bias` not
+    /// `outputs`.
+    pub fn new(
+        weight: Vec<f32>,
+        bias: Option<Vec<f32>>,
+        outputs: usize,
+        inputs: usize,
+        precision: Precision,
+    ) -> Result<Self, ShapeError> {
+        if weight.len() != outputs * inputs {
+            return Err(ShapeError(format!(
+                "{} weights for {outputs} outputs of {inputs} inputs",
+                weight.len()
+            )));
+        }
+        if let Some(bias) = &bias
+            && bias.len() != outputs
+        {
+            return Err(ShapeError(format!(
+                "a bias of {} values for {outputs} outputs",
+                bias.len()
+            )));
+        }
+        let weight = match precision {
+            Precision::F32 => Weights::F32(weight),
+            Precision::F16 => Weights::F16(weight.into_iter().map(half::f16::from_f32).collect()),
+        };
+        Ok(Self {
+            weight,
+            bias,
+            outputs,
+            inputs,
+        })
+    }
+
+    /// Values per input row.
+    pub fn inputs(&self) -> usize {
+        self.inputs
+    }
+
+    /// Values per output row.
+    pub fn outputs(&self) -> usize {
+        self.outputs
+    }
+
+    /// `x` `(rows, inputs)` row-major → `(rows, outputs)`.
+    ///
+    /// # Errors
+    /// [`ShapeError`] if `x`'s length is not a multiple of the inputs.
+    pub fn apply(&self, x: &[f32]) -> Result<Vec<f32>, ShapeError> {
+        if self.inputs == 0 || !x.len().is_multiple_of(self.inputs) {
+            return Err(ShapeError(format!(
+                "{} values are not rows of {} inputs",
+                x.len(),
+                self.inputs
+            )));
+        }
+        let rows = x.len() / self.inputs;
+        let mut y = vec![0f32; rows * self.outputs];
+        let x = Mat::new(x, rows, self.inputs);
+        let mut out = MatMut {
+            data: &mut y,
+            stride: self.outputs,
+        };
+        let bias = self.bias.as_deref();
+        match &self.weight {
+            Weights::F32(w) => matmul_t(x, Mat::new(w, self.outputs, self.inputs), bias, &mut out)?,
+            Weights::F16(w) => matmul_t(x, Mat::new(w, self.outputs, self.inputs), bias, &mut out)?,
+        }
+        Ok(y)
+    }
+}
 
 /// A tile kernel: the dot products of `R` rows with `O` weight rows, `out[i][j]` for row `i` and
 /// weight row `j`. All rows have the same length.
@@ -228,7 +411,7 @@ mod x86 {
     use super::{Element, Mat, MatMut, Tile, tiles};
 
     /// A weight element with SIMD loads that widen it to f32 lanes.
-    pub(crate) trait SimdElement: Element {
+    pub trait SimdElement: Element {
         /// 16 elements from `p` as f32.
         ///
         /// # Safety
@@ -436,7 +619,8 @@ mod tests {
                     data: &mut y,
                     stride: outs,
                 },
-            );
+            )
+            .expect("shapes fit");
             let want = reference(&x, &w, &bias, rows, outs, k);
             for (got, want) in y.iter().zip(&want) {
                 assert!((f64::from(*got) - want).abs() < 1e-4 * (1.0 + want.abs()));
@@ -452,9 +636,45 @@ mod tests {
                         data: &mut alone,
                         stride: outs,
                     },
-                );
+                )
+                .expect("shapes fit");
                 assert_eq!(alone, y[r * outs..(r + 1) * outs]);
             }
         }
+    }
+
+    #[test]
+    fn shapes_that_do_not_fit_are_errors_and_nothing_is_written() {
+        let x = [1.0f32; 6];
+        let w = [1.0f32; 6];
+        let mut y = [7.0f32; 4];
+        let call = |y: &mut [f32], x: Mat<'_>, w: Mat<'_>, bias: Option<&[f32]>, stride: usize| {
+            matmul_t(x, w, bias, &mut MatMut { data: y, stride })
+        };
+        let (x2, x3, w2, w3) = (
+            Mat::new(&x, 2, 3),
+            Mat::new(&x, 3, 3),
+            Mat::new(&w, 2, 3),
+            Mat::new(&w, 3, 2),
+        );
+        assert!(call(&mut y, x2, w3, None, 3).is_err(), "inner sizes differ");
+        assert!(
+            call(&mut y, x3, w2, None, 2).is_err(),
+            "9 inputs in 6 values"
+        );
+        assert!(call(&mut y, x2, w2, Some(&[0.0]), 2).is_err(), "short bias");
+        assert!(call(&mut y, x2, w2, None, 3).is_err(), "output too small");
+        assert_eq!(y, [7.0; 4]);
+        assert!(call(&mut y, x2, w2, None, 2).is_ok());
+        assert_eq!(y, [3.0; 4]);
+        assert!(Linear::new(vec![0.0; 5], None, 2, 3, Precision::F32).is_err());
+        assert!(Linear::new(vec![0.0; 6], Some(vec![0.0; 3]), 2, 3, Precision::F16).is_err());
+        let layer = Linear::new(vec![0.5; 6], Some(vec![1.0, 2.0]), 2, 3, Precision::F16)
+            .expect("shapes fit");
+        assert!(layer.apply(&[1.0; 4]).is_err());
+        assert_eq!(
+            layer.apply(&[1.0; 6]).expect("rows of 3"),
+            [2.5, 3.5, 2.5, 3.5]
+        );
     }
 }
