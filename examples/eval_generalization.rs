@@ -12,7 +12,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, bail};
 use clap::Parser;
-use ilc::stack::LoadedStack;
+use ilc::stack::{DEFAULT_BEHAVIOR, DEFAULT_POLICY, LoadedStack, WeightPrecision};
 use ilc_behavior::controller::LanguageController;
 use ilc_behavior::generalization::run_trial;
 use ilc_behavior::parse;
@@ -32,10 +32,10 @@ struct Args {
     #[arg(long, default_value_t = 8)]
     trials: u32,
     /// Behavior transformer folder(s).
-    #[arg(long, default_value = "assets/behavior")]
+    #[arg(long, default_value = DEFAULT_BEHAVIOR)]
     behavior: Vec<PathBuf>,
     /// Locomotion policy folder.
-    #[arg(long, default_value = "assets/policy")]
+    #[arg(long, default_value = DEFAULT_POLICY)]
     policy: PathBuf,
     /// Embedder (default: the installed all-MiniLM-L6-v2).
     #[arg(long)]
@@ -43,9 +43,10 @@ struct Args {
     /// Seed.
     #[arg(long, default_value_t = 12)]
     seed: u64,
-    /// Run the transformers' layers with f16 weights (`BehaviorTransformer::half_precision`).
-    #[arg(long)]
-    half_precision: bool,
+    /// Run the transformers on the few-row kernel with their weights in this precision
+    /// (`BehaviorTransformer::rounded`). Default: as trained, in candle.
+    #[arg(long, value_enum)]
+    transformer_weights: Option<WeightPrecision>,
 }
 
 fn mean_and_spread(v: &[f64]) -> (f64, f64) {
@@ -84,8 +85,8 @@ fn main() -> anyhow::Result<()> {
     let mut per_model = Vec::new();
     for behavior_dir in &args.behavior {
         let mut loaded = LoadedStack::load(&args.policy, behavior_dir, args.model.as_deref())?;
-        if args.half_precision {
-            loaded = loaded.into_half_precision()?;
+        if let Some(precision) = args.transformer_weights {
+            loaded = loaded.with_transformer_weights(precision.into())?;
         }
         let mut sim = CassieSim::new(&loaded.model, loaded.sim.clone())?;
         let mut controller =
@@ -123,7 +124,7 @@ fn main() -> anyhow::Result<()> {
         "per_model_accuracy": per_model,
         "categories": categories.iter().map(|(c, v)| (c.clone(), serde_json::json!(mean_and_spread(v).0))).collect::<serde_json::Map<_, _>>(),
         "trials": args.trials,
-        "half_precision": args.half_precision,
+        "transformer_weights": args.transformer_weights,
         "behavior": args.behavior,
         "lines": line_reports,
     });

@@ -178,7 +178,7 @@ fn write_atomically(path: &Path, text: &str) -> anyhow::Result<()> {
 }
 
 /// What made a run's results, apart from its shard and code version: shards merge only when
-/// these agree (policy, transformer and its precision, embedder, lanes, gate, grid and seed).
+/// these agree (policy, transformer and its weights' precision, embedder, lanes, gate, grid and seed).
 fn run_identity(report: &serde_json::Value) -> serde_json::Value {
     let mut config = report["config"].clone();
     if let Some(c) = config.as_object_mut() {
@@ -187,8 +187,8 @@ fn run_identity(report: &serde_json::Value) -> serde_json::Value {
     serde_json::json!({
         "policy": report["policy"],
         "behavior": report["behavior"],
-        // Shards written before the option ran in f32.
-        "half_precision": report["half_precision"].as_bool().unwrap_or(false),
+        // Shards written before the option ran the transformer as trained (null).
+        "transformer_weights": report["transformer_weights"],
         "embedder": report["embedder"],
         "lanes": report["lanes"],
         "gate": report["gate"],
@@ -218,7 +218,7 @@ fn merge_shards(json: &Path, plot: Option<&Path>, inputs: &[PathBuf]) -> anyhow:
                 let differing: Vec<&str> = [
                     "policy",
                     "behavior",
-                    "half_precision",
+                    "transformer_weights",
                     "embedder",
                     "lanes",
                     "gate",
@@ -359,7 +359,7 @@ fn main() -> anyhow::Result<()> {
         "config": config,
         "policy": policy_config.provenance,
         "behavior": behavior.config.provenance,
-        "half_precision": args.stack.half_precision,
+        "transformer_weights": args.stack.transformer_weights,
         "embedder": embedder.model_id(),
         "code_version": code_version(),
         "threads": threads,

@@ -8,6 +8,7 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use clap::Parser;
+use ilc::stack::DEFAULT_POLICY;
 use ilc_policy::LocomotionPolicy;
 use ilc_policy::PolicyConfig;
 use ilc_policy::command::PRIMITIVES;
@@ -22,7 +23,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 #[derive(Parser)]
 struct Args {
     /// Folder with policy.safetensors and policy.json.
-    #[arg(long, default_value = "assets/policy")]
+    #[arg(long, default_value = DEFAULT_POLICY)]
     policy: PathBuf,
     /// Where to write the figures (JSON).
     #[arg(long)]

@@ -11,6 +11,7 @@
 use std::path::PathBuf;
 
 use clap::Parser;
+use ilc::stack::DEFAULT_POLICY;
 use ilc_behavior::demonstrations::generate;
 use ilc_behavior::grammar::Category;
 use ilc_policy::PolicyConfig;
@@ -20,7 +21,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 #[derive(Parser)]
 struct Args {
     /// Folder with the locomotion policy.
-    #[arg(long, default_value = "assets/policy")]
+    #[arg(long, default_value = DEFAULT_POLICY)]
     policy: PathBuf,
     /// Generate the demonstrations numbered below this (numbers `k % 3` = 0, 1, 2 are a
     /// primitive, a constrained primitive and a composition).

@@ -6,8 +6,9 @@
 # (episode j of the grid belongs to shard j mod 64): merge any subset with
 #   target/release/examples/eval_interruptions merge --json results/full_scale/merged.json \
 #     --plot results/full_scale results/full_scale/shard_*_of_64.json
-# The grid runs session 5's behavior transformer (assets/behavior/session5), the one its first
-# shards ran with, so that all 64 measure one system; BEHAVIOR=DIR runs another (into another OUT).
+# The grid runs session 5's behavior transformer (assets/behavior/session5) and the distilled
+# policy (assets/policy), the ones its first shards ran with, so that all 64 measure one system;
+# BEHAVIOR=DIR and POLICY=DIR run others (into another OUT).
 # Usage: scripts/full_scale.sh [FIRST] [LAST]   (default 0 63)
 # The same shards with a mitigation, paired episode for episode with the run without it:
 #   OUT=results/full_scale_gate_05 \
@@ -19,6 +20,7 @@ first=${1:-0}
 last=${2:-63}
 out=${OUT:-results/full_scale}
 behavior=${BEHAVIOR:-assets/behavior/session5}
+policy=${POLICY:-assets/policy}
 read -r -a extra <<< "${EXTRA:-}"
 mkdir -p "$out"
 for i in $(seq "$first" "$last"); do
@@ -26,6 +28,6 @@ for i in $(seq "$first" "$last"); do
   [ -f "$file" ] && continue
   echo "$(date -u +%FT%TZ) shard $i/64 starting"
   target/release/examples/eval_interruptions --distribution both --episodes-per-cell 2048 \
-    --shard "$i/64" --behavior "$behavior" --json "$file" "${extra[@]}"
+    --shard "$i/64" --behavior "$behavior" --policy "$policy" --json "$file" "${extra[@]}"
   echo "$(date -u +%FT%TZ) shard $i/64 done"
 done

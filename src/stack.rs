@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use ilc_behavior::training::TrainedBehavior;
+use ilc_behavior::transformer::Precision;
 use ilc_eval::grid::Stack;
 use ilc_interrupt::classifier::{Detector, DetectorConfig};
 use ilc_interrupt::gate::DetectorGate;
@@ -13,14 +14,21 @@ use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
 use ilc_policy::PolicyConfig;
 use ilc_sim::{CassieModel, SimConfig};
 
+/// The default locomotion policy: the fourth PPO fine-tune, which meets every bar of the
+/// locomotion issue (`assets/README.md`).
+pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
+
+/// The default behavior transformer: trained on the demonstrations of [`DEFAULT_POLICY`].
+pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ppo_finetune_averaged";
+
 /// The command-line options that pick the stack, shared by the protocol examples.
 #[derive(Debug, Clone, clap::Args)]
 pub struct StackArgs {
     /// Locomotion policy folder.
-    #[arg(long, default_value = "assets/policy")]
+    #[arg(long, default_value = DEFAULT_POLICY)]
     pub policy: PathBuf,
     /// Behavior transformer folder.
-    #[arg(long, default_value = "assets/behavior")]
+    #[arg(long, default_value = DEFAULT_BEHAVIOR)]
     pub behavior: PathBuf,
     /// Embedder: a local model folder or a hub id (default: the installed all-MiniLM-L6-v2).
     #[arg(long)]
@@ -32,10 +40,33 @@ pub struct StackArgs {
     /// (rounding of the batched products), not on `--threads` or `--shard`.
     #[arg(long, default_value_t = DEFAULT_LANES)]
     pub lanes: usize,
-    /// Run the behavior transformer's layers with f16 weights (faster; its logits move by the
-    /// rounding, see `BehaviorTransformer::half_precision`).
-    #[arg(long)]
-    pub half_precision: bool,
+    /// Run the behavior transformer on the few-row kernel with its weights in this precision
+    /// (faster; f16 and int8 move its logits by their rounding, see
+    /// `BehaviorTransformer::rounded`). Default: as trained, in candle.
+    #[arg(long, value_enum)]
+    pub transformer_weights: Option<WeightPrecision>,
+}
+
+/// The precisions `--transformer-weights` takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WeightPrecision {
+    /// The trained weights, unrounded.
+    F32,
+    /// Rounded to f16.
+    F16,
+    /// Rounded to 8-bit integers, one scale per weight row.
+    Int8,
+}
+
+impl From<WeightPrecision> for Precision {
+    fn from(precision: WeightPrecision) -> Self {
+        match precision {
+            WeightPrecision::F32 => Precision::F32,
+            WeightPrecision::F16 => Precision::F16,
+            WeightPrecision::Int8 => Precision::Int8,
+        }
+    }
 }
 
 /// Lockstep lanes per thread by default: the batched tick costs 0.67 ms per robot at 16 lanes
@@ -49,10 +80,9 @@ impl StackArgs {
     /// As [`LoadedStack::load`].
     pub fn load(&self) -> anyhow::Result<LoadedStack> {
         let stack = LoadedStack::load(&self.policy, &self.behavior, self.model.as_deref())?;
-        if self.half_precision {
-            stack.into_half_precision()
-        } else {
-            Ok(stack)
+        match self.transformer_weights {
+            Some(precision) => stack.with_transformer_weights(precision.into()),
+            None => Ok(stack),
         }
     }
 
@@ -117,17 +147,17 @@ impl LoadedStack {
         })
     }
 
-    /// The same stack with the behavior transformer's layers in f16
-    /// ([`TrainedBehavior::half_precision`]).
+    /// The same stack with the behavior transformer's weights in `precision` on the few-row
+    /// kernel ([`TrainedBehavior::rounded`]).
     ///
     /// # Errors
     /// candle errors.
-    pub fn into_half_precision(self) -> anyhow::Result<Self> {
+    pub fn with_transformer_weights(self, precision: Precision) -> anyhow::Result<Self> {
         Ok(Self {
             behavior: self
                 .behavior
-                .half_precision()
-                .context("rounding the behavior transformer to f16")?,
+                .rounded(precision)
+                .with_context(|| format!("rounding the behavior transformer to {precision:?}"))?,
             ..self
         })
     }

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use ilc::stack::LoadedStack;
+use ilc::stack::{DEFAULT_BEHAVIOR, DEFAULT_POLICY, LoadedStack};
 use ilc_eval::Distribution;
 use ilc_interrupt::dataset::{DatasetError, generate, generate_resumable};
 
@@ -12,8 +12,8 @@ use ilc_interrupt::dataset::{DatasetError, generate, generate_resumable};
 fn generation_resumes_from_saved_chunks() -> anyhow::Result<()> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let loaded = LoadedStack::load(
-        &root.join("assets/policy"),
-        &root.join("assets/behavior"),
+        &root.join(DEFAULT_POLICY),
+        &root.join(DEFAULT_BEHAVIOR),
         None,
     )?;
     let stack = loaded.stack(4);

@@ -5,6 +5,7 @@
 
 use std::path::Path;
 
+use ilc::stack::DEFAULT_POLICY;
 use ilc_behavior::controller::{LanguageController, LanguageLanes};
 use ilc_behavior::demonstrations::{Dataset, DatasetIndex, DemoEntry, STATE_DIM};
 use ilc_behavior::grammar::Category;
@@ -16,7 +17,7 @@ use ilc_policy::evaluation::{EpisodeKind, EpisodeSpec, load_gru, run_episodes};
 use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
 
 fn policy_dir() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policy")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_POLICY)
 }
 
 #[test]

@@ -9,7 +9,7 @@ use ilc::live::{
     Decision, EventKind, InstructionCheck, LiveOptions, LiveSession, Refusal, ScriptLine,
     parse_script, plot_timeline, run_live, run_script,
 };
-use ilc::stack::{GateArgs, LoadedStack};
+use ilc::stack::{DEFAULT_BEHAVIOR, DEFAULT_POLICY, GateArgs, LoadedStack};
 use ilc_language::Embedder;
 
 fn root() -> &'static Path {
@@ -18,8 +18,8 @@ fn root() -> &'static Path {
 
 fn stack() -> anyhow::Result<LoadedStack> {
     LoadedStack::load(
-        &root().join("assets/policy"),
-        &root().join("assets/behavior"),
+        &root().join(DEFAULT_POLICY),
+        &root().join(DEFAULT_BEHAVIOR),
         None,
     )
 }

@@ -7,10 +7,11 @@
 //! average what the single-robot tick sees), whose time divided by 16 is what one robot's tick
 //! costs in the batched evaluations.
 //!
-//! `shipped_transformer_step_plus_policy_step/{f32,f16}` is the same full tick for the shipped
-//! transformer (`assets/behavior`: one-tick attention, no layer norms, the progress code) as
-//! the robot runs it: its weights as trained, and its layers' weights in f16
-//! (`BehaviorTransformer::half_precision`).
+//! `default_stack/{as_trained,f32_kernel,f16_kernel,int8_kernel}` is the same full tick for the
+//! default stack as the robot runs it (`assets/behavior/ppo_finetune_averaged`: one-tick
+//! attention, no layer norms, the progress code; `assets/policy/ppo_finetune_averaged`: the
+//! mirror-averaged GRU): the transformer as trained (candle), and its weights on the few-row
+//! kernel in f32, f16 and int8 (`BehaviorTransformer::rounded`).
 //!
 //! `policy_step/{network_alone,mirror_averaged}` is the GRU policy's step alone for the mirror
 //! fine-tune's weights, as they are and with `mirror_averaged` (the network run on the robot's
@@ -28,7 +29,7 @@ use candle_nn::{VarBuilder, VarMap};
 use criterion::{Criterion, criterion_group, criterion_main};
 use ilc_behavior::demonstrations::STATE_DIM;
 use ilc_behavior::training::TrainedBehavior;
-use ilc_behavior::transformer::{BehaviorConfig, BehaviorTransformer};
+use ilc_behavior::transformer::{BehaviorConfig, BehaviorTransformer, Precision};
 use ilc_policy::{GruPolicy, LocomotionPolicy, VelocityCommand};
 use ilc_sim::{CassieModel, CassieSim, CassieState, RobotSim, SimConfig};
 
@@ -108,28 +109,30 @@ fn full_tick(c: &mut Criterion) {
         .expect("transformer");
         bench_full_tick(c, name, &transformer, &features, &mut policy, &state);
     }
-    let shipped = TrainedBehavior::load(&assets.join("behavior")).expect("shipped transformer");
-    let features = vec![0.1f32; shipped.model.config().state_dim];
+    let mut default_policy =
+        GruPolicy::load(&assets.join("policy/ppo_finetune_averaged")).expect("default policy");
+    let default_behavior = TrainedBehavior::load(&assets.join("behavior/ppo_finetune_averaged"))
+        .expect("default transformer");
+    let features = vec![0.1f32; default_behavior.model.config().state_dim];
     bench_full_tick(
         c,
-        "shipped_transformer_step_plus_policy_step/f32",
-        &shipped.model,
+        "default_stack/as_trained",
+        &default_behavior.model,
         &features,
-        &mut policy,
+        &mut default_policy,
         &state,
     );
-    let half = shipped
-        .model
-        .half_precision()
-        .expect("half-precision transformer");
-    bench_full_tick(
-        c,
-        "shipped_transformer_step_plus_policy_step/f16",
-        &half,
-        &features,
-        &mut policy,
-        &state,
-    );
+    for (name, precision) in [
+        ("default_stack/f32_kernel", Precision::F32),
+        ("default_stack/f16_kernel", Precision::F16),
+        ("default_stack/int8_kernel", Precision::Int8),
+    ] {
+        let rounded = default_behavior
+            .model
+            .rounded(precision)
+            .expect("rounded transformer");
+        bench_full_tick(c, name, &rounded, &features, &mut default_policy, &state);
+    }
 }
 
 fn policy_step(c: &mut Criterion) {

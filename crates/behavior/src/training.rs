@@ -25,7 +25,9 @@ use serde::{Deserialize, Serialize};
 use crate::demonstrations::{Dataset, PROGRESS_DIM, STATE_DIM, push_progress_code};
 use crate::grammar::{Category, Program};
 use crate::probe::{self, ProgramProbe};
-use crate::transformer::{BehaviorConfig, BehaviorTransformer, all_correct, heads_correct, loss};
+use crate::transformer::{
+    BehaviorConfig, BehaviorTransformer, Precision, all_correct, heads_correct, loss,
+};
 
 /// Errors of training and loading the behavior transformer.
 #[derive(Debug, thiserror::Error)]
@@ -1009,15 +1011,15 @@ impl TrainedBehavior {
         Ok(Self { config, model })
     }
 
-    /// The same transformer with its layers' weights in f16, for faster inference
-    /// ([`BehaviorTransformer::half_precision`]).
+    /// The same transformer with its weights in `precision`, for faster inference
+    /// ([`BehaviorTransformer::rounded`]).
     ///
     /// # Errors
     /// candle errors.
-    pub fn half_precision(&self) -> Result<Self, BehaviorError> {
+    pub fn rounded(&self, precision: Precision) -> Result<Self, BehaviorError> {
         Ok(Self {
             config: self.config.clone(),
-            model: self.model.half_precision()?,
+            model: self.model.rounded(precision)?,
         })
     }
 }

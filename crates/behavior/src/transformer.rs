@@ -20,9 +20,10 @@
 //! token attends only to itself, so each layer runs on the token's own value and the queries,
 //! keys and softmax are skipped (in training too; they would get no gradient).
 //!
-//! [`BehaviorTransformer::half_precision`] gives the same network for inference with the
-//! layers' weights in f16, run by `ilc-kernels`' few-row kernel: the batch-1 step is bound by
-//! streaming the weights, so this halves the bytes a tick reads.
+//! [`BehaviorTransformer::rounded`] gives the same network for inference with every weight
+//! matrix in f32, f16 or 8-bit integers, run by `ilc-kernels`' few-row kernel: the batch-1 step
+//! is bound by streaming the weights, so f16 halves the bytes a tick reads and int8 quarters
+//! them.
 //!
 //! [`BehaviorLanes`] does the same for many robots stepped together (one token per robot per
 //! tick, each robot with its own command and history): every weight is read once per tick for
@@ -32,6 +33,8 @@
 use candle_core::{D, DType, Device, IndexOp, Module, Tensor};
 use candle_nn::{LayerNorm, Linear, VarBuilder};
 use serde::{Deserialize, Serialize};
+
+pub use ilc_kernels::Precision;
 
 use crate::grammar::CONTEXT_TICKS;
 
@@ -125,13 +128,13 @@ pub struct HeadLogits {
 /// Number of classes of each head, in [`HeadLogits`] order.
 pub const HEAD_CLASSES: [usize; 4] = [4, 3, 3, 2];
 
-/// A linear map `y = x W^T + b` (`W` `[out, in]`): in full precision (trainable, candle), or
-/// with `W` rounded to f16 and run by [`ilc_kernels`]' few-row kernel, which reads every weight
-/// once per call (inference only, see [`BehaviorTransformer::half_precision`]).
+/// A linear map `y = x W^T + b` (`W` `[out, in]`): trainable in candle, or with `W` held in a
+/// [`Precision`] and run by [`ilc_kernels`]' few-row kernel, which reads every weight once per
+/// call (inference only, see [`BehaviorTransformer::rounded`]).
 #[derive(Clone)]
 enum Projection {
-    Full(Linear),
-    Half(ilc_kernels::Linear),
+    Trainable(Linear),
+    Rounded(ilc_kernels::Linear),
 }
 
 fn kernel_error(error: ilc_kernels::ShapeError) -> candle_core::Error {
@@ -140,13 +143,13 @@ fn kernel_error(error: ilc_kernels::ShapeError) -> candle_core::Error {
 
 impl Projection {
     fn new(input: usize, output: usize, vb: VarBuilder) -> candle_core::Result<Self> {
-        Ok(Self::Full(candle_nn::linear(input, output, vb)?))
+        Ok(Self::Trainable(candle_nn::linear(input, output, vb)?))
     }
 
     fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
         match self {
-            Self::Full(linear) => linear.forward(x),
-            Self::Half(linear) => {
+            Self::Trainable(linear) => linear.forward(x),
+            Self::Rounded(linear) => {
                 let y = linear
                     .apply(&x.flatten_all()?.to_vec1::<f32>()?)
                     .map_err(kernel_error)?;
@@ -159,45 +162,45 @@ impl Projection {
         }
     }
 
-    /// Outputs `start..start + len` of a full-precision map, sharing its weights' storage (so
+    /// Outputs `start..start + len` of a trainable map, sharing its weights' storage (so
     /// training updates reach both).
     fn outputs(&self, start: usize, len: usize) -> candle_core::Result<Self> {
         match self {
-            Self::Full(linear) => Ok(Self::Full(Linear::new(
+            Self::Trainable(linear) => Ok(Self::Trainable(Linear::new(
                 linear.weight().narrow(0, start, len)?,
                 linear.bias().map(|b| b.narrow(0, start, len)).transpose()?,
             ))),
-            Self::Half { .. } => Err(candle_core::Error::Msg(
-                "a half-precision projection cannot be split".into(),
+            Self::Rounded(_) => Err(candle_core::Error::Msg(
+                "a rounded projection cannot be split".into(),
             )),
         }
     }
 
-    /// The map with its weight in f16 (unchanged if it is already).
-    fn half_precision(&self) -> candle_core::Result<Self> {
-        match self {
-            Self::Full(linear) => {
-                let (outputs, inputs) = linear.weight().dims2()?;
-                Ok(Self::Half(
-                    ilc_kernels::Linear::new(
-                        linear.weight().flatten_all()?.to_vec1::<f32>()?,
-                        linear.bias().map(Tensor::to_vec1::<f32>).transpose()?,
-                        outputs,
-                        inputs,
-                        ilc_kernels::Precision::F16,
-                    )
-                    .map_err(kernel_error)?,
-                ))
-            }
-            half => Ok(half.clone()),
-        }
+    /// The map for the few-row kernel with its weight in `precision`.
+    fn rounded(&self, precision: Precision) -> candle_core::Result<Self> {
+        let Self::Trainable(linear) = self else {
+            return Err(candle_core::Error::Msg(
+                "the weights are rounded already: round the trained network".into(),
+            ));
+        };
+        let (outputs, inputs) = linear.weight().dims2()?;
+        Ok(Self::Rounded(
+            ilc_kernels::Linear::new(
+                linear.weight().flatten_all()?.to_vec1::<f32>()?,
+                linear.bias().map(Tensor::to_vec1::<f32>).transpose()?,
+                outputs,
+                inputs,
+                precision,
+            )
+            .map_err(kernel_error)?,
+        ))
     }
 }
 
 #[derive(Clone)]
 struct Mlp {
-    first: Linear,
-    second: Linear,
+    first: Projection,
+    second: Projection,
 }
 
 impl Mlp {
@@ -208,8 +211,15 @@ impl Mlp {
         vb: VarBuilder,
     ) -> candle_core::Result<Self> {
         Ok(Self {
-            first: candle_nn::linear(input, hidden, vb.pp("0"))?,
-            second: candle_nn::linear(hidden, output, vb.pp("1"))?,
+            first: Projection::new(input, hidden, vb.pp("0"))?,
+            second: Projection::new(hidden, output, vb.pp("1"))?,
+        })
+    }
+
+    fn rounded(&self, precision: Precision) -> candle_core::Result<Self> {
+        Ok(Self {
+            first: self.first.rounded(precision)?,
+            second: self.second.rounded(precision)?,
         })
     }
     fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
@@ -294,16 +304,16 @@ impl Block {
         })
     }
 
-    /// The block with its projections' weights in f16.
-    fn half_precision(&self) -> candle_core::Result<Self> {
+    /// The block with its projections' weights in `precision`.
+    fn rounded(&self, precision: Precision) -> candle_core::Result<Self> {
         Ok(Self {
             norm1: self.norm1.clone(),
-            qkv: self.qkv.half_precision()?,
-            value: self.value.half_precision()?,
-            out: self.out.half_precision()?,
+            qkv: self.qkv.rounded(precision)?,
+            value: self.value.rounded(precision)?,
+            out: self.out.rounded(precision)?,
             norm2: self.norm2.clone(),
-            ff1: self.ff1.half_precision()?,
-            ff2: self.ff2.half_precision()?,
+            ff1: self.ff1.rounded(precision)?,
+            ff2: self.ff2.rounded(precision)?,
             heads: self.heads,
         })
     }
@@ -368,7 +378,7 @@ pub struct BehaviorTransformer {
     state_encoder: Mlp,
     blocks: Vec<Block>,
     final_norm: Norm,
-    heads: [Linear; 4],
+    heads: [Projection; 4],
     positions: Tensor,
     device: Device,
 }
@@ -417,7 +427,7 @@ impl BehaviorTransformer {
         let blocks = (0..config.layers)
             .map(|k| Block::new(&config, vb.pp(format!("block{k}"))))
             .collect::<candle_core::Result<_>>()?;
-        let head = |name: &str, n: usize| candle_nn::linear(d, n, vb.pp(name));
+        let head = |name: &str, n: usize| Projection::new(d, n, vb.pp(name));
         Ok(Self {
             embedding_encoder: Mlp::new(
                 config.embedding_dim,
@@ -454,21 +464,31 @@ impl BehaviorTransformer {
         &self.config
     }
 
-    /// The same network for inference with the transformer layers' weights in f16 (every
-    /// projection of every layer, 96 % of the parameters at the paper's sizes; the encoders,
-    /// the norms and the heads stay in f32): a batch-1 step streams half the bytes. Its logits
-    /// differ from the f32 network's by the rounding of those weights and of their inputs to
-    /// f16; it cannot be trained.
+    /// The same network for inference with every weight matrix (the encoders', the layers'
+    /// and the heads') in `precision`, run by `ilc-kernels`' few-row kernel, which reads each
+    /// weight once per call: [`Precision::F16`] streams half the bytes of a batch-1 step,
+    /// [`Precision::Int8`] a quarter. Its logits differ from the trained network's by the
+    /// rounding of the weights (none in [`Precision::F32`], where only the order of the sums
+    /// changes); it cannot be trained.
     ///
     /// # Errors
     /// candle errors.
-    pub fn half_precision(&self) -> candle_core::Result<Self> {
+    pub fn rounded(&self, precision: Precision) -> candle_core::Result<Self> {
+        let [x, y, turn, stop] = &self.heads;
         Ok(Self {
+            embedding_encoder: self.embedding_encoder.rounded(precision)?,
+            state_encoder: self.state_encoder.rounded(precision)?,
             blocks: self
                 .blocks
                 .iter()
-                .map(Block::half_precision)
+                .map(|block| block.rounded(precision))
                 .collect::<candle_core::Result<_>>()?,
+            heads: [
+                x.rounded(precision)?,
+                y.rounded(precision)?,
+                turn.rounded(precision)?,
+                stop.rounded(precision)?,
+            ],
             ..self.clone()
         })
     }

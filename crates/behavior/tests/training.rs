@@ -483,3 +483,37 @@ fn accuracy_on_new_instructions_counts_only_sentences_absent_from_training() -> 
     assert_eq!(stats.test_accuracy_new_instructions, stats.test_accuracy);
     Ok(())
 }
+
+/// Every shipped transformer (`assets/behavior` and its subfolders with a `behavior.json`)
+/// loads, runs a tick as trained and in every rounded precision, and the rounded ticks give the
+/// trained one's prediction.
+#[test]
+fn every_shipped_transformer_loads_and_its_rounded_copies_agree() -> anyhow::Result<()> {
+    use ilc_behavior::transformer::Precision;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/behavior");
+    let mut folders = vec![root.clone()];
+    for entry in std::fs::read_dir(&root)? {
+        let path = entry?.path();
+        if path.is_dir() {
+            folders.push(path);
+        }
+    }
+    let mut loaded = 0;
+    for folder in folders.iter().filter(|f| f.join("behavior.json").exists()) {
+        let behavior = TrainedBehavior::load(folder)?;
+        let config = behavior.model.config();
+        let embedding = behavior
+            .config
+            .normalize_embedding(&vec![0.05; config.embedding_dim]);
+        let state = vec![0.0; config.state_dim];
+        let trained = behavior.model.session(&embedding)?.step(&state)?;
+        for precision in [Precision::F32, Precision::F16, Precision::Int8] {
+            let rounded = behavior.rounded(precision)?;
+            let prediction = rounded.model.session(&embedding)?.step(&state)?;
+            assert_eq!(prediction, trained, "{} in {precision:?}", folder.display());
+        }
+        loaded += 1;
+    }
+    assert!(loaded >= 3, "only {loaded} shipped transformers found");
+    Ok(())
+}

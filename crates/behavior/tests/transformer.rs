@@ -5,8 +5,8 @@
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{Optimizer, VarMap};
 use ilc_behavior::transformer::{
-    BehaviorConfig, BehaviorSession, BehaviorTransformer, HeadLogits, all_heads_correct, loss,
-    tick_logits,
+    BehaviorConfig, BehaviorSession, BehaviorTransformer, HeadLogits, Precision, all_heads_correct,
+    loss, tick_logits,
 };
 use ilc_policy::optim::{SeededVarMap, sorted_vars};
 
@@ -272,39 +272,52 @@ fn a_one_tick_span_equals_attention_over_one_tick_before_and_after_training() ->
 }
 
 #[test]
-fn the_half_precision_network_keeps_the_logits_within_its_rounding() -> anyhow::Result<()> {
+fn a_rounded_network_keeps_the_logits_within_its_rounding() -> anyhow::Result<()> {
+    // Largest logit change allowed, as a share of the largest logit.
+    let allowed = [
+        (Precision::F32, 1e-5),
+        (Precision::F16, 5e-3),
+        (Precision::Int8, 5e-2),
+    ];
     for attention_ticks in [None, Some(1)] {
         let (_, model) = seeded(BehaviorConfig {
             attention_ticks,
             ..small()
         })?;
-        let half = model.half_precision()?;
-        let embedding: Vec<f32> = (0..8).map(|i| (i as f32 * 0.3).sin()).collect();
-        let (mut full, mut rounded) = (model.session(&embedding)?, half.session(&embedding)?);
-        let (mut largest_logit, mut largest_gap) = (0f32, 0f32);
-        for tick in 0..16 {
-            let state: Vec<f32> = (0..5)
-                .map(|i| (i as f32 + tick as f32 * 0.4).cos())
-                .collect();
-            let (a, b) = (full.step_logits(&state)?, rounded.step_logits(&state)?);
-            for (a, b) in [
-                (&a.x, &b.x),
-                (&a.y, &b.y),
-                (&a.turn, &b.turn),
-                (&a.stop, &b.stop),
-            ] {
-                largest_logit = largest_logit.max(a.abs()?.max_all()?.to_scalar::<f32>()?);
-                largest_gap = largest_gap.max(a.sub(b)?.abs()?.max_all()?.to_scalar::<f32>()?);
+        for (precision, share) in allowed {
+            let rounded = model.rounded(precision)?;
+            assert!(rounded.rounded(precision).is_err(), "rounded twice");
+            let embedding: Vec<f32> = (0..8).map(|i| (i as f32 * 0.3).sin()).collect();
+            let (mut trained, mut kernel) =
+                (model.session(&embedding)?, rounded.session(&embedding)?);
+            let (mut largest_logit, mut largest_gap) = (0f32, 0f32);
+            for tick in 0..16 {
+                let state: Vec<f32> = (0..5)
+                    .map(|i| (i as f32 + tick as f32 * 0.4).cos())
+                    .collect();
+                let (a, b) = (trained.step_logits(&state)?, kernel.step_logits(&state)?);
+                for (a, b) in [
+                    (&a.x, &b.x),
+                    (&a.y, &b.y),
+                    (&a.turn, &b.turn),
+                    (&a.stop, &b.stop),
+                ] {
+                    largest_logit = largest_logit.max(a.abs()?.max_all()?.to_scalar::<f32>()?);
+                    largest_gap = largest_gap.max(a.sub(b)?.abs()?.max_all()?.to_scalar::<f32>()?);
+                }
             }
+            eprintln!(
+                "{attention_ticks:?} {precision:?}: {}",
+                largest_gap / largest_logit
+            );
+            if precision != Precision::F32 {
+                assert!(largest_gap > 0.0, "{precision:?}: nothing was rounded");
+            }
+            assert!(
+                largest_gap <= share * largest_logit,
+                "{attention_ticks:?} {precision:?}: logits up to {largest_logit} moved by {largest_gap}"
+            );
         }
-        assert!(
-            largest_gap > 0.0,
-            "{attention_ticks:?}: nothing was rounded"
-        );
-        assert!(
-            largest_gap < 0.005 * largest_logit,
-            "{attention_ticks:?}: logits up to {largest_logit} moved by {largest_gap}"
-        );
     }
     Ok(())
 }

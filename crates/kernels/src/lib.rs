@@ -44,6 +44,13 @@ impl Element for half::f16 {
     }
 }
 
+impl Element for i8 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        f32::from(self)
+    }
+}
+
 /// A row-major matrix view: `rows` rows of `cols` values, row `r` starting at `r * stride`.
 pub struct Mat<'a, E = f32> {
     /// The values; row `r` is `data[r * stride..r * stride + cols]`.
@@ -217,6 +224,9 @@ pub enum Precision {
     F32,
     /// Rounded to f16: half the memory traffic; the arithmetic stays f32.
     F16,
+    /// Each weight row rounded to 8-bit integers with one f32 scale (its largest magnitude
+    /// over 127): a quarter of the memory traffic; the arithmetic stays f32.
+    Int8,
 }
 
 /// Weights `(out, in)` row-major in the layer's precision.
@@ -224,6 +234,11 @@ pub enum Precision {
 enum Weights {
     F32(Vec<f32>),
     F16(Vec<half::f16>),
+    /// Row `o`'s weights are `values[o] * scales[o]`.
+    Int8 {
+        values: Vec<i8>,
+        scales: Vec<f32>,
+    },
 }
 
 /// A linear layer `y = x · Wᵀ + b` as plain vectors, for inference on a few rows through
@@ -267,6 +282,26 @@ impl Linear {
         let weight = match precision {
             Precision::F32 => Weights::F32(weight),
             Precision::F16 => Weights::F16(weight.into_iter().map(half::f16::from_f32).collect()),
+            Precision::Int8 => {
+                let scales: Vec<f32> = weight
+                    .chunks(inputs.max(1))
+                    .map(|row| row.iter().fold(0f32, |m, v| m.max(v.abs())) / 127.0)
+                    .collect();
+                let values = weight
+                    .chunks(inputs.max(1))
+                    .zip(&scales)
+                    .flat_map(|(row, &scale)| {
+                        row.iter().map(move |v| {
+                            if scale > 0.0 {
+                                (v / scale).round().clamp(-127.0, 127.0) as i8
+                            } else {
+                                0
+                            }
+                        })
+                    })
+                    .collect();
+                Weights::Int8 { values, scales }
+            }
         };
         Ok(Self {
             weight,
@@ -309,6 +344,19 @@ impl Linear {
         match &self.weight {
             Weights::F32(w) => matmul_t(x, Mat::new(w, self.outputs, self.inputs), bias, &mut out)?,
             Weights::F16(w) => matmul_t(x, Mat::new(w, self.outputs, self.inputs), bias, &mut out)?,
+            Weights::Int8 { values, scales } => {
+                matmul_t(
+                    x,
+                    Mat::new(values, self.outputs, self.inputs),
+                    None,
+                    &mut out,
+                )?;
+                for row in y.chunks_exact_mut(self.outputs) {
+                    for (o, value) in row.iter_mut().enumerate() {
+                        *value = *value * scales[o] + bias.map_or(0.0, |b| b[o]);
+                    }
+                }
+            }
         }
         Ok(y)
     }
@@ -421,7 +469,7 @@ mod x86 {
         /// 8 elements from `p` as f32.
         ///
         /// # Safety
-        /// The CPU has AVX and F16C and `p` points to 8 readable elements.
+        /// The CPU has AVX2 and F16C and `p` points to 8 readable elements.
         unsafe fn load8(p: *const Self) -> __m256;
     }
 
@@ -450,6 +498,21 @@ mod x86 {
         unsafe fn load8(p: *const half::f16) -> __m256 {
             // SAFETY: guaranteed by the caller; 8 halves are the 16 bytes read.
             unsafe { _mm256_cvtph_ps(_mm_loadu_si128(p.cast())) }
+        }
+    }
+
+    impl SimdElement for i8 {
+        #[inline(always)]
+        unsafe fn load16(p: *const i8) -> __m512 {
+            // SAFETY: guaranteed by the caller; 16 bytes are read.
+            unsafe { _mm512_cvtepi32_ps(_mm512_cvtepi8_epi32(_mm_loadu_si128(p.cast()))) }
+        }
+
+        #[inline(always)]
+        unsafe fn load8(p: *const i8) -> __m256 {
+            // SAFETY: guaranteed by the caller (whose kernel is compiled for AVX2); 8 bytes are
+            // read.
+            unsafe { _mm256_cvtepi32_ps(_mm256_cvtepi8_epi32(_mm_loadl_epi64(p.cast()))) }
         }
     }
 
@@ -676,5 +739,42 @@ mod tests {
             layer.apply(&[1.0; 6]).expect("rows of 3"),
             [2.5, 3.5, 2.5, 3.5]
         );
+    }
+
+    #[test]
+    fn rounded_weights_stay_within_their_rounding_for_every_remainder() {
+        let value = |i: usize| ((i * 7919 % 1000) as f32 - 500.0) / 250.0;
+        for (rows, outs, k) in [(1, 5, 35), (3, 7, 100), (9, 4, 64), (1, 1, 1)] {
+            let x: Vec<f32> = (0..rows * k).map(value).collect();
+            let w: Vec<f32> = (0..outs * k).map(|i| value(i + 3)).collect();
+            let bias: Vec<f32> = (0..outs).map(|i| value(i + 11)).collect();
+            let want = reference(&x, &w, &bias, rows, outs, k);
+            for precision in [Precision::F32, Precision::F16, Precision::Int8] {
+                let layer = Linear::new(w.clone(), Some(bias.clone()), outs, k, precision)
+                    .expect("shapes fit");
+                let got = layer.apply(&x).expect("rows of k");
+                for (index, (got, want)) in got.iter().zip(&want).enumerate() {
+                    let (r, o) = (index / outs, index % outs);
+                    let xs = &x[r * k..(r + 1) * k];
+                    let row = &w[o * k..(o + 1) * k];
+                    let row_max = row.iter().fold(0f32, |m, v| m.max(v.abs()));
+                    // Half a step of the rounding per weight, times the input it multiplies.
+                    let bound: f32 = match precision {
+                        Precision::F32 => 0.0,
+                        Precision::F16 => {
+                            xs.iter().zip(row).map(|(a, b)| (a * b).abs()).sum::<f32>() / 2048.0
+                        }
+                        Precision::Int8 => {
+                            xs.iter().map(|a| a.abs()).sum::<f32>() * row_max / 254.0
+                        }
+                    };
+                    let error = (f64::from(*got) - want).abs();
+                    assert!(
+                        error <= 1.01 * f64::from(bound) + 1e-4 * (1.0 + want.abs()),
+                        "{precision:?} ({rows}, {outs}, {k}) [{r}][{o}]: {got} against {want}"
+                    );
+                }
+            }
+        }
     }
 }
