@@ -36,6 +36,8 @@ const DEFAULT_SCRIPT: &str = include_str!("../configs/demo.script");
 /// interruption; at 0.5 the scenario's reversal is deferred until the state allows it.
 const DEFAULT_SCENARIO_THRESHOLD: f32 = 0.5;
 
+/// Language control of the simulated Cassie, interruptible at any moment: the default scenario
+/// without and with the detector gate, a script, or live typed instructions.
 #[derive(Parser)]
 struct Args {
     /// Read instructions from stdin while the robot moves.

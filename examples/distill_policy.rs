@@ -16,6 +16,7 @@ use ilc_policy::distill::{DistillConfig, DistillStats, Distiller};
 use ilc_sim::CassieModel;
 use indicatif::{ProgressBar, ProgressStyle};
 
+/// Distils the footstep teacher into the GRU locomotion policy by DAgger (resumable).
 #[derive(Parser)]
 struct Args {
     /// Run configuration (JSON, `DistillConfig`; absent fields keep their defaults).

@@ -20,6 +20,7 @@ use ilc_language::Embedder;
 use ilc_policy::GruPolicy;
 use ilc_sim::CassieSim;
 
+/// Accuracy of behavior transformers on paraphrased commands, run by the whole stack.
 #[derive(Parser)]
 struct Args {
     /// JSON Lines of {"text", "canonical"}.

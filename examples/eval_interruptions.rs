@@ -15,6 +15,8 @@ use ilc_eval::grid::{COUNTS, CellResult, FREQUENCIES, GridConfig, merge, run_gri
 use ilc_language::Embedder;
 use indicatif::{ProgressBar, ProgressStyle};
 
+/// The interruption protocol: random or adversarial interruptions at frequency f, n times, over
+/// the paper's grid (sharded, mergeable), optionally behind the detector gate.
 #[derive(Parser)]
 #[command(args_conflicts_with_subcommands = true)]
 struct Cli {

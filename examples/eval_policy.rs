@@ -20,6 +20,8 @@ use ilc_policy::odometry::{OdometryErrorSums, WithLegOdometry};
 use ilc_sim::CassieModel;
 use indicatif::{ProgressBar, ProgressStyle};
 
+/// Acceptance evaluation of a locomotion policy (or the footstep teacher) on the eight primitives
+/// and random switching.
 #[derive(Parser)]
 struct Args {
     /// Folder with policy.safetensors and policy.json.

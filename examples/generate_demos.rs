@@ -18,6 +18,7 @@ use ilc_policy::PolicyConfig;
 use ilc_sim::CassieModel;
 use indicatif::{ProgressBar, ProgressStyle};
 
+/// Annotated demonstrations for the behavior transformer, executed by a locomotion policy.
 #[derive(Parser)]
 struct Args {
     /// Folder with the locomotion policy.

@@ -24,6 +24,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+/// Trains the behavior transformer on demonstrations (per-epoch accuracy CSV and plot, atomic
+/// checkpoints).
 #[derive(Parser)]
 struct Args {
     /// Demonstrations folder; repeat it to train on several sets of one policy (joined in the

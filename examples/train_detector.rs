@@ -29,6 +29,8 @@ use ilc_language::Embedder;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 
+/// Generates the detector's datasets from recorded protocol episodes and trains the
+/// unstable-interruption classifiers (resumable).
 #[derive(Parser)]
 struct Args {
     /// Recorded protocol episodes per distribution.

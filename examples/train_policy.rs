@@ -18,6 +18,7 @@ use ilc_policy::train::{
 use ilc_sim::CassieModel;
 use indicatif::{ProgressBar, ProgressStyle};
 
+/// Trains the GRU locomotion policy by recurrent PPO (resumable).
 #[derive(Parser)]
 struct Args {
     /// Training configuration (JSON, `LocomotionTrainConfig`); defaults when absent.
