@@ -15,17 +15,29 @@ use clap::Parser;
 use ilc::stack::{DEFAULT_BEHAVIOR, DEFAULT_POLICY, LoadedStack, WeightPrecision};
 use ilc_behavior::controller::LanguageController;
 use ilc_behavior::generalization::run_trial;
-use ilc_behavior::parse;
+use ilc_behavior::{Category, generator, parse};
 use ilc_language::Embedder;
 use ilc_policy::GruPolicy;
 use ilc_sim::CassieSim;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 
 /// Accuracy of behavior transformers on paraphrased commands, run by the whole stack.
 #[derive(Parser)]
 struct Args {
     /// JSON Lines of {"text", "canonical"}.
-    #[arg(long)]
-    commands: PathBuf,
+    #[arg(long, required_unless_present = "grammar_sample")]
+    commands: Option<PathBuf>,
+    /// Instead of `--commands`: this many instructions of `--grammar-category` drawn from the
+    /// grammar with `--seed` (text and canonical the same), which measures the grammar's own
+    /// accuracy in closed loop: the transformer's commands drive the robot, whose footsteps
+    /// time the program.
+    #[arg(long, conflicts_with = "commands")]
+    grammar_sample: Option<usize>,
+    /// The category of `--grammar-sample`'s instructions (primitive, constrained or
+    /// composition).
+    #[arg(long, default_value = "composition")]
+    grammar_category: Category,
     /// Where to write the results.
     #[arg(long)]
     json: PathBuf,
@@ -59,10 +71,30 @@ fn mean_and_spread(v: &[f64]) -> (f64, f64) {
     )
 }
 
+/// `count` instructions of `category` drawn from the grammar with `seed`, as JSON Lines whose
+/// text is their canonical instruction.
+fn grammar_lines(category: Category, count: usize, seed: u64) -> String {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6772_616d);
+    (0..count)
+        .map(|_| {
+            let instruction = generator::sample(category, &mut rng);
+            format!(
+                "{}\n",
+                serde_json::json!({ "text": instruction, "canonical": instruction })
+            )
+        })
+        .collect()
+}
+
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    let text = std::fs::read_to_string(&args.commands)
-        .with_context(|| format!("reading {}", args.commands.display()))?;
+    let text = match (&args.commands, args.grammar_sample) {
+        (Some(path), _) => {
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?
+        }
+        (None, Some(count)) => grammar_lines(args.grammar_category, count, args.seed),
+        (None, None) => bail!("give --commands FILE or --grammar-sample N"),
+    };
     let mut lines = Vec::new();
     for (k, line) in text
         .lines()
@@ -127,6 +159,8 @@ fn main() -> anyhow::Result<()> {
         "trials": args.trials,
         "transformer_weights": args.transformer_weights,
         "behavior": args.behavior,
+        "commands": args.commands,
+        "grammar_sample": args.grammar_sample.map(|n| serde_json::json!({ "count": n, "category": format!("{:?}", args.grammar_category), "seed": args.seed })),
         "lines": line_reports,
     });
     std::fs::write(&args.json, serde_json::to_string_pretty(&report)?)?;

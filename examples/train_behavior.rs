@@ -112,6 +112,11 @@ struct Args {
     /// footsteps since the instruction have reached each whole count.
     #[arg(long)]
     progress_code: bool,
+    /// Give the transformer the segment code too: whether the seconds and the footsteps since
+    /// its own command last changed have reached each whole count (the clock of a sequence's
+    /// later part; `ilc_behavior::demonstrations::SegmentClock`).
+    #[arg(long)]
+    segment_code: bool,
     /// No layer norm anywhere in the transformer.
     #[arg(long)]
     no_layer_norm: bool,
@@ -187,7 +192,7 @@ fn main() -> anyhow::Result<()> {
         ..BehaviorConfig::paper(
             embedder.dim(),
             embedder.model_id(),
-            model_state_dim(args.progress_code),
+            model_state_dim(args.progress_code, args.segment_code),
         )
     };
     let config = BehaviorTrainConfig {
@@ -201,6 +206,7 @@ fn main() -> anyhow::Result<()> {
         switch_weight: args.switch_weight,
         window_ticks: args.window_ticks,
         progress_code: args.progress_code,
+        segment_code: args.segment_code,
         ..BehaviorTrainConfig::default()
     };
     let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
@@ -266,13 +272,14 @@ fn main() -> anyhow::Result<()> {
             stats.train_loss, stats.train_accuracy, stats.test_accuracy
         ));
         let provenance = format!(
-            "train_behavior on {} (category {}, containing {:?}: {demos} demonstrations, {train} train / {test} test, policy: {policy}), embedder {}, progress code {}, position code {}, layer norms {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), windows of {} ticks (0: the default), {} wordings per instruction (extra phrasings {}), program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
+            "train_behavior on {} (category {}, containing {:?}: {demos} demonstrations, {train} train / {test} test, policy: {policy}), embedder {}, progress code {}, segment code {}, position code {}, layer norms {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), windows of {} ticks (0: the default), {} wordings per instruction (extra phrasings {}), program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
             demos_display,
             args.category
                 .map_or("any".to_string(), |c| format!("{c:?}")),
             args.containing.as_deref().unwrap_or(""),
             embedder.model_id(),
             if args.progress_code { "on" } else { "off" },
+            if args.segment_code { "on" } else { "off" },
             if args.no_position_code {
                 "zeroed"
             } else {

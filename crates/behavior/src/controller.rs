@@ -14,7 +14,7 @@ use ilc_policy::{GruPolicy, LocomotionPolicy, PolicyError, VelocityCommand};
 use ilc_sim::constants::NUM_MOTORS;
 use ilc_sim::{CassieSim, RobotSim, SimError};
 
-use crate::demonstrations::push_behavior_state;
+use crate::demonstrations::{SegmentClock, push_behavior_state};
 use crate::grammar::{Segment, Until};
 use crate::training::{BehaviorError, TrainedBehavior};
 use crate::transformer::{BehaviorLanes, BehaviorSession, Prediction};
@@ -78,6 +78,7 @@ pub struct LanguageController<'a> {
     policy: GruPolicy,
     session: Option<BehaviorSession<'a>>,
     footsteps_since_instruction: u32,
+    segment_clock: SegmentClock,
     scratch: Vec<f32>,
 }
 
@@ -89,6 +90,7 @@ impl<'a> LanguageController<'a> {
             policy,
             session: None,
             footsteps_since_instruction: 0,
+            segment_clock: SegmentClock::default(),
             scratch: Vec::with_capacity(64),
         }
     }
@@ -117,6 +119,7 @@ impl<'a> LanguageController<'a> {
                 .map_err(BehaviorError::from)?,
         );
         self.footsteps_since_instruction = 0;
+        self.segment_clock = SegmentClock::default();
         Ok(())
     }
 
@@ -143,8 +146,11 @@ impl<'a> LanguageController<'a> {
             self.footsteps_since_instruction,
             session.ticks() as u32,
         );
-        self.behavior.config.model_input(&mut self.scratch, 0)?;
+        self.behavior
+            .config
+            .model_input(&mut self.scratch, 0, &mut self.segment_clock)?;
         let prediction = session.step(&self.scratch).map_err(BehaviorError::from)?;
+        self.segment_clock.observe(prediction.head_classes());
         Ok((Some(prediction), command_of(&prediction)))
     }
 
@@ -192,6 +198,7 @@ pub struct LanguageLanes<'a> {
     policy: GruPolicy,
     lanes: BehaviorLanes<'a>,
     footsteps_since_instruction: Vec<u32>,
+    segment_clocks: Vec<SegmentClock>,
     scratch: Vec<f32>,
 }
 
@@ -212,6 +219,7 @@ impl<'a> LanguageLanes<'a> {
             policy,
             lanes: batch,
             footsteps_since_instruction: vec![0; lanes],
+            segment_clocks: vec![SegmentClock::default(); lanes],
             scratch: Vec::new(),
         })
     }
@@ -253,6 +261,9 @@ impl<'a> LanguageLanes<'a> {
         if let Some(count) = self.footsteps_since_instruction.get_mut(lane) {
             *count = 0;
         }
+        if let Some(clock) = self.segment_clocks.get_mut(lane) {
+            *clock = SegmentClock::default();
+        }
         Ok(())
     }
 
@@ -291,12 +302,21 @@ impl<'a> LanguageLanes<'a> {
                 self.footsteps_since_instruction[lane],
                 self.lanes.ticks(lane) as u32,
             );
-            self.behavior.config.model_input(&mut self.scratch, start)?;
+            self.behavior.config.model_input(
+                &mut self.scratch,
+                start,
+                &mut self.segment_clocks[lane],
+            )?;
         }
         let predictions = self
             .lanes
             .step(&self.scratch)
             .map_err(BehaviorError::from)?;
+        for (clock, prediction) in self.segment_clocks.iter_mut().zip(&predictions) {
+            if let Some(prediction) = prediction {
+                clock.observe(prediction.head_classes());
+            }
+        }
         let commands: Vec<VelocityCommand> = predictions
             .iter()
             .map(|p| p.as_ref().map_or(VelocityCommand::STOP, command_of))

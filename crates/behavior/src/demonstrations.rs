@@ -85,6 +85,73 @@ pub fn push_progress_code(out: &mut Vec<f32>, footsteps: f32, seconds: f32) {
     out.extend((1..=PROGRESS_FOOTSTEPS).map(|k| f32::from(u8::from(footsteps >= k as f32))));
 }
 
+/// Whole seconds since the command last changed that the segment code marks (`>= k` for
+/// `k = 1..=6`: one segment of the grammar's at most 6 s).
+pub const SEGMENT_SECONDS: usize = 6;
+/// Footsteps since the command last changed that the segment code marks (`>= k` for
+/// `k = 1..=6`: one segment of the grammar's at most 6 steps).
+pub const SEGMENT_FOOTSTEPS: usize = 6;
+/// Values of the segment code ([`SegmentClock::push_code`]).
+pub const SEGMENT_DIM: usize = SEGMENT_SECONDS + SEGMENT_FOOTSTEPS;
+
+/// The clock and odometer of the current segment of a sequence, read from the transformer's
+/// own commands: the seconds and footsteps since its four outputs (x, y, turn class, stop
+/// flag) last changed within this instruction, or since the instruction when they have not.
+///
+/// "A for 3 steps then B for 2 seconds" ends 2 s after the third footstep, a moment that the
+/// state of one tick does not hold (it counts from the instruction); the tick at which the
+/// command switched to B is that moment. Training feeds the oracle's targets (teacher
+/// forcing), the robot the transformer's predictions; both go through the same three calls per
+/// tick: [`Self::at`] with the tick's state, [`Self::push_code`], [`Self::observe`] with the
+/// command given at it. A sequence of two equal commands ("walk forward for 2 seconds then
+/// walk forward for 3 steps") changes nothing, and its second part is timed from the
+/// instruction.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SegmentClock {
+    /// The command observed last (`None` before the first tick).
+    last_command: Option<[u8; 4]>,
+    /// Footsteps and seconds since the instruction at the last change.
+    changed_at: (f32, f32),
+    /// Footsteps and seconds since the instruction at the current tick.
+    now: (f32, f32),
+}
+
+impl SegmentClock {
+    /// Sets the current tick's footsteps and seconds since the instruction (the last two
+    /// values [`push_behavior_state`] writes).
+    pub fn at(&mut self, footsteps: f32, seconds: f32) {
+        self.now = (footsteps, seconds);
+    }
+
+    /// Appends the segment code of the current tick: 1 or 0 for whether the seconds since the
+    /// last change have reached each of 1..=[`SEGMENT_SECONDS`], then whether the footsteps
+    /// since it have reached each of 1..=[`SEGMENT_FOOTSTEPS`].
+    pub fn push_code(&self, out: &mut Vec<f32>) {
+        let footsteps = self.now.0 - self.changed_at.0;
+        let seconds = self.now.1 - self.changed_at.1;
+        // Seconds are tick counts / 50: compare with half a tick of slack against rounding.
+        let slack = 0.5 / TICKS_PER_SECOND as f32;
+        out.extend((1..=SEGMENT_SECONDS).map(|k| f32::from(u8::from(seconds + slack >= k as f32))));
+        out.extend(
+            (1..=SEGMENT_FOOTSTEPS).map(|k| f32::from(u8::from(footsteps + 0.5 >= k as f32))),
+        );
+    }
+
+    /// Records the command given at the current tick (x, y, turn class, stop flag): a new
+    /// segment starts here when it differs from the previous tick's. A tick with the stop flag
+    /// on is not a segment: the finished program keeps the clock of its last part, so that
+    /// "finished" stays what that clock says rather than restarting like a new part.
+    pub fn observe(&mut self, command: [u8; 4]) {
+        if command[3] != 0 {
+            return;
+        }
+        if self.last_command.is_some_and(|last| last != command) {
+            self.changed_at = self.now;
+        }
+        self.last_command = Some(command);
+    }
+}
+
 /// One recorded demonstration.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct DemoEntry {

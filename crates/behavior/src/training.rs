@@ -22,7 +22,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::demonstrations::{Dataset, PROGRESS_DIM, STATE_DIM, push_progress_code};
+use crate::demonstrations::{
+    Dataset, PROGRESS_DIM, SEGMENT_DIM, STATE_DIM, SegmentClock, push_progress_code,
+};
 use crate::grammar::{Category, Program};
 use crate::probe::{self, ProgramProbe};
 use crate::transformer::{
@@ -60,12 +62,13 @@ pub enum BehaviorError {
     StateSize { got: usize },
     /// The transformer's input size does not match what its state gives.
     #[error(
-        "the transformer reads {model} values per tick but the state gives {inputs} (progress code {progress_code}); build it with state_dim = model_state_dim(progress_code)"
+        "the transformer reads {model} values per tick but the state gives {inputs} (progress code {progress_code}, segment code {segment_code}); build it with state_dim = model_state_dim(progress_code, segment_code)"
     )]
     InputSize {
         model: usize,
         inputs: usize,
         progress_code: bool,
+        segment_code: bool,
     },
     /// An instruction of the dataset has no embedding.
     #[error("no embedding for instruction '{0}'")]
@@ -119,8 +122,11 @@ pub struct BehaviorTrainConfig {
     pub window_ticks: usize,
     /// Whether the transformer reads the progress code beside the state (see
     /// [`BehaviorWeightsConfig::progress_code`]); its `state_dim` must be
-    /// [`model_state_dim`] of this.
+    /// [`model_state_dim`] of this and `segment_code`.
     pub progress_code: bool,
+    /// Whether the transformer reads the segment code (see
+    /// [`BehaviorWeightsConfig::segment_code`]).
+    pub segment_code: bool,
 }
 
 impl Default for BehaviorTrainConfig {
@@ -138,14 +144,18 @@ impl Default for BehaviorTrainConfig {
             switch_weight: 1.0,
             window_ticks: 0,
             progress_code: false,
+            segment_code: false,
         }
     }
 }
 
 /// Values per tick the transformer reads: the state ([`STATE_DIM`]), followed by its progress
-/// code ([`PROGRESS_DIM`]) when `progress_code`.
-pub fn model_state_dim(progress_code: bool) -> usize {
-    STATE_DIM + if progress_code { PROGRESS_DIM } else { 0 }
+/// code ([`PROGRESS_DIM`]) when `progress_code`, then the segment code ([`SEGMENT_DIM`]) when
+/// `segment_code`.
+pub fn model_state_dim(progress_code: bool, segment_code: bool) -> usize {
+    STATE_DIM
+        + if progress_code { PROGRESS_DIM } else { 0 }
+        + if segment_code { SEGMENT_DIM } else { 0 }
 }
 
 /// `behavior.json`: everything needed to run trained weights.
@@ -158,6 +168,11 @@ pub struct BehaviorWeightsConfig {
     /// progress code ([`crate::demonstrations::push_progress_code`]).
     #[serde(default)]
     pub progress_code: bool,
+    /// `false` (every file written before this field): nothing more. `true`: followed by the
+    /// segment code ([`SegmentClock::push_code`]), the seconds and footsteps since the
+    /// transformer's own command last changed.
+    #[serde(default)]
+    pub segment_code: bool,
     /// Per-dimension mean of the transformer's input (training split).
     pub state_mean: Vec<f32>,
     /// Per-dimension standard deviation of the transformer's input.
@@ -194,15 +209,34 @@ impl BehaviorWeightsConfig {
         })
     }
 
+    /// Values per tick the transformer reads ([`model_state_dim`]).
+    pub fn input_dim(&self) -> usize {
+        model_state_dim(self.progress_code, self.segment_code)
+    }
+
     /// Turns one tick's state, the values of `buffer` from `start` on ([`STATE_DIM`] of them,
     /// as [`crate::demonstrations::push_behavior_state`] writes them), into the transformer's
-    /// input in place: the progress code appended when the weights read it, then every value
-    /// standardised.
+    /// input in place: the progress code and the segment code appended when the weights read
+    /// them, then every value standardised. `clock` is this instruction's [`SegmentClock`]:
+    /// it is set to this tick here; give it the command of the tick
+    /// ([`SegmentClock::observe`]) once it is known.
     ///
     /// # Errors
     /// [`BehaviorError::StateSize`] when `buffer` holds another number of values from `start`.
-    pub fn model_input(&self, buffer: &mut Vec<f32>, start: usize) -> Result<(), BehaviorError> {
-        extend_with_progress_code(self.progress_code, buffer, start)?;
+    pub fn model_input(
+        &self,
+        buffer: &mut Vec<f32>,
+        start: usize,
+        clock: &mut SegmentClock,
+    ) -> Result<(), BehaviorError> {
+        let (footsteps, seconds) = state_counts(buffer, start)?;
+        clock.at(footsteps, seconds);
+        if self.progress_code {
+            push_progress_code(buffer, footsteps, seconds);
+        }
+        if self.segment_code {
+            clock.push_code(buffer);
+        }
         for ((v, m), s) in buffer[start..]
             .iter_mut()
             .zip(&self.state_mean)
@@ -447,15 +481,16 @@ impl BehaviorTrainer {
         if train.is_empty() || test.is_empty() {
             return Err(BehaviorError::TooSmall(usable.len()));
         }
-        let inputs = model_state_dim(config.progress_code);
+        let inputs = model_state_dim(config.progress_code, config.segment_code);
         if model_config.state_dim != inputs {
             return Err(BehaviorError::InputSize {
                 model: model_config.state_dim,
                 inputs,
                 progress_code: config.progress_code,
+                segment_code: config.segment_code,
             });
         }
-        let (state_mean, state_std) = state_statistics(&dataset, &train, config.progress_code)?;
+        let (state_mean, state_std) = state_statistics(&dataset, &train, inputs);
         let (embedding_mean, embedding_std) = embedding_statistics(&dataset, &train, &embeddings);
         let device = Device::Cpu;
         let varmap = VarMap::new();
@@ -467,6 +502,7 @@ impl BehaviorTrainer {
             weights: BehaviorWeightsConfig {
                 model: model_config,
                 progress_code: config.progress_code,
+                segment_code: config.segment_code,
                 state_mean,
                 state_std,
                 embedding_mean,
@@ -612,23 +648,27 @@ impl BehaviorTrainer {
             );
             let first_target = &self.dataset.targets[demo.offset * 4..demo.offset * 4 + 4];
             let mut switched = false;
+            let mut clock = SegmentClock::default();
             for t in 0..piece.start + piece.len {
                 let tick = demo.offset + t;
-                switched |= self.dataset.targets[tick * 4..tick * 4 + 4] != *first_target;
-                let Some(slot) = t.checked_sub(piece.start).map(|i| row * longest + i) else {
-                    continue;
-                };
-                input.clear();
-                input.extend_from_slice(
-                    &self.dataset.states[tick * STATE_DIM..(tick + 1) * STATE_DIM],
-                );
-                self.weights.model_input(&mut input, 0)?;
-                states[slot * inputs..(slot + 1) * inputs].copy_from_slice(&input);
-                positions[slot] = t as u32;
-                for (h, target) in targets.iter_mut().enumerate() {
-                    target[slot] = self.dataset.targets[tick * 4 + h] as u32;
+                let target: [u8; 4] = std::array::from_fn(|h| self.dataset.targets[tick * 4 + h]);
+                switched |= target != *first_target;
+                let state = &self.dataset.states[tick * STATE_DIM..(tick + 1) * STATE_DIM];
+                match t.checked_sub(piece.start).map(|i| row * longest + i) {
+                    Some(slot) => {
+                        input.clear();
+                        input.extend_from_slice(state);
+                        self.weights.model_input(&mut input, 0, &mut clock)?;
+                        states[slot * inputs..(slot + 1) * inputs].copy_from_slice(&input);
+                        positions[slot] = t as u32;
+                        for (h, out) in targets.iter_mut().enumerate() {
+                            out[slot] = target[h] as u32;
+                        }
+                        weights[slot] = if switched { switch_weight } else { 1.0 };
+                    }
+                    None => clock.at(state[STATE_DIM - 2], state[STATE_DIM - 1]),
                 }
-                weights[slot] = if switched { switch_weight } else { 1.0 };
+                clock.observe(target);
             }
         }
         let [x, y, turn, stop] = targets
@@ -865,43 +905,32 @@ impl BehaviorTrainer {
     }
 }
 
-/// Checks that `buffer` holds one tick's state from `start` on and, when `progress_code`,
-/// appends its progress code.
-fn extend_with_progress_code(
-    progress_code: bool,
-    buffer: &mut Vec<f32>,
-    start: usize,
-) -> Result<(), BehaviorError> {
+/// The footsteps and seconds since the instruction of the one tick's state that `buffer` holds
+/// from `start` on (its last two values).
+///
+/// # Errors
+/// [`BehaviorError::StateSize`] when `buffer` holds another number of values from `start`.
+fn state_counts(buffer: &[f32], start: usize) -> Result<(f32, f32), BehaviorError> {
     let got = buffer.len().saturating_sub(start);
     if got != STATE_DIM {
         return Err(BehaviorError::StateSize { got });
     }
-    if progress_code {
-        let (footsteps, seconds) = (buffer[start + STATE_DIM - 2], buffer[start + STATE_DIM - 1]);
-        push_progress_code(buffer, footsteps, seconds);
-    }
-    Ok(())
+    Ok((buffer[start + STATE_DIM - 2], buffer[start + STATE_DIM - 1]))
 }
 
-/// Per-dimension mean and standard deviation (floored at 1e-3) of the transformer's input
-/// (the state, with its progress code when `progress_code`) over every tick of `demos`.
-fn state_statistics(
-    dataset: &Dataset,
-    demos: &[usize],
-    progress_code: bool,
-) -> Result<(Vec<f32>, Vec<f32>), BehaviorError> {
-    let dim = model_state_dim(progress_code);
-    let mut sum = vec![0f64; dim];
-    let mut sq = vec![0f64; dim];
+/// Per-dimension mean and standard deviation (floored at 1e-3) of the state over every tick of
+/// `demos`, extended to the transformer's `inputs` values with mean 0 and deviation 1 for the
+/// codes after it.
+fn state_statistics(dataset: &Dataset, demos: &[usize], inputs: usize) -> (Vec<f32>, Vec<f32>) {
+    let mut sum = vec![0f64; STATE_DIM];
+    let mut sq = vec![0f64; STATE_DIM];
     let mut n = 0f64;
-    let mut input = Vec::with_capacity(dim);
     for &k in demos {
         let d = &dataset.index.demos[k];
-        for tick in d.offset..d.offset + d.length {
-            input.clear();
-            input.extend_from_slice(&dataset.states[tick * STATE_DIM..(tick + 1) * STATE_DIM]);
-            extend_with_progress_code(progress_code, &mut input, 0)?;
-            for (j, &v) in input.iter().enumerate() {
+        for state in dataset.states[d.offset * STATE_DIM..(d.offset + d.length) * STATE_DIM]
+            .chunks_exact(STATE_DIM)
+        {
+            for (j, &v) in state.iter().enumerate() {
                 let v = v as f64;
                 sum[j] += v;
                 sq[j] += v * v;
@@ -909,25 +938,18 @@ fn state_statistics(
             n += 1.0;
         }
     }
-    // The progress code stays 0 or 1 (mean 0, deviation 1): standardised, a count that the
-    // training split rarely reaches would enter as a huge value the one time it is reached.
+    // The codes stay 0 or 1 (mean 0, deviation 1): standardised, a count that the training
+    // split rarely reaches would enter as a huge value the one time it is reached.
     let mean: Vec<f64> = sum.iter().map(|s| s / n.max(1.0)).collect();
-    let std = (0..dim)
-        .map(|j| {
-            if j < STATE_DIM {
-                ((sq[j] / n.max(1.0) - mean[j] * mean[j])
-                    .max(0.0)
-                    .sqrt()
-                    .max(1e-3)) as f32
-            } else {
-                1.0
-            }
-        })
+    let mut std: Vec<f32> = sq
+        .iter()
+        .zip(&mean)
+        .map(|(q, m)| ((q / n.max(1.0) - m * m).max(0.0).sqrt().max(1e-3)) as f32)
         .collect();
-    let mean = (0..dim)
-        .map(|j| if j < STATE_DIM { mean[j] as f32 } else { 0.0 })
-        .collect();
-    Ok((mean, std))
+    let mut mean: Vec<f32> = mean.into_iter().map(|m| m as f32).collect();
+    mean.resize(inputs.max(STATE_DIM), 0.0);
+    std.resize(inputs.max(STATE_DIM), 1.0);
+    (mean, std)
 }
 
 /// Per-dimension mean and standard deviation (floored at 1e-4) of the embeddings of every
@@ -982,7 +1004,7 @@ impl TrainedBehavior {
     pub fn load(dir: &Path) -> Result<Self, BehaviorError> {
         let json = dir.join("behavior.json");
         let config = BehaviorWeightsConfig::read(&json)?;
-        let inputs = model_state_dim(config.progress_code);
+        let inputs = config.input_dim();
         if config.state_mean.len() != inputs
             || config.state_std.len() != inputs
             || config.model.state_dim != inputs
@@ -990,11 +1012,16 @@ impl TrainedBehavior {
             return Err(BehaviorError::Config {
                 path: json.display().to_string(),
                 message: format!(
-                    "state size {} is not this version's {inputs} (robot state, footsteps and seconds since the instruction{}); \
+                    "state size {} is not this version's {inputs} (robot state, footsteps and seconds since the instruction{}{}); \
                      retrain with train_behavior on demonstrations from generate_demos",
                     config.model.state_dim,
                     if config.progress_code {
                         ", progress code"
+                    } else {
+                        ""
+                    },
+                    if config.segment_code {
+                        ", segment code"
                     } else {
                         ""
                     }

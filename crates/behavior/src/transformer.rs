@@ -625,6 +625,15 @@ pub struct Prediction {
     pub stop: bool,
 }
 
+impl Prediction {
+    /// The four heads' classes as the demonstrations record targets: x, y, turn class, stop
+    /// flag (0 or 1).
+    pub fn head_classes(&self) -> [u8; 4] {
+        let [x, y, turn] = self.classes;
+        [x, y, turn, u8::from(self.stop)]
+    }
+}
+
 fn argmax(logits: &Tensor) -> candle_core::Result<u8> {
     Ok(logits.flatten_all()?.argmax(0)?.to_scalar::<u32>()? as u8)
 }

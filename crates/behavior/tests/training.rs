@@ -4,7 +4,8 @@
 use std::collections::HashMap;
 
 use ilc_behavior::demonstrations::{
-    Dataset, DatasetIndex, DemoEntry, PROGRESS_DIM, STATE_DIM, push_progress_code,
+    Dataset, DatasetIndex, DemoEntry, PROGRESS_DIM, SEGMENT_DIM, SEGMENT_SECONDS, STATE_DIM,
+    SegmentClock, push_progress_code,
 };
 use ilc_behavior::generator;
 use ilc_behavior::grammar::Category;
@@ -344,6 +345,210 @@ fn a_subset_keeps_the_chosen_demonstrations_and_their_ticks() {
 }
 
 #[test]
+fn the_segment_code_counts_from_the_last_change_of_command() {
+    let code_at = |clock: &mut SegmentClock, footsteps: f32, tick: u32| {
+        clock.at(footsteps, tick as f32 / 50.0);
+        let mut code = Vec::new();
+        clock.push_code(&mut code);
+        code
+    };
+    let walk = [2, 1, 1, 0];
+    let turn = [1, 1, 2, 0];
+    let mut clock = SegmentClock::default();
+    // Tick 0..=100 walking: counted from the instruction.
+    for tick in 0..=100 {
+        let code = code_at(&mut clock, (tick / 25) as f32, tick);
+        if tick == 100 {
+            assert_eq!(&code[..SEGMENT_SECONDS], &[1.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+            assert_eq!(&code[SEGMENT_SECONDS..], &[1.0, 1.0, 1.0, 1.0, 0.0, 0.0]);
+        }
+        clock.observe(walk);
+    }
+    // Tick 101 turns (4 footsteps so far): its own code still counts from the instruction,
+    // the segment starts with it.
+    let code = code_at(&mut clock, 4.0, 101);
+    assert_eq!(&code[..SEGMENT_SECONDS], &[1.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+    clock.observe(turn);
+    let code = code_at(&mut clock, 4.0, 150);
+    assert_eq!(code, vec![0.0; SEGMENT_DIM], "49 ticks after the change");
+    clock.observe(turn);
+    let code = code_at(&mut clock, 6.0, 151);
+    assert_eq!(&code[..SEGMENT_SECONDS], &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    assert_eq!(&code[SEGMENT_SECONDS..], &[1.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+    clock.observe(turn);
+    // The same command again changes nothing, nor does the stop flag; another command
+    // restarts the count.
+    let code = code_at(&mut clock, 6.0, 201);
+    assert_eq!(&code[..SEGMENT_SECONDS], &[1.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+    clock.observe([1, 1, 1, 1]);
+    assert_eq!(code_at(&mut clock, 6.0, 202), code);
+    clock.observe([1, 1, 1, 0]);
+    assert_eq!(code_at(&mut clock, 6.0, 203), vec![0.0; SEGMENT_DIM]);
+}
+
+/// Sequences whose first part ends at a tick that varies per demonstration (2 to 6, which state
+/// feature 0 signals from then on) and whose second part lasts 3 footsteps (one per tick):
+/// a one-tick model can time the second part only by the segment code.
+fn sequences() -> (Dataset, WordingEmbeddings) {
+    let (walk, turn, finished) = ([2, 1, 1, 0], [1, 1, 2, 0], [1, 1, 1, 1]);
+    let mut demos = Vec::new();
+    let mut states = Vec::new();
+    let mut targets = Vec::new();
+    for k in 0..40 {
+        let switch = 2 + k % 5;
+        demos.push(DemoEntry {
+            instruction: "walk forward then turn left for 3 steps".into(),
+            category: Category::Composition,
+            offset: k * 14,
+            length: 14,
+            fell: false,
+            seed: k as u64,
+        });
+        for t in 0..14 {
+            states.push(f32::from(u8::from(t >= switch)));
+            states.extend((1..STATE_DIM - 2).map(|j| ((t * 7 + j + k) as f32 * 0.1).sin()));
+            states.extend([t as f32, t as f32 / 50.0]);
+            let target = if t < switch {
+                walk
+            } else if t < switch + 3 {
+                turn
+            } else {
+                finished
+            };
+            targets.extend(target);
+        }
+    }
+    let index = DatasetIndex {
+        state_dim: STATE_DIM,
+        demos,
+        policy: "synthetic".into(),
+        wall_seconds: 0.0,
+    };
+    let embeddings = HashMap::from([(
+        "walk forward then turn left for 3 steps".to_string(),
+        vec![vec![1.0, 0.0, 0.5, 0.0]],
+    )]);
+    let dataset = Dataset {
+        index,
+        states,
+        targets,
+        parts: Vec::new(),
+    };
+    (dataset, embeddings)
+}
+
+#[test]
+fn a_one_tick_model_times_a_later_part_only_with_the_segment_code() -> anyhow::Result<()> {
+    let test_accuracy = |segment_code: bool| -> anyhow::Result<f64> {
+        let (dataset, embeddings) = sequences();
+        let config = BehaviorTrainConfig {
+            epochs: 60,
+            batch_size: 32,
+            learning_rate: 1e-2,
+            window_ticks: 1,
+            progress_code: true,
+            segment_code,
+            ..BehaviorTrainConfig::default()
+        };
+        let model = BehaviorConfig {
+            state_dim: model_state_dim(true, segment_code),
+            attention_ticks: Some(1),
+            layer_norm: false,
+            ..toy_model()
+        };
+        let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
+        let mut last = trainer.evaluate()?;
+        for _ in 0..60 {
+            last = trainer.epoch()?;
+        }
+        Ok(last.test_accuracy)
+    };
+    let with_code = test_accuracy(true)?;
+    let without = test_accuracy(false)?;
+    assert!(with_code > 0.97, "with the segment code: {with_code}");
+    assert!(
+        without < with_code - 0.05,
+        "without it the end of the later part is a guess: {without} against {with_code}"
+    );
+    Ok(())
+}
+
+#[test]
+fn the_segment_code_travels_with_the_weights_and_enters_unscaled() -> anyhow::Result<()> {
+    let (dataset, embeddings) = synthetic();
+    let config = BehaviorTrainConfig {
+        epochs: 1,
+        batch_size: 4,
+        learning_rate: 3e-3,
+        progress_code: true,
+        segment_code: true,
+        ..BehaviorTrainConfig::default()
+    };
+    let model = BehaviorConfig {
+        state_dim: model_state_dim(true, false),
+        ..toy_model()
+    };
+    assert!(matches!(
+        BehaviorTrainer::new(config.clone(), model, dataset.clone(), embeddings.clone()),
+        Err(BehaviorError::InputSize {
+            segment_code: true,
+            ..
+        })
+    ));
+    let model = BehaviorConfig {
+        state_dim: model_state_dim(true, true),
+        ..toy_model()
+    };
+    let mut trainer = BehaviorTrainer::new(config, model, dataset.clone(), embeddings)?;
+    let trained = trainer.epoch()?;
+    assert!(trained.test_accuracy.is_finite());
+    let dir = std::env::temp_dir().join(format!("ilc-segment-{}", std::process::id()));
+    trainer.save(&dir, "test")?;
+    let loaded = TrainedBehavior::load(&dir)?;
+    assert!(loaded.config.segment_code);
+    let inputs = STATE_DIM + PROGRESS_DIM + SEGMENT_DIM;
+    assert_eq!(loaded.config.input_dim(), inputs);
+    assert!(
+        loaded.config.state_mean[STATE_DIM..]
+            .iter()
+            .all(|&m| m == 0.0)
+    );
+    assert!(
+        loaded.config.state_std[STATE_DIM..]
+            .iter()
+            .all(|&s| s == 1.0)
+    );
+    // Two seconds into the instruction, one second after the command changed.
+    let mut clock = SegmentClock::default();
+    let mut buffer = dataset.states[..STATE_DIM].to_vec();
+    buffer[STATE_DIM - 1] = 1.0;
+    loaded.config.model_input(&mut buffer, 0, &mut clock)?;
+    clock.observe([1, 1, 1, 0]);
+    let mut buffer = dataset.states[..STATE_DIM].to_vec();
+    buffer[STATE_DIM - 1] = 1.02;
+    loaded.config.model_input(&mut buffer, 0, &mut clock)?;
+    clock.observe([2, 1, 1, 0]);
+    let mut buffer = dataset.states[..STATE_DIM].to_vec();
+    buffer[STATE_DIM - 1] = 2.02;
+    loaded.config.model_input(&mut buffer, 0, &mut clock)?;
+    assert_eq!(buffer.len(), inputs);
+    let segment_seconds = &buffer[STATE_DIM + PROGRESS_DIM..][..SEGMENT_SECONDS];
+    assert_eq!(segment_seconds, &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let progress_seconds = &buffer[STATE_DIM..][..6];
+    assert_eq!(progress_seconds, &[1.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+    let old = TrainedBehavior::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/behavior"
+    )))?;
+    assert!(
+        !old.config.segment_code,
+        "files without the field read as off"
+    );
+    std::fs::remove_dir_all(&dir)?;
+    Ok(())
+}
+
+#[test]
 fn the_progress_code_marks_whole_counts_and_travels_with_the_weights() -> anyhow::Result<()> {
     let mut code = Vec::new();
     push_progress_code(&mut code, 3.0, 2.0);
@@ -377,7 +582,7 @@ fn the_progress_code_marks_whole_counts_and_travels_with_the_weights() -> anyhow
         Err(BehaviorError::InputSize { .. })
     ));
     let model = BehaviorConfig {
-        state_dim: model_state_dim(true),
+        state_dim: model_state_dim(true, false),
         ..toy_model()
     };
     let mut trainer = BehaviorTrainer::new(config, model, dataset.clone(), embeddings)?;
@@ -401,7 +606,9 @@ fn the_progress_code_marks_whole_counts_and_travels_with_the_weights() -> anyhow
     let mut buffer = vec![7.0; 3];
     buffer.extend_from_slice(&dataset.states[..STATE_DIM]);
     buffer[3 + STATE_DIM - 1] = 2.5;
-    loaded.config.model_input(&mut buffer, 3)?;
+    loaded
+        .config
+        .model_input(&mut buffer, 3, &mut SegmentClock::default())?;
     assert_eq!(buffer.len(), 3 + STATE_DIM + PROGRESS_DIM);
     assert_eq!(
         &buffer[..3],
@@ -411,7 +618,9 @@ fn the_progress_code_marks_whole_counts_and_travels_with_the_weights() -> anyhow
     assert_eq!(&buffer[3 + STATE_DIM..3 + STATE_DIM + 3], &[1.0, 1.0, 0.0]);
     let mut short = vec![0.0; STATE_DIM - 1];
     assert!(matches!(
-        loaded.config.model_input(&mut short, 0),
+        loaded
+            .config
+            .model_input(&mut short, 0, &mut SegmentClock::default()),
         Err(BehaviorError::StateSize { got }) if got == STATE_DIM - 1
     ));
     assert!(trained.test_accuracy.is_finite());
