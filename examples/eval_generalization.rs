@@ -6,6 +6,9 @@
 //! grammar. Accuracy is the share of ticks where all four heads equal the oracle's target for the
 //! canonical program on the same rollout. Several `--behavior` folders are averaged (the paper
 //! averages 5 seeds).
+//!
+//! `--grammar-sample N [--grammar-category composition]` scores N instructions drawn from the
+//! grammar instead of a file: the grammar's accuracy in closed loop.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

@@ -386,6 +386,12 @@ fn the_segment_code_counts_from_the_last_change_of_command() {
     assert_eq!(code_at(&mut clock, 6.0, 203), vec![0.0; SEGMENT_DIM]);
 }
 
+/// The codes after the state enter as 0 or 1: not standardised.
+fn assert_codes_unscaled(config: &BehaviorWeightsConfig) {
+    assert!(config.state_mean[STATE_DIM..].iter().all(|&m| m == 0.0));
+    assert!(config.state_std[STATE_DIM..].iter().all(|&s| s == 1.0));
+}
+
 /// Sequences whose first part ends at a tick that varies per demonstration (2 to 6, which state
 /// feature 0 signals from then on) and whose second part lasts 3 footsteps (one per tick):
 /// a one-tick model can time the second part only by the segment code.
@@ -508,16 +514,7 @@ fn the_segment_code_travels_with_the_weights_and_enters_unscaled() -> anyhow::Re
     assert!(loaded.config.segment_code);
     let inputs = STATE_DIM + PROGRESS_DIM + SEGMENT_DIM;
     assert_eq!(loaded.config.input_dim(), inputs);
-    assert!(
-        loaded.config.state_mean[STATE_DIM..]
-            .iter()
-            .all(|&m| m == 0.0)
-    );
-    assert!(
-        loaded.config.state_std[STATE_DIM..]
-            .iter()
-            .all(|&s| s == 1.0)
-    );
+    assert_codes_unscaled(&loaded.config);
     // Two seconds into the instruction, one second after the command changed.
     let mut clock = SegmentClock::default();
     let mut buffer = dataset.states[..STATE_DIM].to_vec();
@@ -592,17 +589,7 @@ fn the_progress_code_marks_whole_counts_and_travels_with_the_weights() -> anyhow
     let loaded = TrainedBehavior::load(&dir)?;
     assert!(loaded.config.progress_code);
     assert_eq!(loaded.config.state_mean.len(), STATE_DIM + PROGRESS_DIM);
-    // The code enters as 0 or 1: not standardised.
-    assert!(
-        loaded.config.state_mean[STATE_DIM..]
-            .iter()
-            .all(|&m| m == 0.0)
-    );
-    assert!(
-        loaded.config.state_std[STATE_DIM..]
-            .iter()
-            .all(|&s| s == 1.0)
-    );
+    assert_codes_unscaled(&loaded.config);
     let mut buffer = vec![7.0; 3];
     buffer.extend_from_slice(&dataset.states[..STATE_DIM]);
     buffer[3 + STATE_DIM - 1] = 2.5;
