@@ -114,7 +114,8 @@ struct Args {
     progress_code: bool,
     /// Give the transformer the segment code too: whether the seconds and the footsteps since
     /// its own command last changed have reached each whole count (the clock of a sequence's
-    /// later part; `ilc_behavior::demonstrations::SegmentClock`).
+    /// later part; `ilc_behavior::demonstrations::SegmentClock`). Experimental: it raised the
+    /// test split but lowered closed-loop accuracy in session 19 (README).
     #[arg(long)]
     segment_code: bool,
     /// No layer norm anywhere in the transformer.

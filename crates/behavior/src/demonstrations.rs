@@ -95,8 +95,13 @@ pub const SEGMENT_FOOTSTEPS: usize = 6;
 pub const SEGMENT_DIM: usize = SEGMENT_SECONDS + SEGMENT_FOOTSTEPS;
 
 /// The clock and odometer of the current segment of a sequence, read from the transformer's
-/// own commands: the seconds and footsteps since its four outputs (x, y, turn class, stop
-/// flag) last changed within this instruction, or since the instruction when they have not.
+/// own commands: the seconds and footsteps since its velocity classes (x, y, turn) last
+/// changed within this instruction, or since the instruction when they have not (ticks with
+/// the stop flag on are skipped, see [`Self::observe`]).
+///
+/// Measured (README, "Session 19"): trained with teacher forcing, it raises the replayed test
+/// split but lowers closed-loop accuracy, because a one-tick slip of the model's own output
+/// restarts the clock; it is off unless weights ask for it.
 ///
 /// "A for 3 steps then B for 2 seconds" ends 2 s after the third footstep, a moment that the
 /// state of one tick does not hold (it counts from the instruction); the tick at which the
