@@ -17,7 +17,7 @@ use anyhow::{Context, bail};
 use clap::Parser;
 use ilc::stack::{DEFAULT_BEHAVIOR, DEFAULT_POLICY, LoadedStack, WeightPrecision};
 use ilc_behavior::controller::LanguageController;
-use ilc_behavior::generalization::run_trial;
+use ilc_behavior::generalization::{JudgedTick, run_trial};
 use ilc_behavior::{Category, generator, parse};
 use ilc_language::Embedder;
 use ilc_policy::GruPolicy;
@@ -59,6 +59,11 @@ struct Args {
     /// Seed.
     #[arg(long, default_value_t = 12)]
     seed: u64,
+    /// Also write every judged tick to this CSV (line, trial, tick, footsteps since the
+    /// instruction, then the oracle's and the transformer's x, y, turn class and stop flag):
+    /// where a trial goes wrong.
+    #[arg(long)]
+    trace: Option<PathBuf>,
     /// Run the transformers on the few-row kernel with their weights in this precision
     /// (`BehaviorTransformer::rounded`). Default: as trained, in candle.
     #[arg(long, value_enum)]
@@ -118,8 +123,12 @@ fn main() -> anyhow::Result<()> {
         lines.push((t.to_string(), c.to_string(), program));
     }
     let mut per_line: Vec<Vec<f64>> = vec![Vec::new(); lines.len()];
+    let mut trace_csv = String::from(
+        "model,line,trial,tick,footsteps,target_x,target_y,target_turn,target_stop,predicted_x,predicted_y,predicted_turn,predicted_stop\n",
+    );
+    let mut judged: Vec<JudgedTick> = Vec::new();
     let mut per_model = Vec::new();
-    for behavior_dir in &args.behavior {
+    for (model_index, behavior_dir) in args.behavior.iter().enumerate() {
         let mut loaded = LoadedStack::load(&args.policy, behavior_dir, args.model.as_deref())?;
         if let Some(precision) = args.transformer_weights {
             loaded = loaded.with_transformer_weights(precision.into())?;
@@ -135,7 +144,17 @@ fn main() -> anyhow::Result<()> {
                     .seed
                     .wrapping_mul(1_000_003)
                     .wrapping_add((k as u64) << 16 | trial as u64);
-                let score = run_trial(&mut controller, &mut sim, &embedding, program, seed)?;
+                judged.clear();
+                let trace = args.trace.is_some().then_some(&mut judged);
+                let score = run_trial(&mut controller, &mut sim, &embedding, program, seed, trace)?;
+                for j in &judged {
+                    let [tx, ty, tt, ts] = j.target;
+                    let [px, py, pt, ps] = j.predicted;
+                    trace_csv.push_str(&format!(
+                        "{model_index},{k},{trial},{},{},{tx},{ty},{tt},{ts},{px},{py},{pt},{ps}\n",
+                        j.tick, j.footsteps
+                    ));
+                }
                 per_line[k].push(score.accuracy());
                 model_scores.push(score.accuracy());
             }
@@ -167,6 +186,9 @@ fn main() -> anyhow::Result<()> {
         "lines": line_reports,
     });
     std::fs::write(&args.json, serde_json::to_string_pretty(&report)?)?;
+    if let Some(path) = &args.trace {
+        std::fs::write(path, trace_csv).with_context(|| format!("writing {}", path.display()))?;
+    }
     println!(
         "overall accuracy {:.2} % over {} lines x {} trials x {} models",
         100.0 * overall,

@@ -7,13 +7,19 @@
 //! beside `--count 4000 --seed 8`:
 //! `generate_demos --seed 8 --first 4000 --count 16000 --category composition --out runs/comp8`;
 //! `train_behavior --demos A --demos B` trains on both.
+//!
+//! `--executed-by DIR`: a trained transformer executes the instructions (its commands drive the
+//! policy) and the oracle only labels each tick with the command it should have given (DAgger):
+//! `generate_demos --executed-by assets/behavior/ppo_finetune_averaged --seed 9 --category composition --count 9000 --out runs/dagger9`.
 
+use std::collections::HashMap;
 use std::path::PathBuf;
 
 use clap::Parser;
-use ilc::stack::DEFAULT_POLICY;
-use ilc_behavior::demonstrations::generate;
+use ilc::stack::{DEFAULT_POLICY, LoadedStack};
+use ilc_behavior::demonstrations::{TransformerExecutor, generate, instruction_of};
 use ilc_behavior::grammar::Category;
+use ilc_language::Embedder;
 use ilc_policy::PolicyConfig;
 use ilc_sim::CassieModel;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -40,6 +46,13 @@ struct Args {
     /// Seed.
     #[arg(long, default_value_t = 5)]
     seed: u64,
+    /// Let this behavior transformer execute the instructions, the oracle only labelling the
+    /// ticks (DAgger: the states its own commands lead to).
+    #[arg(long)]
+    executed_by: Option<PathBuf>,
+    /// Embedder of `--executed-by` (default: the installed all-MiniLM-L6-v2).
+    #[arg(long, requires = "executed_by")]
+    model: Option<String>,
     /// Threads (default: every core).
     #[arg(long)]
     threads: Option<usize>,
@@ -61,6 +74,34 @@ fn main() -> anyhow::Result<()> {
     let mut sim = PolicyConfig::load(&args.policy.join("policy.json"))?.sim;
     sim.physics_rate_hz = 2000.0;
     let model = CassieModel::embedded()?;
+    let stack = args
+        .executed_by
+        .as_ref()
+        .map(|dir| LoadedStack::load(&args.policy, dir, args.model.as_deref()))
+        .transpose()?;
+    let mut embeddings = HashMap::new();
+    if let Some(stack) = &stack {
+        let mut instructions: Vec<String> = numbers
+            .iter()
+            .map(|&k| instruction_of(k, args.seed))
+            .collect();
+        instructions.sort();
+        instructions.dedup();
+        for chunk in instructions.chunks(256) {
+            let texts: Vec<&str> = chunk.iter().map(String::as_str).collect();
+            for (text, embedding) in chunk.iter().zip(stack.embedder.embed_batch(&texts)?) {
+                embeddings.insert(text.clone(), embedding);
+            }
+        }
+    }
+    let executor = stack
+        .as_ref()
+        .zip(args.executed_by.as_ref())
+        .map(|(stack, dir)| TransformerExecutor {
+            behavior: &stack.behavior,
+            embeddings: &embeddings,
+            name: dir.display().to_string(),
+        });
     let threads = args.threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -74,6 +115,7 @@ fn main() -> anyhow::Result<()> {
         &model,
         &sim,
         &args.policy,
+        executor.as_ref(),
         &numbers,
         args.seed,
         threads,

@@ -1,15 +1,22 @@
 //! Across crates: the shipped locomotion policy in the acceptance evaluation (trajectory rows
 //! as `eval_policy` writes them), and the language stack (MiniLM embedding, behavior
 //! transformer, policy, simulator) stepping at 50 Hz through an interruption, alone and as one
-//! lane of a lockstep batch.
+//! lane of a lockstep batch, and executing demonstrations that the oracle labels (DAgger).
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use ilc::stack::DEFAULT_POLICY;
-use ilc_behavior::controller::{LanguageController, LanguageLanes};
-use ilc_behavior::demonstrations::{Dataset, DatasetIndex, DemoEntry, STATE_DIM};
+use ilc_behavior::Oracle;
+use ilc_behavior::controller::{ControlError, LanguageController, LanguageLanes};
+use ilc_behavior::demonstrations::{
+    Dataset, DatasetIndex, DemoEntry, FOOTSTEP_COUNT_CAP, STATE_DIM, TransformerExecutor, generate,
+    instruction_of,
+};
 use ilc_behavior::grammar::Category;
-use ilc_behavior::training::{BehaviorTrainConfig, BehaviorTrainer, TrainedBehavior};
+use ilc_behavior::training::{
+    BehaviorError, BehaviorTrainConfig, BehaviorTrainer, TrainedBehavior,
+};
 use ilc_behavior::transformer::BehaviorConfig;
 use ilc_language::{Device, Embedder, ModelSource};
 use ilc_policy::GruPolicy;
@@ -76,6 +83,7 @@ fn small_behavior(name: &str) -> anyhow::Result<(TrainedBehavior, Vec<Vec<f32>>)
             })
             .collect(),
         policy: "none".into(),
+        executed_by: None,
         wall_seconds: 0.0,
     };
     let dataset = Dataset {
@@ -180,5 +188,118 @@ fn a_lane_steps_its_robot_like_the_single_controller() -> anyhow::Result<()> {
         lanes.tick(&mut sims[..2], &[true, true]).is_err(),
         "one robot per lane"
     );
+    Ok(())
+}
+
+#[test]
+fn a_transformer_executes_demonstrations_that_the_oracle_labels() -> anyhow::Result<()> {
+    let (behavior, _) = small_behavior("executor")?;
+    let embedder = ilc_language::load(&ModelSource::default_model()?, &Device::Cpu)?;
+    let model = CassieModel::embedded()?;
+    let sim = SimConfig {
+        physics_rate_hz: 1000.0,
+        ..SimConfig::default()
+    };
+    let (numbers, seed) = ([2, 5], 11);
+    let mut embeddings = HashMap::new();
+    for k in numbers {
+        let instruction = instruction_of(k, seed);
+        let embedding = embedder.embed(&instruction)?;
+        embeddings.insert(instruction, embedding);
+    }
+    let executor = TransformerExecutor {
+        behavior: &behavior,
+        embeddings: &embeddings,
+        name: "untrained".into(),
+    };
+    let policy = policy_dir();
+    let by_oracle = generate(&model, &sim, &policy, None, &numbers, seed, 1, &|| {})?;
+    let by_transformer = generate(
+        &model,
+        &sim,
+        &policy,
+        Some(&executor),
+        &numbers,
+        seed,
+        2,
+        &|| {},
+    )?;
+    assert_eq!(by_oracle.index.executed_by, None);
+    assert_eq!(
+        by_transformer.index.executed_by.as_deref(),
+        Some("untrained")
+    );
+    let mut states_differ = false;
+    for (demo, oracle_demo) in by_transformer
+        .index
+        .demos
+        .iter()
+        .zip(&by_oracle.index.demos)
+    {
+        assert_eq!(
+            (&demo.instruction, demo.seed, demo.category),
+            (
+                &oracle_demo.instruction,
+                oracle_demo.seed,
+                oracle_demo.category
+            ),
+            "the same demonstration, executed by another"
+        );
+        assert!(
+            demo.length > 0 && oracle_demo.length > 0,
+            "both survive the warm-up"
+        );
+        let state = |d: &Dataset, e: &DemoEntry, t: usize| {
+            d.states[(e.offset + t) * STATE_DIM..(e.offset + t + 1) * STATE_DIM].to_vec()
+        };
+        assert_eq!(
+            state(&by_transformer, demo, 0),
+            state(&by_oracle, oracle_demo, 0),
+            "the same start and warm-up"
+        );
+        states_differ |= state(&by_transformer, demo, demo.length - 1)
+            != state(&by_oracle, oracle_demo, oracle_demo.length - 1);
+        // The labels are the oracle's on the transformer's own rollout: replay the oracle on
+        // the recorded footstep count.
+        let mut oracle = Oracle::new(ilc_behavior::parse(&demo.instruction)?);
+        for t in 0..demo.length {
+            let target = oracle.target();
+            let [x, y, turn] = target.classes;
+            assert_eq!(
+                &by_transformer.targets[(demo.offset + t) * 4..(demo.offset + t + 1) * 4],
+                &[x, y, turn, u8::from(target.stop)],
+                "{} at tick {t}",
+                demo.instruction
+            );
+            let footsteps = |t: usize| state(&by_transformer, demo, t)[STATE_DIM - 2];
+            if t + 1 < demo.length && footsteps(t + 1) < FOOTSTEP_COUNT_CAP as f32 {
+                oracle.advance((footsteps(t + 1) - footsteps(t)) as u32);
+            } else {
+                break;
+            }
+        }
+    }
+    assert!(
+        states_differ,
+        "an untrained transformer does not drive the robot as the oracle does"
+    );
+    let no_embeddings = HashMap::new();
+    let missing = TransformerExecutor {
+        embeddings: &no_embeddings,
+        ..executor
+    };
+    assert!(matches!(
+        generate(
+            &model,
+            &sim,
+            &policy,
+            Some(&missing),
+            &numbers,
+            seed,
+            1,
+            &|| {}
+        ),
+        Err(ControlError::Behavior(BehaviorError::MissingEmbedding(_)))
+    ));
     Ok(())
 }

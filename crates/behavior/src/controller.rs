@@ -46,7 +46,7 @@ pub struct TickReport {
 }
 
 /// The velocity command of a prediction: zero when the stop flag is set.
-fn command_of(prediction: &Prediction) -> VelocityCommand {
+pub(crate) fn command_of(prediction: &Prediction) -> VelocityCommand {
     if prediction.stop {
         return VelocityCommand::STOP;
     }
@@ -72,13 +72,66 @@ fn touchdowns(sim: &CassieSim) -> u32 {
     sim.state().touchdown.iter().filter(|&&t| t).count() as u32
 }
 
+/// The transformer's side of one instruction on one robot: its session (the history since the
+/// instruction, incrementally) and the segment clock of its own commands.
+pub struct InstructionSession<'a> {
+    behavior: &'a TrainedBehavior,
+    session: BehaviorSession<'a>,
+    segment_clock: SegmentClock,
+    input: Vec<f32>,
+}
+
+impl<'a> InstructionSession<'a> {
+    /// A new instruction given its embedding (standardised here with the weights' statistics).
+    ///
+    /// # Errors
+    /// [`BehaviorError::Candle`] for an embedding of the wrong size.
+    pub fn new(behavior: &'a TrainedBehavior, embedding: &[f32]) -> Result<Self, ControlError> {
+        let embedding = behavior.config.normalize_embedding(embedding);
+        Ok(Self {
+            behavior,
+            session: behavior
+                .model
+                .session(&embedding)
+                .map_err(BehaviorError::from)?,
+            segment_clock: SegmentClock::default(),
+            input: Vec::with_capacity(64),
+        })
+    }
+
+    /// Ticks since the instruction.
+    pub fn ticks(&self) -> usize {
+        self.session.ticks()
+    }
+
+    /// The prediction for one tick, given the tick's transformer state ([`STATE_DIM`] values,
+    /// as [`push_behavior_state`] writes them); the session advances one tick.
+    ///
+    /// # Errors
+    /// [`BehaviorError::StateSize`] for a state of the wrong size; candle errors.
+    ///
+    /// [`STATE_DIM`]: crate::demonstrations::STATE_DIM
+    pub fn step(&mut self, state: &[f32]) -> Result<Prediction, ControlError> {
+        self.input.clear();
+        self.input.extend_from_slice(state);
+        self.behavior
+            .config
+            .model_input(&mut self.input, 0, &mut self.segment_clock)?;
+        let prediction = self
+            .session
+            .step(&self.input)
+            .map_err(BehaviorError::from)?;
+        self.segment_clock.observe(prediction.head_classes());
+        Ok(prediction)
+    }
+}
+
 /// The stack for one robot.
 pub struct LanguageController<'a> {
     behavior: &'a TrainedBehavior,
     policy: GruPolicy,
-    session: Option<BehaviorSession<'a>>,
+    session: Option<InstructionSession<'a>>,
     footsteps_since_instruction: u32,
-    segment_clock: SegmentClock,
     scratch: Vec<f32>,
 }
 
@@ -90,7 +143,6 @@ impl<'a> LanguageController<'a> {
             policy,
             session: None,
             footsteps_since_instruction: 0,
-            segment_clock: SegmentClock::default(),
             scratch: Vec::with_capacity(64),
         }
     }
@@ -111,15 +163,8 @@ impl<'a> LanguageController<'a> {
     /// # Errors
     /// [`BehaviorError::Candle`] for an embedding of the wrong size.
     pub fn set_instruction(&mut self, embedding: &[f32]) -> Result<(), ControlError> {
-        let embedding = self.behavior.config.normalize_embedding(embedding);
-        self.session = Some(
-            self.behavior
-                .model
-                .session(&embedding)
-                .map_err(BehaviorError::from)?,
-        );
+        self.session = Some(InstructionSession::new(self.behavior, embedding)?);
         self.footsteps_since_instruction = 0;
-        self.segment_clock = SegmentClock::default();
         Ok(())
     }
 
@@ -146,11 +191,7 @@ impl<'a> LanguageController<'a> {
             self.footsteps_since_instruction,
             session.ticks() as u32,
         );
-        self.behavior
-            .config
-            .model_input(&mut self.scratch, 0, &mut self.segment_clock)?;
-        let prediction = session.step(&self.scratch).map_err(BehaviorError::from)?;
-        self.segment_clock.observe(prediction.head_classes());
+        let prediction = session.step(&self.scratch)?;
         Ok((Some(prediction), command_of(&prediction)))
     }
 

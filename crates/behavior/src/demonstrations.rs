@@ -5,20 +5,28 @@
 //! command classes and the stop flag. Equal numbers per category; parallel over threads;
 //! reproducible (demonstration `k` depends only on `(seed, k)`).
 //!
+//! Or executed by a trained transformer ([`TransformerExecutor`]), the oracle only labelling:
+//! the states the transformer itself visits, each with the command it should have given
+//! there (DAgger's data, against the copycat shortcut of reading the current command off the
+//! robot's own velocity).
+//!
 //! On disk (a folder): `states.bin` (little-endian f32, [`STATE_DIM`] per tick), `targets.bin`
 //! (4 bytes per tick: x, y, turn class, stop), and `index.json` ([`DatasetIndex`]).
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use ilc_policy::command::PRIMITIVES;
 use ilc_policy::observation::push_state;
-use ilc_policy::{GruPolicy, LocomotionPolicy, PolicyError, VelocityCommand};
+use ilc_policy::{GruPolicy, LocomotionPolicy, VelocityCommand};
 use ilc_sim::{CassieModel, CassieSim, CassieState, RobotSim, SimConfig};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::controller::{ControlError, InstructionSession, command_of};
 use crate::grammar::{CONTEXT_TICKS, Category, TICKS_PER_SECOND};
+use crate::training::{BehaviorError, TrainedBehavior};
 use crate::{Oracle, generator, parse};
 
 /// Values per tick of the robot state: the policy's 38 proprioceptive values, the two
@@ -183,6 +191,10 @@ pub struct DatasetIndex {
     pub demos: Vec<DemoEntry>,
     /// The policy that executed them (its provenance).
     pub policy: String,
+    /// The transformer whose commands executed the instructions ([`TransformerExecutor`]),
+    /// or `None` for the oracle's.
+    #[serde(default)]
+    pub executed_by: Option<String>,
     /// Generation wall time (s).
     pub wall_seconds: f64,
 }
@@ -208,20 +220,45 @@ struct Recording {
     targets: Vec<u8>,
 }
 
-fn record_one(
-    sim: &mut CassieSim,
-    policy: &mut GruPolicy,
-    k: usize,
-    seed: u64,
-) -> Result<Recording, PolicyError> {
+/// A trained transformer that executes the demonstrations' instructions instead of the
+/// oracle, which only labels the ticks (DAgger).
+pub struct TransformerExecutor<'a> {
+    /// The transformer.
+    pub behavior: &'a TrainedBehavior,
+    /// The embedding of every instruction it is given ([`instruction_of`] says which).
+    pub embeddings: &'a HashMap<String, Vec<f32>>,
+    /// What it is (e.g. its folder), recorded in [`DatasetIndex::executed_by`].
+    pub name: String,
+}
+
+/// The seed of demonstration `k` of `seed`, its random stream after the instruction was
+/// drawn, and the instruction (of category `Category::ALL[k % 3]`).
+fn demonstration_start(k: usize, seed: u64) -> (u64, ChaCha8Rng, String) {
     let demo_seed = seed
         .wrapping_mul(0x2545_f491_4f6c_dd1d)
         .wrapping_add(k as u64);
     let mut rng = ChaCha8Rng::seed_from_u64(demo_seed);
+    let instruction = generator::sample(Category::ALL[k % 3], &mut rng).to_string();
+    (demo_seed, rng, instruction)
+}
+
+/// The instruction of demonstration `k` of `seed` (what [`generate`] will give it).
+pub fn instruction_of(k: usize, seed: u64) -> String {
+    demonstration_start(k, seed).2
+}
+
+fn record_one(
+    sim: &mut CassieSim,
+    policy: &mut GruPolicy,
+    executor: Option<&TransformerExecutor<'_>>,
+    k: usize,
+    seed: u64,
+) -> Result<Recording, ControlError> {
+    let (demo_seed, mut rng, instruction) = demonstration_start(k, seed);
     let category = Category::ALL[k % 3];
-    let instruction = generator::sample(category, &mut rng).to_string();
-    let program =
-        parse(&instruction).map_err(|e| PolicyError::InvalidTrainConfig(e.to_string()))?;
+    let program = parse(&instruction).map_err(|e| {
+        ControlError::Policy(ilc_policy::PolicyError::InvalidTrainConfig(e.to_string()))
+    })?;
     sim.reset(demo_seed)?;
     policy.reset();
     let mut fell = false;
@@ -238,6 +275,16 @@ fn record_one(
         }
     }
     let mut oracle = Oracle::new(program);
+    let mut transformer = match executor {
+        Some(executor) if !fell => {
+            let embedding = executor
+                .embeddings
+                .get(&instruction)
+                .ok_or_else(|| BehaviorError::MissingEmbedding(instruction.clone()))?;
+            Some(InstructionSession::new(executor.behavior, embedding)?)
+        }
+        _ => None,
+    };
     let mut states = Vec::new();
     let mut targets_out = Vec::new();
     let mut finished_for = 0;
@@ -246,6 +293,7 @@ fn record_one(
     while !fell && ticks < CONTEXT_TICKS && finished_for < TAIL_TICKS {
         let target = oracle.target();
         let phase = policy.config().phase_at(sim.state().time);
+        let state_start = states.len();
         push_behavior_state(
             &mut states,
             sim.measured_state(),
@@ -259,16 +307,18 @@ fn record_one(
             target.classes[2],
             u8::from(target.stop),
         ]);
-        let [x, y, turn] = crate::grammar::Segment {
-            classes: target.classes,
-            until: crate::grammar::Until::Forever,
-        }
-        .velocities();
-        let setpoints = policy.act(
-            sim.measured_state(),
-            phase,
-            &VelocityCommand::new(x, y, turn),
-        )?;
+        let command = match transformer.as_mut() {
+            Some(session) => command_of(&session.step(&states[state_start..])?),
+            None => {
+                let [x, y, turn] = crate::grammar::Segment {
+                    classes: target.classes,
+                    until: crate::grammar::Until::Forever,
+                }
+                .velocities();
+                VelocityCommand::new(x, y, turn)
+            }
+        };
+        let setpoints = policy.act(sim.measured_state(), phase, &command)?;
         fell = step_fell(sim, &setpoints)?;
         let footsteps = sim.state().touchdown.iter().filter(|&&t| t).count() as u32;
         oracle.advance(footsteps);
@@ -293,7 +343,7 @@ fn record_one(
     })
 }
 
-fn step_fell(sim: &mut CassieSim, setpoints: &[f64; 10]) -> Result<bool, PolicyError> {
+fn step_fell(sim: &mut CassieSim, setpoints: &[f64; 10]) -> Result<bool, ControlError> {
     match sim.step(setpoints) {
         Ok(state) => Ok(state.fallen()),
         Err(ilc_sim::SimError::Unstable { .. }) => Ok(true),
@@ -305,18 +355,23 @@ fn step_fell(sim: &mut CassieSim, setpoints: &[f64; 10]) -> Result<bool, PolicyE
 /// order. Demonstration `k` depends only on `(seed, k)`, and its category is
 /// `Category::ALL[k % 3]`: numbers `0..n` give a third per category, and a later range of one
 /// category's numbers adds demonstrations that a larger run with the same seed would hold.
+/// The oracle executes the instructions, or `executor`'s transformer does (the start, warm-up
+/// and labels are the same; the states are those its commands lead to).
 ///
 /// # Errors
-/// Loading, simulator or policy errors.
+/// Loading, simulator, policy or transformer errors;
+/// [`BehaviorError::MissingEmbedding`] for an instruction `executor` has no embedding of.
+#[allow(clippy::too_many_arguments)]
 pub fn generate(
     model: &CassieModel,
     sim_config: &SimConfig,
     policy_dir: &Path,
+    executor: Option<&TransformerExecutor<'_>>,
     numbers: &[usize],
     seed: u64,
     threads: usize,
     on_done: &(dyn Fn() + Sync),
-) -> Result<Dataset, PolicyError> {
+) -> Result<Dataset, ControlError> {
     let started = std::time::Instant::now();
     let recordings = ilc_sim::parallel::map_indices(
         numbers.len(),
@@ -328,11 +383,15 @@ pub fn generate(
             ))
         },
         |(sim, policy), i| {
-            let recording = record_one(sim, policy, numbers[i], seed)?;
+            let recording = record_one(sim, policy, executor, numbers[i], seed)?;
             on_done();
             Ok(recording)
         },
-        || PolicyError::InvalidTrainConfig("a generation thread panicked".into()),
+        || {
+            ControlError::Policy(ilc_policy::PolicyError::InvalidTrainConfig(
+                "a generation thread panicked".into(),
+            ))
+        },
     )?;
     let policy = ilc_policy::PolicyConfig::load(&policy_dir.join("policy.json"))?.provenance;
     let mut dataset = Dataset {
@@ -340,6 +399,7 @@ pub fn generate(
             state_dim: STATE_DIM,
             demos: Vec::with_capacity(numbers.len()),
             policy,
+            executed_by: executor.map(|e| e.name.clone()),
             wall_seconds: 0.0,
         },
         states: Vec::new(),

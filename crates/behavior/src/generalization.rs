@@ -35,9 +35,24 @@ impl TrialScore {
     }
 }
 
+/// One judged tick of a trial: what the oracle wanted and what the transformer said, for
+/// finding where a trial goes wrong.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JudgedTick {
+    /// Ticks since the instruction.
+    pub tick: u32,
+    /// Footsteps since the instruction before this tick.
+    pub footsteps: u32,
+    /// The oracle's x, y, turn class and stop flag.
+    pub target: [u8; 4],
+    /// The transformer's x, y, turn class and stop flag.
+    pub predicted: [u8; 4],
+}
+
 /// Runs one trial of the instruction with `embedding` against `canonical`, from `seed`.
 /// Duration: 300 ticks for a program that never ends by itself; otherwise until the oracle
-/// finishes plus [`TAIL_TICKS`] of stop flag, at most 300.
+/// finishes plus [`TAIL_TICKS`] of stop flag, at most 300. Each judged tick is appended to
+/// `trace` when one is given.
 ///
 /// # Errors
 /// Stack errors.
@@ -47,6 +62,7 @@ pub fn run_trial(
     embedding: &[f32],
     canonical: &Program,
     seed: u64,
+    mut trace: Option<&mut Vec<JudgedTick>>,
 ) -> Result<TrialScore, ControlError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     sim.reset(seed)?;
@@ -72,18 +88,30 @@ pub fn run_trial(
         fell: false,
     };
     let mut finished_for = 0;
+    let mut footsteps = 0;
     while score.ticks < CONTEXT_TICKS && finished_for < TAIL_TICKS {
         let target = oracle.target();
         let report = controller.tick(sim)?;
         if let Some(p) = report.prediction {
             score.correct += u32::from(p.classes == target.classes && p.stop == target.stop);
+            if let Some(trace) = trace.as_deref_mut() {
+                let [x, y, turn] = target.classes;
+                trace.push(JudgedTick {
+                    tick: score.ticks,
+                    footsteps,
+                    target: [x, y, turn, u8::from(target.stop)],
+                    predicted: p.head_classes(),
+                });
+            }
         }
         score.ticks += 1;
         if report.fell {
             score.fell = true;
             break;
         }
-        oracle.advance(sim.state().touchdown.iter().filter(|&&t| t).count() as u32);
+        let touchdowns = sim.state().touchdown.iter().filter(|&&t| t).count() as u32;
+        footsteps += touchdowns;
+        oracle.advance(touchdowns);
         if target.stop {
             finished_for += 1;
         }

@@ -20,12 +20,24 @@ fn demonstrations_are_balanced_labelled_and_reproducible() -> anyhow::Result<()>
         physics_rate_hz: 1000.0,
         ..SimConfig::default()
     };
+    let by_oracle = |numbers: &[usize], threads| {
+        generate(
+            &model,
+            &sim,
+            &shipped_policy(),
+            None,
+            numbers,
+            11,
+            threads,
+            &|| {},
+        )
+    };
     let numbers: Vec<usize> = (0..6).collect();
-    let a = generate(&model, &sim, &shipped_policy(), &numbers, 11, 2, &|| {})?;
-    let b = generate(&model, &sim, &shipped_policy(), &numbers, 11, 1, &|| {})?;
+    let a = by_oracle(&numbers, 2)?;
+    let b = by_oracle(&numbers, 1)?;
     assert_eq!(a.states, b.states, "same seed, any thread count, same data");
     assert_eq!(a.targets, b.targets);
-    let later = generate(&model, &sim, &shipped_policy(), &[5, 2], 11, 1, &|| {})?;
+    let later = by_oracle(&[5, 2], 1)?;
     let joined = Dataset::concat(vec![
         a.subset(|d| d.category == Category::Primitive),
         later.clone(),

@@ -55,6 +55,7 @@ fn synthetic() -> (Dataset, WordingEmbeddings) {
         state_dim: STATE_DIM,
         demos,
         policy: "synthetic".into(),
+        executed_by: None,
         wall_seconds: 0.0,
     };
     let embeddings = HashMap::from([
@@ -428,6 +429,7 @@ fn sequences() -> (Dataset, WordingEmbeddings) {
         state_dim: STATE_DIM,
         demos,
         policy: "synthetic".into(),
+        executed_by: None,
         wall_seconds: 0.0,
     };
     let embeddings = HashMap::from([(

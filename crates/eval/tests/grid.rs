@@ -29,6 +29,7 @@ fn untrained_behavior(embedder: &dyn Embedder, dir: &Path) -> anyhow::Result<Tra
             })
             .collect(),
         policy: "none".into(),
+        executed_by: None,
         wall_seconds: 0.0,
     };
     let dataset = Dataset {
