@@ -45,13 +45,14 @@ pub struct TickReport {
     pub fell: bool,
 }
 
-/// The velocity command of a prediction: zero when the stop flag is set.
-pub(crate) fn command_of(prediction: &Prediction) -> VelocityCommand {
-    if prediction.stop {
+/// The velocity command of class indices `(x, y, turn)` and a stop flag (a prediction's or
+/// the oracle's target): zero when the stop flag is set.
+pub(crate) fn command_of(classes: [u8; 3], stop: bool) -> VelocityCommand {
+    if stop {
         return VelocityCommand::STOP;
     }
     let [x, y, turn] = Segment {
-        classes: prediction.classes,
+        classes,
         until: Until::Forever,
     }
     .velocities();
@@ -192,7 +193,10 @@ impl<'a> LanguageController<'a> {
             session.ticks() as u32,
         );
         let prediction = session.step(&self.scratch)?;
-        Ok((Some(prediction), command_of(&prediction)))
+        Ok((
+            Some(prediction),
+            command_of(prediction.classes, prediction.stop),
+        ))
     }
 
     /// One 50 Hz tick with `command` given directly (bypassing the transformer), e.g. the
@@ -360,7 +364,7 @@ impl<'a> LanguageLanes<'a> {
         }
         let commands: Vec<VelocityCommand> = predictions
             .iter()
-            .map(|p| p.as_ref().map_or(VelocityCommand::STOP, command_of))
+            .map(|p| p.map_or(VelocityCommand::STOP, |p| command_of(p.classes, p.stop)))
             .collect();
         let inputs: Vec<_> = sims
             .iter()

@@ -18,7 +18,7 @@ use std::path::Path;
 
 use ilc_policy::command::PRIMITIVES;
 use ilc_policy::observation::push_state;
-use ilc_policy::{GruPolicy, LocomotionPolicy, VelocityCommand};
+use ilc_policy::{GruPolicy, LocomotionPolicy};
 use ilc_sim::{CassieModel, CassieSim, CassieState, RobotSim, SimConfig};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -308,15 +308,11 @@ fn record_one(
             u8::from(target.stop),
         ]);
         let command = match transformer.as_mut() {
-            Some(session) => command_of(&session.step(&states[state_start..])?),
-            None => {
-                let [x, y, turn] = crate::grammar::Segment {
-                    classes: target.classes,
-                    until: crate::grammar::Until::Forever,
-                }
-                .velocities();
-                VelocityCommand::new(x, y, turn)
+            Some(session) => {
+                let prediction = session.step(&states[state_start..])?;
+                command_of(prediction.classes, prediction.stop)
             }
+            None => command_of(target.classes, target.stop),
         };
         let setpoints = policy.act(sim.measured_state(), phase, &command)?;
         fell = step_fell(sim, &setpoints)?;

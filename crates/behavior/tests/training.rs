@@ -19,6 +19,17 @@ use ilc_behavior::transformer::BehaviorConfig;
 /// turns on after tick 8 of each 12-tick demonstration, which state feature 0 signals (as the
 /// real state's progress features signal a finished behavior), so every target is learnable
 /// from the inputs. "walk forward" comes in two wordings (nearby embeddings).
+/// The index of a synthetic dataset of `demos`.
+fn synthetic_index(demos: Vec<DemoEntry>) -> DatasetIndex {
+    DatasetIndex {
+        state_dim: STATE_DIM,
+        demos,
+        policy: "synthetic".into(),
+        executed_by: None,
+        wall_seconds: 0.0,
+    }
+}
+
 fn synthetic() -> (Dataset, WordingEmbeddings) {
     let mut demos = Vec::new();
     let mut states = Vec::new();
@@ -51,13 +62,7 @@ fn synthetic() -> (Dataset, WordingEmbeddings) {
             targets.extend([x, 1, 1, stop]);
         }
     }
-    let index = DatasetIndex {
-        state_dim: STATE_DIM,
-        demos,
-        policy: "synthetic".into(),
-        executed_by: None,
-        wall_seconds: 0.0,
-    };
+    let index = synthetic_index(demos);
     let embeddings = HashMap::from([
         (
             "walk forward".to_string(),
@@ -425,13 +430,7 @@ fn sequences() -> (Dataset, WordingEmbeddings) {
             targets.extend(target);
         }
     }
-    let index = DatasetIndex {
-        state_dim: STATE_DIM,
-        demos,
-        policy: "synthetic".into(),
-        executed_by: None,
-        wall_seconds: 0.0,
-    };
+    let index = synthetic_index(demos);
     let embeddings = HashMap::from([(
         "walk forward then turn left for 3 steps".to_string(),
         vec![vec![1.0, 0.0, 0.5, 0.0]],
