@@ -19,7 +19,7 @@ use ilc_behavior::training::{
 };
 use ilc_behavior::transformer::BehaviorConfig;
 use ilc_behavior::{augment, generator};
-use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
+use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource, embed_in_parallel};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -124,6 +124,9 @@ struct Args {
     /// Seed of the split, batch order and wordings.
     #[arg(long, default_value_t = 3)]
     seed: u64,
+    /// Threads that embed the wordings and the probe's instructions (default: every core).
+    #[arg(long)]
+    threads: Option<usize>,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -178,7 +181,10 @@ fn main() -> anyhow::Result<()> {
         flat.len(),
         texts.len()
     );
-    let mut vectors = embedder.embed_batch(&flat)?.into_iter();
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    });
+    let mut vectors = embed_with_bar(&embedder, &flat, threads, "wordings")?.into_iter();
     let embeddings: WordingEmbeddings = texts
         .iter()
         .zip(&wordings)
@@ -221,6 +227,7 @@ fn main() -> anyhow::Result<()> {
             &embedder,
             args.probe_instructions,
             args.extra_phrasings,
+            threads,
             &mut rng,
         )?;
         let (kept, held_out) = trainer.set_program_probe(probe);
@@ -313,11 +320,34 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Embeds `texts` on `threads` threads behind a progress bar naming `what`.
+fn embed_with_bar(
+    embedder: &impl Embedder,
+    texts: &[&str],
+    threads: usize,
+    what: &str,
+) -> anyhow::Result<Vec<Vec<f32>>> {
+    let bar = ProgressBar::new(texts.len() as u64);
+    bar.set_style(ProgressStyle::with_template(&format!(
+        "{{elapsed_precise}} [{{bar:30}}] embedding {what} {{pos}}/{{len}}"
+    ))?);
+    let start = std::time::Instant::now();
+    let embeddings = embed_in_parallel(embedder, texts, threads, &|n| bar.inc(n as u64))?;
+    bar.finish_and_clear();
+    eprintln!(
+        "embedded {} {what} in {:.0} s on {threads} threads",
+        texts.len(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(embeddings)
+}
+
 /// `count` grammar instructions for the program probe, each in one random wording, embedded.
 fn probe_examples(
     embedder: &impl Embedder,
     count: usize,
     extra_phrasings: bool,
+    threads: usize,
     rng: &mut ChaCha8Rng,
 ) -> anyhow::Result<Vec<ProbeExample>> {
     let mut instructions: Vec<&str> = [Category::Primitive, Category::Constrained]
@@ -332,16 +362,7 @@ fn probe_examples(
         .map(|i| augment::variant(i, extra_phrasings, rng))
         .collect();
     let texts: Vec<&str> = wordings.iter().map(String::as_str).collect();
-    let bar = ProgressBar::new(texts.len() as u64);
-    bar.set_style(ProgressStyle::with_template(
-        "{elapsed_precise} [{bar:30}] embedding probe instructions {pos}/{len}",
-    )?);
-    let mut embeddings = Vec::with_capacity(texts.len());
-    for chunk in texts.chunks(256) {
-        embeddings.extend(embedder.embed_batch(chunk)?);
-        bar.inc(chunk.len() as u64);
-    }
-    bar.finish_and_clear();
+    let embeddings = embed_with_bar(embedder, &texts, threads, "probe instructions")?;
     instructions
         .iter()
         .zip(embeddings)

@@ -15,6 +15,7 @@
 //!   a file on disk.
 //! - [`ModelSource`] / [`load`]: pick a model by directory or hub id and load the right embedder.
 //! - [`embed_jsonl`] / [`run_embed_tool`]: the JSON Lines tool behind `examples/embed.rs`.
+//! - [`embed_in_parallel`]: a large batch on several threads (training sets' wordings).
 //!
 //! Guarantees: any `&str` (empty, whitespace only, very long, any script, control characters)
 //! embeds or returns a typed [`LanguageError`]; nothing here panics on user input. Batch
@@ -26,6 +27,7 @@ mod e5_mistral;
 mod error;
 mod jsonl;
 mod native_bert;
+mod parallel;
 mod source;
 
 pub use bert::{BertEmbedder, BertEngine, BertOptions, Pooling};
@@ -33,6 +35,7 @@ pub use cache::{CacheFileProblem, CacheFileStatus, CachedEmbedder};
 pub use e5_mistral::{DEFAULT_E5_TASK, E5MistralEmbedder, E5Options};
 pub use error::LanguageError;
 pub use jsonl::{EmbedToolOptions, JsonlSummary, LineError, embed_jsonl, run_embed_tool};
+pub use parallel::{PARALLEL_CHUNK, embed_in_parallel};
 pub use source::{
     DEFAULT_HUB_ID, DEFAULT_MODEL_DIR_ENV, E5_MISTRAL_HUB_ID, ModelDir, ModelSource,
     default_model_dir,

@@ -17,10 +17,11 @@
 //! The model (90 MB) is loaded once for the whole test binary.
 
 use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ilc_language::{
-    BertEmbedder, BertEngine, BertOptions, CachedEmbedder, Device, Embedder, ModelSource, Pooling,
-    default_model_dir,
+    BertEmbedder, BertEngine, BertOptions, CachedEmbedder, Device, Embedder, ModelSource,
+    PARALLEL_CHUNK, Pooling, default_model_dir, embed_in_parallel,
 };
 
 const GOLDEN: &str = concat!(
@@ -198,6 +199,35 @@ fn batch_equals_one_at_a_time_in_any_order_and_chunking() {
         assert!(max_abs_diff(a, b) < 1e-5, "{text:?}");
     }
     assert!(model().embed_batch(&[]).unwrap().is_empty());
+}
+
+#[test]
+fn parallel_embedding_equals_one_batch_bit_for_bit() {
+    let rows = golden();
+    let owned: Vec<String> = (0..PARALLEL_CHUNK + 9)
+        .map(|i| format!("{} {i}", rows[i % rows.len()].text))
+        .collect();
+    let texts: Vec<&str> = owned.iter().map(String::as_str).collect();
+    let batched = model().embed_batch(&texts).unwrap();
+    let calls = AtomicUsize::new(0);
+    let embedded = AtomicUsize::new(0);
+    let on_chunk = |n: usize| {
+        calls.fetch_add(1, Ordering::Relaxed);
+        embedded.fetch_add(n, Ordering::Relaxed);
+    };
+    for threads in [1, 2, 5] {
+        calls.store(0, Ordering::Relaxed);
+        embedded.store(0, Ordering::Relaxed);
+        let parallel = embed_in_parallel(model(), &texts, threads, &on_chunk).unwrap();
+        assert_eq!(parallel, batched, "{threads} threads");
+        assert_eq!(calls.load(Ordering::Relaxed), 2);
+        assert_eq!(embedded.load(Ordering::Relaxed), texts.len());
+    }
+    assert!(
+        embed_in_parallel(model(), &[], 2, &on_chunk)
+            .unwrap()
+            .is_empty()
+    );
 }
 
 #[test]
