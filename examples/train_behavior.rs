@@ -69,6 +69,10 @@ struct Args {
     /// grammar does not have (`ilc_behavior::augment::extra_phrasings`).
     #[arg(long)]
     extra_phrasings: bool,
+    /// Let the wordings (and the probe's) also use more connectives for "then" and say "T while
+    /// G" as a conjunction ("... and turn left simultaneously"; `ilc_behavior::augment::Extras`).
+    #[arg(long)]
+    extra_connectives: bool,
     /// Grammar instructions (each in one random wording) for the program probe on the
     /// instruction encoder: every primitive and constrained command, compositions drawn for
     /// the rest. 0 = no probe.
@@ -171,9 +175,13 @@ fn main() -> anyhow::Result<()> {
     texts.sort_unstable();
     texts.dedup();
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed ^ 0x3bd5);
+    let extras = augment::Extras {
+        phrasings: args.extra_phrasings,
+        connectives: args.extra_connectives,
+    };
     let wordings: Vec<Vec<String>> = texts
         .iter()
-        .map(|t| augment::wordings(t, args.wordings.max(1), args.extra_phrasings, &mut rng))
+        .map(|t| augment::wordings(t, args.wordings.max(1), extras, &mut rng))
         .collect();
     let flat: Vec<&str> = wordings.iter().flatten().map(String::as_str).collect();
     eprintln!(
@@ -226,7 +234,7 @@ fn main() -> anyhow::Result<()> {
         let probe = probe_examples(
             &embedder,
             args.probe_instructions,
-            args.extra_phrasings,
+            extras,
             threads,
             &mut rng,
         )?;
@@ -280,7 +288,7 @@ fn main() -> anyhow::Result<()> {
             stats.train_loss, stats.train_accuracy, stats.test_accuracy
         ));
         let provenance = format!(
-            "train_behavior on {} (category {}, containing {:?}: {demos} demonstrations, {train} train / {test} test, policy: {policy}), embedder {}, progress code {}, segment code {}, position code {}, layer norms {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), windows of {} ticks (0: the default), {} wordings per instruction (extra phrasings {}), program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
+            "train_behavior on {} (category {}, containing {:?}: {demos} demonstrations, {train} train / {test} test, policy: {policy}), embedder {}, progress code {}, segment code {}, position code {}, layer norms {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), windows of {} ticks (0: the default), {} wordings per instruction (extra phrasings {}, extra connectives {}), program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
             demos_display,
             args.category
                 .map_or("any".to_string(), |c| format!("{c:?}")),
@@ -302,6 +310,7 @@ fn main() -> anyhow::Result<()> {
             args.window_ticks,
             args.wordings,
             if args.extra_phrasings { "on" } else { "off" },
+            if args.extra_connectives { "on" } else { "off" },
             args.probe_instructions,
             args.probe_weight,
             args.switch_weight,
@@ -346,7 +355,7 @@ fn embed_with_bar(
 fn probe_examples(
     embedder: &impl Embedder,
     count: usize,
-    extra_phrasings: bool,
+    extras: augment::Extras,
     threads: usize,
     rng: &mut ChaCha8Rng,
 ) -> anyhow::Result<Vec<ProbeExample>> {
@@ -359,7 +368,7 @@ fn probe_examples(
     }
     let wordings: Vec<String> = instructions
         .iter()
-        .map(|i| augment::variant(i, extra_phrasings, rng))
+        .map(|i| augment::variant(i, extras, rng))
         .collect();
     let texts: Vec<&str> = wordings.iter().map(String::as_str).collect();
     let embeddings = embed_with_bar(embedder, &texts, threads, "probe instructions")?;

@@ -1,13 +1,15 @@
 //! Surface variants of a grammar instruction with the same meaning, for training the
 //! transformer to read meaning rather than one exact wording: phrasings of the primitives that
 //! the grammar does not have, politeness and filler, number words, other connectives for "then"
-//! and "while". The program of a variant is the program of its instruction, so a demonstration
-//! recorded for the instruction is a demonstration of every variant (no new physics).
+//! and "while", and a parallel composition said as a conjunction ("walk forward and turn left
+//! simultaneously"). The program of a variant is the program of its instruction, so a
+//! demonstration recorded for the instruction is a demonstration of every variant (no new
+//! physics).
 //!
 //! The word lists avoid the words of the paraphrase sets in `assets/language/` (development
 //! and held-out) except the commonest English ones ("please", "and then") and the grammar's own,
-//! so that both sets keep measuring generalisation; a test checks the primitives' phrasings
-//! against both files.
+//! so that both sets keep measuring generalisation; a test checks the extra phrasings and
+//! connectives against both files.
 
 use rand::Rng;
 
@@ -103,8 +105,22 @@ pub fn extra_gerunds(primitive: Primitive) -> &'static [&'static str] {
     }
 }
 
+/// The optional kinds of variant, beyond the grammar's phrasings, number words, politeness and
+/// the base connectives. Each one off leaves the random draws of a variant exactly as without it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Extras {
+    /// A primitive's grammar phrasing may give way to one of its [`extra_phrasings`] (and a
+    /// turn's gerund to one of its [`extra_gerunds`]).
+    pub phrasings: bool,
+    /// "then" may also become one of [`EXTRA_SEQUENCE_CONNECTIVES`], and "T while G" may be said
+    /// as a conjunction of T and the turn's imperative ([`PARALLEL_CONJUNCTIONS`]).
+    pub connectives: bool,
+}
+
 /// Probability that a variant swaps one grammar phrasing for one of its extra phrasings.
 const SWAP_PROBABILITY: f64 = 0.5;
+/// Probability that a parallel composition is said as a conjunction, with extra connectives.
+const CONJUNCTION_PROBABILITY: f64 = 0.5;
 
 const NUMBER_WORDS: [&str; 6] = ["one", "two", "three", "four", "five", "six"];
 const PREFIXES: [&str; 8] = [
@@ -119,17 +135,38 @@ const PREFIXES: [&str; 8] = [
 ];
 const SUFFIXES: [&str; 5] = [" please", " now", " for me", " thanks", " right away"];
 const SEQUENCE_CONNECTIVES: [&str; 4] = [" then ", " and then ", " then next ", " and next "];
+/// Connectives for "then" with [`Extras::connectives`].
+pub const EXTRA_SEQUENCE_CONNECTIVES: [&str; 4] = [
+    ", then ",
+    " and afterwards ",
+    " then afterwards ",
+    " and subsequently ",
+];
 const PARALLEL_CONNECTIVES: [&str; 3] = [" while ", " while also ", " whilst "];
+/// With [`Extras::connectives`], "T while G" may become T, the first string, an imperative
+/// phrasing of G's turn, the second string: "walk forward and turn left simultaneously".
+pub const PARALLEL_CONJUNCTIONS: [(&str, &str); 4] = [
+    (" and ", " simultaneously"),
+    (" and simultaneously ", ""),
+    (" and concurrently ", ""),
+    (" and ", " concurrently"),
+];
 
 /// A random surface variant of `instruction` (a canonical grammar instruction); the original
-/// wording is one of the possible outcomes. With `extra_phrasings`, a primitive's grammar
-/// phrasing may also give way to one of its [`extra_phrasings`] (off, the random draws are
-/// exactly those of the variants without them).
-pub fn variant(instruction: &str, extra_phrasings: bool, rng: &mut impl Rng) -> String {
-    let instruction = if extra_phrasings {
+/// wording is one of the possible outcomes; `extras` says which optional kinds it may use.
+pub fn variant(instruction: &str, extras: Extras, rng: &mut impl Rng) -> String {
+    let instruction = if extras.phrasings {
         swap_phrasings(instruction, rng)
     } else {
         instruction.to_string()
+    };
+    let instruction = match instruction.split_once(" while ") {
+        Some((translation, gerund))
+            if extras.connectives && rng.random_bool(CONJUNCTION_PROBABILITY) =>
+        {
+            as_conjunction(translation, gerund, extras, rng).unwrap_or(instruction)
+        }
+        _ => instruction,
     };
     let mut words: Vec<String> = Vec::new();
     for word in instruction.split(' ') {
@@ -141,9 +178,19 @@ pub fn variant(instruction: &str, extra_phrasings: bool, rng: &mut impl Rng) -> 
         }
     }
     let mut text = words.join(" ");
+    let extra_sequence: &[&str] = if extras.connectives {
+        &EXTRA_SEQUENCE_CONNECTIVES
+    } else {
+        &[]
+    };
+    let sequence: Vec<&str> = SEQUENCE_CONNECTIVES
+        .iter()
+        .chain(extra_sequence)
+        .copied()
+        .collect();
     for (keyword, options) in [
-        (" then ", &SEQUENCE_CONNECTIVES[..]),
-        (" while ", &PARALLEL_CONNECTIVES[..]),
+        (" then ", &sequence[..]),
+        (" while ", &PARALLEL_CONNECTIVES),
     ] {
         if text.contains(keyword) {
             let replacement = options[rng.random_range(0..options.len())];
@@ -157,6 +204,28 @@ pub fn variant(instruction: &str, extra_phrasings: bool, rng: &mut impl Rng) -> 
         text.push_str(SUFFIXES[rng.random_range(0..SUFFIXES.len())]);
     }
     text
+}
+
+/// "`translation` while `gerund`" as a conjunction of the translation and an imperative
+/// phrasing of the gerund's turn ([`PARALLEL_CONJUNCTIONS`]); `None` if `gerund` is no turn's.
+fn as_conjunction(
+    translation: &str,
+    gerund: &str,
+    extras: Extras,
+    rng: &mut impl Rng,
+) -> Option<String> {
+    let turn = Primitive::ALL
+        .into_iter()
+        .find(|&p| p.gerunds().contains(&gerund) || extra_gerunds(p).contains(&gerund))?;
+    let extra: &[&str] = if extras.phrasings {
+        extra_phrasings(turn)
+    } else {
+        &[]
+    };
+    let imperatives: Vec<&str> = turn.phrasings().iter().chain(extra).copied().collect();
+    let imperative = imperatives[rng.random_range(0..imperatives.len())];
+    let (between, after) = PARALLEL_CONJUNCTIONS[rng.random_range(0..PARALLEL_CONJUNCTIONS.len())];
+    Some(format!("{translation}{between}{imperative}{after}"))
 }
 
 /// `instruction` with each grammar phrasing of a primitive (or gerund of a turn) replaced, with
@@ -199,11 +268,11 @@ fn swap_phrasings(instruction: &str, rng: &mut impl Rng) -> String {
 }
 
 /// `count` distinct wordings of `instruction`, the instruction itself first (fewer when the
-/// variants run out after a bounded number of draws); `extra_phrasings` as for [`variant`].
+/// variants run out after a bounded number of draws); `extras` as for [`variant`].
 pub fn wordings(
     instruction: &str,
     count: usize,
-    extra_phrasings: bool,
+    extras: Extras,
     rng: &mut impl Rng,
 ) -> Vec<String> {
     let mut out = vec![instruction.to_string()];
@@ -211,7 +280,7 @@ pub fn wordings(
         if out.len() >= count {
             break;
         }
-        let v = variant(instruction, extra_phrasings, rng);
+        let v = variant(instruction, extras, rng);
         if !out.contains(&v) {
             out.push(v);
         }
@@ -268,6 +337,11 @@ mod tests {
                 );
             }
         }
+        let allowed = |word: &str| {
+            grammar_words.contains(word)
+                || ["a", "the", "your", "and", "then", "while"].contains(&word)
+                || !paraphrase_words.contains(word)
+        };
         for p in Primitive::ALL {
             for extra in extra_phrasings(p).iter().chain(extra_gerunds(p)) {
                 assert!(
@@ -276,12 +350,26 @@ mod tests {
                 );
                 for word in extra.split(' ') {
                     assert!(
-                        grammar_words.contains(word)
-                            || ["a", "the", "your"].contains(&word)
-                            || !paraphrase_words.contains(word),
+                        allowed(word),
                         "'{word}' of '{extra}' is a word of the paraphrase sets"
                     );
                 }
+            }
+        }
+        let conjunctions = PARALLEL_CONJUNCTIONS.iter().flat_map(|(b, a)| [*b, *a]);
+        for connective in EXTRA_SEQUENCE_CONNECTIVES
+            .iter()
+            .copied()
+            .chain(conjunctions)
+        {
+            for word in connective
+                .split(|c: char| !c.is_ascii_alphabetic())
+                .filter(|w| !w.is_empty())
+            {
+                assert!(
+                    allowed(word),
+                    "'{word}' of '{connective}' is a word of the paraphrase sets"
+                );
             }
         }
     }
@@ -290,11 +378,16 @@ mod tests {
     fn variants_keep_the_meaning_the_parser_reads() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let instruction = "walk forward for 3 steps then turn left for 2 seconds";
-        let all = wordings(instruction, 12, true, &mut rng);
+        let extras = Extras {
+            phrasings: true,
+            connectives: true,
+        };
+        let all = wordings(instruction, 24, extras, &mut rng);
         assert_eq!(all[0], instruction);
         assert!(all.len() > 6, "{all:?}");
         let mut seen_number_word = false;
         let mut seen_extra_phrasing = false;
+        let mut seen_extra_connective = false;
         for v in &all {
             let core = PREFIXES.iter().fold(v.clone(), |t, p| {
                 t.strip_prefix(p).unwrap_or(&t).to_string()
@@ -304,7 +397,9 @@ mod tests {
                 .fold(core, |t, s| t.strip_suffix(s).unwrap_or(&t).to_string());
             let core = SEQUENCE_CONNECTIVES
                 .iter()
+                .chain(&EXTRA_SEQUENCE_CONNECTIVES)
                 .fold(core, |t, c| t.replace(c, " then "));
+            seen_extra_connective |= EXTRA_SEQUENCE_CONNECTIVES.iter().any(|c| v.contains(c));
             let core = canonical_phrasings(&core);
             seen_extra_phrasing |= Primitive::ALL
                 .iter()
@@ -319,14 +414,81 @@ mod tests {
         }
         assert!(seen_number_word, "{all:?}");
         assert!(seen_extra_phrasing, "{all:?}");
-        let again = wordings(instruction, 12, true, &mut ChaCha8Rng::seed_from_u64(1));
+        assert!(seen_extra_connective, "{all:?}");
+        let again = wordings(instruction, 24, extras, &mut ChaCha8Rng::seed_from_u64(1));
         assert_eq!(all, again, "same seed, same wordings");
+    }
+
+    #[test]
+    fn a_parallel_composition_said_as_a_conjunction_keeps_its_parts() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let extras = Extras {
+            phrasings: false,
+            connectives: true,
+        };
+        let translation = "walk forward for 3 seconds";
+        let instruction = format!("{translation} while turning left");
+        let mut conjunctions = 0;
+        for _ in 0..60 {
+            let v = variant(&instruction, extras, &mut rng);
+            let core = PREFIXES.iter().fold(v.clone(), |t, p| {
+                t.strip_prefix(p).unwrap_or(&t).to_string()
+            });
+            let core = SUFFIXES
+                .iter()
+                .fold(core, |t, s| t.strip_suffix(s).unwrap_or(&t).to_string())
+                .replace("three", "3");
+            if PARALLEL_CONNECTIVES.iter().any(|c| core.contains(c)) {
+                continue;
+            }
+            let (between, after) = PARALLEL_CONJUNCTIONS
+                .iter()
+                .find(|(b, a)| core.contains(b) && core.ends_with(a))
+                .unwrap_or_else(|| panic!("'{v}' is neither form"));
+            let (left, right) = core.split_once(between).expect("the conjunction");
+            let right = right.strip_suffix(after).expect("the ending");
+            assert_eq!(crate::parse(left), crate::parse(translation), "{v}");
+            assert!(Primitive::TurnLeft.phrasings().contains(&right), "{v}");
+            conjunctions += 1;
+        }
+        assert!((10..50).contains(&conjunctions), "{conjunctions} of 60");
+    }
+
+    #[test]
+    fn without_extras_no_extra_connective_appears() {
+        let instruction = "walk backward for 2 steps then run forward";
+        let base = wordings(
+            instruction,
+            12,
+            Extras::default(),
+            &mut ChaCha8Rng::seed_from_u64(5),
+        );
+        let parallel = "step left while turning right";
+        let base_parallel = wordings(
+            parallel,
+            12,
+            Extras::default(),
+            &mut ChaCha8Rng::seed_from_u64(5),
+        );
+        for v in base.iter().chain(&base_parallel) {
+            assert!(
+                !EXTRA_SEQUENCE_CONNECTIVES.iter().any(|c| v.contains(c))
+                    && !v.contains("simultaneously")
+                    && !v.contains("concurrently"),
+                "{v}"
+            );
+        }
     }
 
     #[test]
     fn without_extra_phrasings_only_the_grammar_phrasings_appear() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        for v in wordings("run forward for 2 seconds then stop", 12, false, &mut rng) {
+        for v in wordings(
+            "run forward for 2 seconds then stop",
+            12,
+            Extras::default(),
+            &mut rng,
+        ) {
             assert!(v.contains("run forward") && v.contains("stop"), "{v}");
         }
     }
