@@ -456,27 +456,19 @@ mod tests {
 
     #[test]
     fn without_extras_no_extra_connective_appears() {
-        let instruction = "walk backward for 2 steps then run forward";
-        let base = wordings(
-            instruction,
-            12,
-            Extras::default(),
-            &mut ChaCha8Rng::seed_from_u64(5),
-        );
-        let parallel = "step left while turning right";
-        let base_parallel = wordings(
-            parallel,
-            12,
-            Extras::default(),
-            &mut ChaCha8Rng::seed_from_u64(5),
-        );
-        for v in base.iter().chain(&base_parallel) {
-            assert!(
-                !EXTRA_SEQUENCE_CONNECTIVES.iter().any(|c| v.contains(c))
-                    && !v.contains("simultaneously")
-                    && !v.contains("concurrently"),
-                "{v}"
-            );
+        for instruction in [
+            "walk backward for 2 steps then run forward",
+            "step left while turning right",
+        ] {
+            let mut rng = ChaCha8Rng::seed_from_u64(5);
+            for v in wordings(instruction, 12, Extras::default(), &mut rng) {
+                assert!(
+                    !EXTRA_SEQUENCE_CONNECTIVES.iter().any(|c| v.contains(c))
+                        && !v.contains("simultaneously")
+                        && !v.contains("concurrently"),
+                    "{v}"
+                );
+            }
         }
     }
 
