@@ -178,16 +178,11 @@ pub fn variant(instruction: &str, extras: Extras, rng: &mut impl Rng) -> String 
         }
     }
     let mut text = words.join(" ");
-    let extra_sequence: &[&str] = if extras.connectives {
-        &EXTRA_SEQUENCE_CONNECTIVES
-    } else {
-        &[]
-    };
-    let sequence: Vec<&str> = SEQUENCE_CONNECTIVES
-        .iter()
-        .chain(extra_sequence)
-        .copied()
-        .collect();
+    let sequence = options(
+        &SEQUENCE_CONNECTIVES,
+        &EXTRA_SEQUENCE_CONNECTIVES,
+        extras.connectives,
+    );
     for (keyword, options) in [
         (" then ", &sequence[..]),
         (" while ", &PARALLEL_CONNECTIVES),
@@ -206,6 +201,12 @@ pub fn variant(instruction: &str, extras: Extras, rng: &mut impl Rng) -> String 
     text
 }
 
+/// `base`, followed by `extra` when `with_extra`: the choices of one draw.
+fn options<'a>(base: &[&'a str], extra: &[&'a str], with_extra: bool) -> Vec<&'a str> {
+    let extra = if with_extra { extra } else { &[] };
+    base.iter().chain(extra).copied().collect()
+}
+
 /// "`translation` while `gerund`" as a conjunction of the translation and an imperative
 /// phrasing of the gerund's turn ([`PARALLEL_CONJUNCTIONS`]); `None` if `gerund` is no turn's.
 fn as_conjunction(
@@ -217,12 +218,7 @@ fn as_conjunction(
     let turn = Primitive::ALL
         .into_iter()
         .find(|&p| p.gerunds().contains(&gerund) || extra_gerunds(p).contains(&gerund))?;
-    let extra: &[&str] = if extras.phrasings {
-        extra_phrasings(turn)
-    } else {
-        &[]
-    };
-    let imperatives: Vec<&str> = turn.phrasings().iter().chain(extra).copied().collect();
+    let imperatives = options(turn.phrasings(), extra_phrasings(turn), extras.phrasings);
     let imperative = imperatives[rng.random_range(0..imperatives.len())];
     let (between, after) = PARALLEL_CONJUNCTIONS[rng.random_range(0..PARALLEL_CONJUNCTIONS.len())];
     Some(format!("{translation}{between}{imperative}{after}"))
