@@ -8,7 +8,8 @@ embedding, and counts the lines whose nearest phrasing belongs to the right prim
 the accuracy of a 1-nearest-neighbour reader of the embedding: a paraphrase that lands nearer
 another primitive's phrasing is one the embedder itself confuses.
 
-Embeddings come from the `embed` example (build it first: `cargo build --release --examples`).
+Embeddings come from the `embed` example (build it first: `cargo build --release --examples`),
+or from another embedder command given as `--embed` (`scripts/embed_numpy.py`).
 Prints one line per paraphrase and writes the totals and lines as JSON to --json.
 
     python3 scripts/nearest_phrasing.py --json out.json \
@@ -19,6 +20,7 @@ import argparse
 import json
 import math
 import re
+import shlex
 import subprocess
 import sys
 
@@ -55,7 +57,11 @@ def cosine(a, b):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("files", nargs="+", help="paraphrase sets (JSON Lines text, canonical)")
-    parser.add_argument("--embed", default="target/release/examples/embed")
+    parser.add_argument(
+        "--embed",
+        default="target/release/examples/embed",
+        help="embedder command (JSON Lines in and out), e.g. \"python3 scripts/embed_numpy.py\"",
+    )
     parser.add_argument("--json", help="write the totals and lines here")
     args = parser.parse_args()
 
@@ -73,7 +79,7 @@ def main():
                     queries.append((path, entry["text"], entry["canonical"]))
     texts = sorted({p for p, _ in pool} | {t for _, t, _ in queries})
     embedded = subprocess.run(
-        [args.embed],
+        shlex.split(args.embed),
         input="\n".join(json.dumps({"text": t}) for t in texts),
         capture_output=True,
         text=True,

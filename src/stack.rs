@@ -18,8 +18,10 @@ use ilc_sim::{CassieModel, SimConfig};
 /// locomotion issue (`assets/README.md`).
 pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 
-/// The default behavior transformer: trained on the demonstrations of [`DEFAULT_POLICY`].
-pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ppo_finetune_averaged";
+/// The default behavior transformer: trained on the demonstrations of [`DEFAULT_POLICY`]
+/// (`assets/behavior/ppo_finetune_averaged`, the default of sessions 18 to 22), then continued
+/// by four DAgger iterations on demonstrations it executed itself (session 23).
+pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/dagger23";
 
 /// The command-line options that pick the stack, shared by the protocol examples.
 #[derive(Debug, Clone, clap::Args)]

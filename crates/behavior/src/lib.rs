@@ -14,6 +14,7 @@ mod error;
 pub mod generalization;
 pub mod generator;
 pub mod grammar;
+pub mod interpolation;
 mod oracle;
 mod parser;
 pub mod probe;

@@ -78,9 +78,23 @@ pub enum BehaviorError {
         "the dataset has {0} usable demonstrations; at least 2 are needed for a train/test split"
     )]
     TooSmall(usize),
+    /// Two transformers that cannot be interpolated ([`crate::interpolation::interpolate`]).
+    #[error("cannot interpolate: {0}")]
+    NotInterpolable(String),
     /// candle failed.
     #[error("candle: {0}")]
     Candle(#[from] candle_core::Error),
+}
+
+impl BehaviorError {
+    /// The [`BehaviorError::Io`] of an operation on `path`, for `map_err`.
+    pub(crate) fn io(path: &Path) -> impl Fn(std::io::Error) -> Self + use<> {
+        let path = path.display().to_string();
+        move |source| Self::Io {
+            path: path.clone(),
+            source,
+        }
+    }
 }
 
 /// Training hyper-parameters.
@@ -199,14 +213,25 @@ impl BehaviorWeightsConfig {
     /// [`BehaviorError::Io`] when it cannot be read, [`BehaviorError::Config`] when it does not
     /// parse.
     pub fn read(json: &Path) -> Result<Self, BehaviorError> {
-        let text = std::fs::read_to_string(json).map_err(|source| BehaviorError::Io {
-            path: json.display().to_string(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(json).map_err(BehaviorError::io(json))?;
         serde_json::from_str(&text).map_err(|e| BehaviorError::Config {
             path: json.display().to_string(),
             message: e.to_string(),
         })
+    }
+
+    /// Writes it as `json`, atomically (a temporary file, then a rename).
+    ///
+    /// # Errors
+    /// [`BehaviorError::Io`] when it cannot be written.
+    pub fn write(&self, json: &Path) -> Result<(), BehaviorError> {
+        let tmp = json.with_extension("tmp");
+        let text = serde_json::to_string_pretty(self).map_err(|e| BehaviorError::Config {
+            path: json.display().to_string(),
+            message: e.to_string(),
+        })?;
+        std::fs::write(&tmp, text).map_err(BehaviorError::io(&tmp))?;
+        std::fs::rename(&tmp, json).map_err(BehaviorError::io(json))
     }
 
     /// Values per tick the transformer reads ([`model_state_dim`]).
@@ -880,28 +905,16 @@ impl BehaviorTrainer {
     /// # Errors
     /// I/O or candle errors.
     pub fn save(&self, dir: &Path, provenance: &str) -> Result<(), BehaviorError> {
-        let io = |path: &Path| {
-            let path = path.display().to_string();
-            move |source| BehaviorError::Io {
-                path: path.clone(),
-                source,
-            }
-        };
-        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        std::fs::create_dir_all(dir).map_err(BehaviorError::io(dir))?;
         let weights = dir.join("behavior.safetensors");
         let tmp = weights.with_extension("tmp");
         self.varmap.save(&tmp)?;
-        std::fs::rename(&tmp, &weights).map_err(io(&weights))?;
-        let mut config = self.weights.clone();
-        config.provenance = provenance.to_string();
-        let json = dir.join("behavior.json");
-        let tmp = json.with_extension("tmp");
-        let text = serde_json::to_string_pretty(&config).map_err(|e| BehaviorError::Config {
-            path: json.display().to_string(),
-            message: e.to_string(),
-        })?;
-        std::fs::write(&tmp, text).map_err(io(&tmp))?;
-        std::fs::rename(&tmp, &json).map_err(io(&json))
+        std::fs::rename(&tmp, &weights).map_err(BehaviorError::io(&weights))?;
+        let config = BehaviorWeightsConfig {
+            provenance: provenance.to_string(),
+            ..self.weights.clone()
+        };
+        config.write(&dir.join("behavior.json"))
     }
 }
 
@@ -1029,10 +1042,7 @@ impl TrainedBehavior {
             });
         }
         let weights = dir.join("behavior.safetensors");
-        let bytes = std::fs::read(&weights).map_err(|source| BehaviorError::Io {
-            path: weights.display().to_string(),
-            source,
-        })?;
+        let bytes = std::fs::read(&weights).map_err(BehaviorError::io(&weights))?;
         let vb = VarBuilder::from_buffered_safetensors(bytes, DType::F32, &Device::Cpu)?;
         let model = BehaviorTransformer::new(config.model.clone(), vb)?;
         Ok(Self { config, model })

@@ -714,3 +714,103 @@ fn every_shipped_transformer_loads_and_its_rounded_copies_agree() -> anyhow::Res
     assert!(loaded >= 3, "only {loaded} shipped transformers found");
     Ok(())
 }
+
+#[test]
+fn interpolation_mixes_the_weights_of_one_lineage_only() -> anyhow::Result<()> {
+    use ilc_behavior::interpolation::interpolate;
+    let (dataset, embeddings) = synthetic();
+    let config = BehaviorTrainConfig {
+        batch_size: 4,
+        learning_rate: 3e-3,
+        ..BehaviorTrainConfig::default()
+    };
+    let dir = std::env::temp_dir().join(format!("ilc-interpolation-{}", std::process::id()));
+    let mut trainer = BehaviorTrainer::new(
+        config.clone(),
+        toy_model(),
+        dataset.clone(),
+        embeddings.clone(),
+    )?;
+    trainer.epoch()?;
+    trainer.save(&dir.join("early"), "early")?;
+    for _ in 0..5 {
+        trainer.epoch()?;
+    }
+    trainer.save(&dir.join("late"), "late")?;
+    let tensors = |name: &str| {
+        candle_core::safetensors::load(
+            dir.join(name).join("behavior.safetensors"),
+            &candle_core::Device::Cpu,
+        )
+    };
+    let (early, late) = (tensors("early")?, tensors("late")?);
+    let moved = early
+        .iter()
+        .map(|(name, tensor)| {
+            (tensor - &late[name])?
+                .abs()?
+                .flatten_all()?
+                .max(0)?
+                .to_scalar::<f32>()
+        })
+        .collect::<candle_core::Result<Vec<f32>>>()?;
+    assert!(
+        moved.iter().any(|&gap| gap > 1e-4),
+        "training moved the weights"
+    );
+    for (fraction, name) in [(0.0, "mix0"), (0.25, "mix25"), (1.0, "mix100")] {
+        let mixed_config = interpolate(
+            &dir.join("early"),
+            &dir.join("late"),
+            fraction,
+            &dir.join(name),
+        )?;
+        assert!(
+            mixed_config.provenance.contains("early") && mixed_config.provenance.contains("late")
+        );
+        assert_eq!(TrainedBehavior::load(&dir.join(name))?.config, mixed_config);
+        let mixed = tensors(name)?;
+        assert_eq!(mixed.len(), early.len());
+        for (tensor, value) in &mixed {
+            let expected =
+                ((early[tensor].clone() * (1.0 - fraction))? + (late[tensor].clone() * fraction)?)?;
+            let gap = (value - expected)?
+                .abs()?
+                .flatten_all()?
+                .max(0)?
+                .to_scalar::<f32>()?;
+            assert!(gap < 1e-6, "{tensor} at {fraction}: {gap}");
+        }
+    }
+    let wider = BehaviorConfig {
+        feed_forward: 48,
+        ..toy_model()
+    };
+    BehaviorTrainer::new(config, wider, dataset, embeddings)?.save(&dir.join("wider"), "wider")?;
+    for (to, fraction) in [("wider", 0.5), ("late", 1.5), ("late", -0.1)] {
+        assert!(matches!(
+            interpolate(
+                &dir.join("early"),
+                &dir.join(to),
+                fraction,
+                &dir.join("refused")
+            ),
+            Err(BehaviorError::NotInterpolable(_))
+        ));
+    }
+    assert!(
+        !dir.join("refused").exists(),
+        "a refused interpolation writes nothing"
+    );
+    assert!(matches!(
+        interpolate(
+            &dir.join("early"),
+            &dir.join("missing"),
+            0.5,
+            &dir.join("refused")
+        ),
+        Err(BehaviorError::Io { .. })
+    ));
+    std::fs::remove_dir_all(&dir)?;
+    Ok(())
+}
