@@ -743,16 +743,13 @@ fn interpolation_mixes_the_weights_of_one_lineage_only() -> anyhow::Result<()> {
             &candle_core::Device::Cpu,
         )
     };
+    let largest_gap = |a: &candle_core::Tensor, b: &candle_core::Tensor| {
+        (a - b)?.abs()?.flatten_all()?.max(0)?.to_scalar::<f32>()
+    };
     let (early, late) = (tensors("early")?, tensors("late")?);
     let moved = early
         .iter()
-        .map(|(name, tensor)| {
-            (tensor - &late[name])?
-                .abs()?
-                .flatten_all()?
-                .max(0)?
-                .to_scalar::<f32>()
-        })
+        .map(|(name, tensor)| largest_gap(tensor, &late[name]))
         .collect::<candle_core::Result<Vec<f32>>>()?;
     assert!(
         moved.iter().any(|&gap| gap > 1e-4),
@@ -774,11 +771,7 @@ fn interpolation_mixes_the_weights_of_one_lineage_only() -> anyhow::Result<()> {
         for (tensor, value) in &mixed {
             let expected =
                 ((early[tensor].clone() * (1.0 - fraction))? + (late[tensor].clone() * fraction)?)?;
-            let gap = (value - expected)?
-                .abs()?
-                .flatten_all()?
-                .max(0)?
-                .to_scalar::<f32>()?;
+            let gap = largest_gap(value, &expected)?;
             assert!(gap < 1e-6, "{tensor} at {fraction}: {gap}");
         }
     }
