@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::Parser;
+use ilc::embed_with_bar;
 use ilc::plot::{Panel, Series, read_numeric_csv, stacked_panels};
 use ilc_behavior::demonstrations::Dataset;
 use ilc_behavior::grammar::Category;
@@ -19,7 +20,7 @@ use ilc_behavior::training::{
 };
 use ilc_behavior::transformer::BehaviorConfig;
 use ilc_behavior::{augment, generator};
-use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource, embed_in_parallel};
+use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -327,28 +328,6 @@ fn main() -> anyhow::Result<()> {
     bar.finish();
     println!("weights and curves in {}", args.out.display());
     Ok(())
-}
-
-/// Embeds `texts` on `threads` threads behind a progress bar naming `what`.
-fn embed_with_bar(
-    embedder: &impl Embedder,
-    texts: &[&str],
-    threads: usize,
-    what: &str,
-) -> anyhow::Result<Vec<Vec<f32>>> {
-    let bar = ProgressBar::new(texts.len() as u64);
-    bar.set_style(ProgressStyle::with_template(&format!(
-        "{{elapsed_precise}} [{{bar:30}}] embedding {what} {{pos}}/{{len}}"
-    ))?);
-    let start = std::time::Instant::now();
-    let embeddings = embed_in_parallel(embedder, texts, threads, &|n| bar.inc(n as u64))?;
-    bar.finish_and_clear();
-    eprintln!(
-        "embedded {} {what} in {:.0} s on {threads} threads",
-        texts.len(),
-        start.elapsed().as_secs_f64()
-    );
-    Ok(embeddings)
 }
 
 /// `count` grammar instructions for the program probe, each in one random wording, embedded.

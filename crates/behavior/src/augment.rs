@@ -122,8 +122,8 @@ const SWAP_PROBABILITY: f64 = 0.5;
 /// Probability that a parallel composition is said as a conjunction, with extra connectives.
 const CONJUNCTION_PROBABILITY: f64 = 0.5;
 
-const NUMBER_WORDS: [&str; 6] = ["one", "two", "three", "four", "five", "six"];
-const PREFIXES: [&str; 8] = [
+pub(crate) const NUMBER_WORDS: [&str; 6] = ["one", "two", "three", "four", "five", "six"];
+pub(crate) const PREFIXES: [&str; 8] = [
     "please ",
     "now ",
     "okay ",
@@ -133,8 +133,9 @@ const PREFIXES: [&str; 8] = [
     "go ahead and ",
     "i need you to ",
 ];
-const SUFFIXES: [&str; 5] = [" please", " now", " for me", " thanks", " right away"];
-const SEQUENCE_CONNECTIVES: [&str; 4] = [" then ", " and then ", " then next ", " and next "];
+pub(crate) const SUFFIXES: [&str; 5] = [" please", " now", " for me", " thanks", " right away"];
+pub(crate) const SEQUENCE_CONNECTIVES: [&str; 4] =
+    [" then ", " and then ", " then next ", " and next "];
 /// Connectives for "then" with [`Extras::connectives`].
 pub const EXTRA_SEQUENCE_CONNECTIVES: [&str; 4] = [
     ", then ",
@@ -142,7 +143,7 @@ pub const EXTRA_SEQUENCE_CONNECTIVES: [&str; 4] = [
     " then afterwards ",
     " and subsequently ",
 ];
-const PARALLEL_CONNECTIVES: [&str; 3] = [" while ", " while also ", " whilst "];
+pub(crate) const PARALLEL_CONNECTIVES: [&str; 3] = [" while ", " while also ", " whilst "];
 /// With [`Extras::connectives`], "T while G" may become T, the first string, an imperative
 /// phrasing of G's turn, the second string: "walk forward and turn left simultaneously".
 pub const PARALLEL_CONJUNCTIONS: [(&str, &str); 4] = [
@@ -271,17 +272,66 @@ pub fn wordings(
     extras: Extras,
     rng: &mut impl Rng,
 ) -> Vec<String> {
-    let mut out = vec![instruction.to_string()];
+    distinct_draws(instruction, count, || variant(instruction, extras, rng))
+}
+
+/// `first`, then distinct results of `draw` until there are `count` (fewer when `8 * count`
+/// draws do not find them).
+pub(crate) fn distinct_draws(
+    first: &str,
+    count: usize,
+    mut draw: impl FnMut() -> String,
+) -> Vec<String> {
+    let mut out = vec![first.to_string()];
     for _ in 0..count.saturating_mul(8) {
         if out.len() >= count {
             break;
         }
-        let v = variant(instruction, extras, rng);
+        let v = draw();
         if !out.contains(&v) {
             out.push(v);
         }
     }
     out
+}
+
+/// The words a phrasing for training may use without weakening the paraphrase sets in
+/// `assets/language/` (development and held-out) as measures of generalisation.
+#[cfg(test)]
+pub(crate) mod word_check {
+    use std::collections::HashSet;
+
+    use crate::grammar::Primitive;
+
+    /// Whether a word may appear in a training phrasing: a word of the grammar's phrasings, one
+    /// of the commonest English words or of `also_common`, or no word of either paraphrase set.
+    pub(crate) fn allowed_words(also_common: &[&str]) -> impl Fn(&str) -> bool {
+        let common: HashSet<String> = Primitive::ALL
+            .iter()
+            .flat_map(|p| p.phrasings().iter().chain(p.gerunds()))
+            .flat_map(|s| s.split(' '))
+            .chain(["a", "the", "your", "and", "then", "while"])
+            .chain(also_common.iter().copied())
+            .map(str::to_string)
+            .collect();
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/language");
+        let mut paraphrase_words = HashSet::new();
+        for file in ["paraphrases.jsonl", "paraphrases_heldout.jsonl"] {
+            let text = std::fs::read_to_string(root.join(file)).expect("paraphrase set");
+            for line in text.lines().filter(|l| !l.trim().is_empty()) {
+                let value: serde_json::Value = serde_json::from_str(line).expect("JSON line");
+                let paraphrase = value["text"].as_str().expect("text").to_lowercase();
+                paraphrase_words.extend(words(&paraphrase).map(str::to_string));
+            }
+        }
+        move |word: &str| common.contains(word) || !paraphrase_words.contains(word)
+    }
+
+    /// The alphabetic words of `text`.
+    pub(crate) fn words(text: &str) -> impl Iterator<Item = &str> {
+        text.split(|c: char| !c.is_ascii_alphabetic())
+            .filter(|w| !w.is_empty())
+    }
 }
 
 #[cfg(test)]
@@ -313,31 +363,7 @@ mod tests {
 
     #[test]
     fn extra_phrasings_avoid_the_words_of_the_paraphrase_sets() {
-        let grammar_words: std::collections::HashSet<&str> = Primitive::ALL
-            .iter()
-            .flat_map(|p| p.phrasings().iter().chain(p.gerunds()))
-            .flat_map(|s| s.split(' '))
-            .collect();
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/language");
-        let mut paraphrase_words = std::collections::HashSet::new();
-        for file in ["paraphrases.jsonl", "paraphrases_heldout.jsonl"] {
-            let text = std::fs::read_to_string(root.join(file)).expect("paraphrase set");
-            for line in text.lines().filter(|l| !l.trim().is_empty()) {
-                let value: serde_json::Value = serde_json::from_str(line).expect("JSON line");
-                let paraphrase = value["text"].as_str().expect("text").to_lowercase();
-                paraphrase_words.extend(
-                    paraphrase
-                        .split(|c: char| !c.is_ascii_alphabetic())
-                        .filter(|w| !w.is_empty())
-                        .map(str::to_string),
-                );
-            }
-        }
-        let allowed = |word: &str| {
-            grammar_words.contains(word)
-                || ["a", "the", "your", "and", "then", "while"].contains(&word)
-                || !paraphrase_words.contains(word)
-        };
+        let allowed = word_check::allowed_words(&[]);
         for p in Primitive::ALL {
             for extra in extra_phrasings(p).iter().chain(extra_gerunds(p)) {
                 assert!(
@@ -358,10 +384,7 @@ mod tests {
             .copied()
             .chain(conjunctions)
         {
-            for word in connective
-                .split(|c: char| !c.is_ascii_alphabetic())
-                .filter(|w| !w.is_empty())
-            {
+            for word in word_check::words(connective) {
                 assert!(
                     allowed(word),
                     "'{word}' of '{connective}' is a word of the paraphrase sets"

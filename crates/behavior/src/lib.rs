@@ -5,17 +5,20 @@
 //!
 //! Beside them: annotated [`demonstrations`], the behavior [`transformer`] and its
 //! [`training`], the 50 Hz language [`controller`] (transformer + locomotion policy) and the
-//! [`generalization`] evaluation on paraphrases.
+//! [`generalization`] evaluation on paraphrases; the wide [`paraphrase`] generator and the
+//! text-only [`distillation`] of the transformer's instruction encoder.
 
 pub mod augment;
 pub mod controller;
 pub mod demonstrations;
+pub mod distillation;
 mod error;
 pub mod generalization;
 pub mod generator;
 pub mod grammar;
 pub mod interpolation;
 mod oracle;
+pub mod paraphrase;
 mod parser;
 pub mod probe;
 pub mod training;

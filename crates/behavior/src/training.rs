@@ -81,6 +81,10 @@ pub enum BehaviorError {
     /// Two transformers that cannot be interpolated ([`crate::interpolation::interpolate`]).
     #[error("cannot interpolate: {0}")]
     NotInterpolable(String),
+    /// An instruction encoder that cannot be distilled as asked
+    /// ([`crate::distillation::InstructionDistiller`]).
+    #[error("cannot distil the instruction encoder: {0}")]
+    NotDistillable(String),
     /// candle failed.
     #[error("candle: {0}")]
     Candle(#[from] candle_core::Error),
@@ -95,6 +99,16 @@ impl BehaviorError {
             source,
         }
     }
+}
+
+/// Whether the instruction's examples are held out of the program probe's (and the
+/// instruction distillation's) training: a tenth of the instructions, by a hash of the text,
+/// the same on every run.
+pub(crate) fn is_held_out_instruction(instruction: &str) -> bool {
+    instruction
+        .bytes()
+        .fold(0u32, |h, b| h.wrapping_mul(31).wrapping_add(b as u32))
+        .is_multiple_of(10)
 }
 
 /// Training hyper-parameters.
@@ -597,12 +611,11 @@ impl BehaviorTrainer {
             if tested.contains(example.instruction.as_str()) {
                 continue;
             }
-            let held = example
-                .instruction
-                .bytes()
-                .fold(0u32, |h, b| h.wrapping_mul(31).wrapping_add(b as u32))
-                .is_multiple_of(10);
-            let set = if held { &mut held_out } else { &mut train };
+            let set = if is_held_out_instruction(&example.instruction) {
+                &mut held_out
+            } else {
+                &mut train
+            };
             set.push(
                 self.weights.normalize_embedding(&example.embedding),
                 &example.program,

@@ -38,8 +38,11 @@ pub use ilc_kernels::Precision;
 
 use crate::grammar::CONTEXT_TICKS;
 
-/// Sizes of a behavior transformer; saved beside its weights.
+/// Sizes of a behavior transformer; saved beside its weights. A field this version does not
+/// know is an error, not ignored: weights from a later version (an instruction adapter, say)
+/// must not run as a different network.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BehaviorConfig {
     /// Size of the language embedding (384 for all-MiniLM-L6-v2, 4096 for e5-mistral).
     pub embedding_dim: usize,
@@ -76,6 +79,14 @@ pub struct BehaviorConfig {
     /// before the heads. `false`: no layer norm anywhere.
     #[serde(default = "enabled")]
     pub layer_norm: bool,
+    /// 0 (the paper's, and every file written before this field): the standardised embedding
+    /// enters the instruction encoder as it is. `h > 0`: first through the instruction
+    /// adapter, a residual MLP [h] of the embedding's own size (`e + mlp(e)`), which
+    /// [`crate::distillation`] adds to a trained transformer (its output layer starting at zero,
+    /// so the transformer is unchanged until the adapter learns) to give the encoder the
+    /// capacity to read wide paraphrases.
+    #[serde(default)]
+    pub embedding_adapter: usize,
 }
 
 fn enabled() -> bool {
@@ -98,6 +109,7 @@ impl BehaviorConfig {
             attention_ticks: None,
             position_code: true,
             layer_norm: true,
+            embedding_adapter: 0,
         }
     }
 
@@ -374,6 +386,7 @@ impl Block {
 #[derive(Clone)]
 pub struct BehaviorTransformer {
     config: BehaviorConfig,
+    embedding_adapter: Option<Mlp>,
     embedding_encoder: Mlp,
     state_encoder: Mlp,
     blocks: Vec<Block>,
@@ -428,7 +441,18 @@ impl BehaviorTransformer {
             .map(|k| Block::new(&config, vb.pp(format!("block{k}"))))
             .collect::<candle_core::Result<_>>()?;
         let head = |name: &str, n: usize| Projection::new(d, n, vb.pp(name));
+        let embedding_adapter = (config.embedding_adapter > 0)
+            .then(|| {
+                Mlp::new(
+                    config.embedding_dim,
+                    config.embedding_adapter,
+                    config.embedding_dim,
+                    vb.pp("embedding_adapter"),
+                )
+            })
+            .transpose()?;
         Ok(Self {
+            embedding_adapter,
             embedding_encoder: Mlp::new(
                 config.embedding_dim,
                 config.encoder_hidden,
@@ -476,6 +500,11 @@ impl BehaviorTransformer {
     pub fn rounded(&self, precision: Precision) -> candle_core::Result<Self> {
         let [x, y, turn, stop] = &self.heads;
         Ok(Self {
+            embedding_adapter: self
+                .embedding_adapter
+                .as_ref()
+                .map(|adapter| adapter.rounded(precision))
+                .transpose()?,
             embedding_encoder: self.embedding_encoder.rounded(precision)?,
             state_encoder: self.state_encoder.rounded(precision)?,
             blocks: self
@@ -494,12 +523,17 @@ impl BehaviorTransformer {
     }
 
     /// The language part of the tokens: `embedding` `[B, embedding_dim]` (standardised) to
-    /// `[B, part_dim]`.
+    /// `[B, part_dim]`, through the instruction adapter first when there is one.
     ///
     /// # Errors
     /// candle shape errors.
     pub fn encode_instruction(&self, embedding: &Tensor) -> candle_core::Result<Tensor> {
-        self.embedding_encoder.forward(embedding)
+        match &self.embedding_adapter {
+            Some(adapter) => self
+                .embedding_encoder
+                .forward(&(embedding + adapter.forward(embedding)?)?),
+            None => self.embedding_encoder.forward(embedding),
+        }
     }
 
     /// Tokens `[B, T, model_dim]` of `states` `[B, T, state_dim]` at position indices

@@ -807,3 +807,172 @@ fn interpolation_mixes_the_weights_of_one_lineage_only() -> anyhow::Result<()> {
     std::fs::remove_dir_all(&dir)?;
     Ok(())
 }
+
+#[test]
+fn distillation_teaches_the_encoder_only_and_generalises_to_held_out_instructions()
+-> anyhow::Result<()> {
+    use ilc_behavior::distillation::{
+        DistillationConfig, DistillationExample, InstructionDistiller,
+    };
+    use rand::{Rng, SeedableRng};
+    let (dataset, embeddings) = synthetic();
+    let config = BehaviorTrainConfig {
+        batch_size: 4,
+        ..BehaviorTrainConfig::default()
+    };
+    let dir = std::env::temp_dir().join(format!("ilc-distillation-{}", std::process::id()));
+    let mut trainer = BehaviorTrainer::new(config, toy_model(), dataset, embeddings)?;
+    trainer.epoch()?;
+    trainer.save(&dir.join("teacher"), "teacher")?;
+    // Each wording is its instruction's embedding moved by one of three fixed "styles" (as a
+    // polite prefix moves a sentence embedding): learnable, and the same for unseen
+    // instructions: the instructions differ in the first three dimensions, the styles move
+    // the fourth, which the encoder can learn to ignore. Both are drawn in the teacher's
+    // standardised units.
+    let standard = BehaviorWeightsConfig::read(&dir.join("teacher").join("behavior.json"))?;
+    let (mean, std) = (&standard.embedding_mean, &standard.embedding_std);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let styles: Vec<Vec<f32>> = [-1.0, 0.5, 1.0]
+        .iter()
+        .map(|shift| vec![0.0, 0.0, 0.0, shift * std[3]])
+        .collect();
+    let mut examples = Vec::new();
+    for instruction in generator::instructions(Category::Constrained)
+        .iter()
+        .take(160)
+    {
+        let mut embedding: Vec<f32> = mean
+            .iter()
+            .zip(std)
+            .map(|(m, s)| m + s * rng.random_range(-1.0..1.0))
+            .collect();
+        embedding[3] = mean[3];
+        let program = ilc_behavior::parse(instruction)?;
+        for style in [&vec![0.0; 4]].into_iter().chain(&styles) {
+            examples.push(DistillationExample {
+                instruction: instruction.clone(),
+                program: program.clone(),
+                wording_embedding: embedding.iter().zip(style).map(|(e, s)| e + s).collect(),
+                instruction_embedding: embedding.clone(),
+            });
+        }
+    }
+    let distil = DistillationConfig {
+        batch_size: 32,
+        learning_rate: 3e-3,
+        ..DistillationConfig::default()
+    };
+    let teacher = dir.join("teacher");
+    let mut distiller =
+        InstructionDistiller::new(&teacher, "toy-embedder", &examples, distil.clone())?;
+    let (train, held_out) = distiller.sizes();
+    assert!(train > 400 && held_out > 20, "{train} / {held_out}");
+    let before = distiller.held_out_fit()?;
+    let mut last = None;
+    for _ in 0..40 {
+        last = Some(distiller.epoch()?);
+    }
+    let after = last.expect("epochs ran");
+    assert!(
+        after.held_out.wordings.loss < before.wordings.loss * 0.3,
+        "{before:?} -> {after:?}"
+    );
+    assert_eq!(
+        before.instructions.loss, 0.0,
+        "the student starts as the teacher"
+    );
+    distiller.save(&dir.join("student"), "distilled")?;
+    let student = TrainedBehavior::load(&dir.join("student"))?;
+    assert!(
+        student.config.provenance.starts_with("teacher")
+            && student.config.provenance.ends_with("distilled")
+    );
+    let tensors = |name: &str| {
+        candle_core::safetensors::load(
+            dir.join(name).join("behavior.safetensors"),
+            &candle_core::Device::Cpu,
+        )
+    };
+    let (old, new) = (tensors("teacher")?, tensors("student")?);
+    assert_eq!(old.len(), new.len());
+    for (name, tensor) in &old {
+        let gap = (tensor - &new[name])?
+            .abs()?
+            .flatten_all()?
+            .max(0)?
+            .to_scalar::<f32>()?;
+        assert_eq!(
+            gap > 0.0,
+            name.starts_with("embedding_encoder."),
+            "{name} moved by {gap}"
+        );
+    }
+    let refused = |examples: &[DistillationExample], embedder: &str| {
+        InstructionDistiller::new(&teacher, embedder, examples, distil.clone()).err()
+    };
+    assert!(matches!(
+        refused(&examples, "another-embedder"),
+        Some(BehaviorError::EmbedderMismatch { .. })
+    ));
+    assert!(matches!(
+        refused(&[], "toy-embedder"),
+        Some(BehaviorError::NotDistillable(_))
+    ));
+    let mut wrong_size = examples.clone();
+    wrong_size[5].wording_embedding.push(0.0);
+    assert!(matches!(
+        refused(&wrong_size, "toy-embedder"),
+        Some(BehaviorError::NotDistillable(_))
+    ));
+    assert!(matches!(
+        InstructionDistiller::new(
+            &dir.join("absent"),
+            "toy-embedder",
+            &examples,
+            distil.clone()
+        ),
+        Err(BehaviorError::Io { .. })
+    ));
+    // An instruction adapter starts as the identity (the teacher's codes exactly), learns, and
+    // travels with the weights; a student with one refuses another size.
+    let with_adapter = DistillationConfig {
+        adapter_hidden: 8,
+        ..distil.clone()
+    };
+    let mut adapted = InstructionDistiller::new(&teacher, "toy-embedder", &examples, with_adapter)?;
+    assert_eq!(adapted.held_out_fit()?.instructions.loss, 0.0);
+    let first = adapted.epoch()?;
+    for _ in 0..20 {
+        adapted.epoch()?;
+    }
+    assert!(adapted.held_out_fit()?.wordings.loss < first.held_out.wordings.loss);
+    adapted.save(&dir.join("adapted"), "adapted")?;
+    let loaded = TrainedBehavior::load(&dir.join("adapted"))?;
+    assert_eq!(loaded.config.model.embedding_adapter, 8);
+    assert_eq!(tensors("adapted")?.len(), old.len() + 4);
+    let other_size = DistillationConfig {
+        adapter_hidden: 16,
+        ..distil
+    };
+    assert!(matches!(
+        InstructionDistiller::new(&dir.join("adapted"), "toy-embedder", &examples, other_size),
+        Err(BehaviorError::NotDistillable(_))
+    ));
+    // A sizes field this version does not know is refused, not ignored.
+    let json = dir.join("adapted").join("behavior.json");
+    let text = std::fs::read_to_string(&json)?;
+    std::fs::write(
+        &json,
+        text.replacen(
+            "\"embedding_adapter\"",
+            "\"future_part\": 1, \"embedding_adapter\"",
+            1,
+        ),
+    )?;
+    assert!(matches!(
+        TrainedBehavior::load(&dir.join("adapted")),
+        Err(BehaviorError::Config { .. })
+    ));
+    std::fs::remove_dir_all(&dir)?;
+    Ok(())
+}

@@ -1,0 +1,619 @@
+//! A wide paraphrase generator of grammar instructions, for teaching the transformer's
+//! instruction encoder without physics ([`crate::distillation`]).
+//!
+//! [`crate::augment`] varies an instruction for training on demonstrations, where every
+//! wording costs an epoch's worth of ticks; here a wording costs one sentence embedding, so the
+//! banks are wide: many more phrasings per primitive and per turn gerund, durations and step
+//! counts said several ways ("for three full seconds", "taking 2 strides"), a constrained
+//! primitive with its duration first ("for 3 seconds, walk forward"), more connectives for
+//! "then" and for "while", politeness and filler. An instruction is read into its parts
+//! ([`Shape`]) and each part is said anew, so a wording means what its instruction means by
+//! construction.
+//!
+//! The word lists avoid the words of the paraphrase sets in `assets/language/` (development and
+//! held-out) except the commonest English ones, as [`crate::augment`]'s do; a test checks them
+//! against both files.
+
+use rand::Rng;
+
+use crate::ParseError;
+use crate::augment::{
+    EXTRA_SEQUENCE_CONNECTIVES, NUMBER_WORDS, PARALLEL_CONJUNCTIONS, PARALLEL_CONNECTIVES,
+    PREFIXES, SEQUENCE_CONNECTIVES, SUFFIXES, distinct_draws, extra_gerunds, extra_phrasings,
+};
+use crate::grammar::Primitive;
+
+/// Phrasings of `primitive` beyond the grammar's and [`extra_phrasings`].
+pub fn wide_phrasings(primitive: Primitive) -> &'static [&'static str] {
+    match primitive {
+        Primitive::Stop => &[
+            "remain motionless",
+            "stay motionless",
+            "pause",
+            "pause in place",
+            "rest",
+            "rest in place",
+            "remain idle",
+            "stand by",
+            "wait",
+            "wait in place",
+            "stay here",
+            "come to rest",
+            "cease motion",
+            "stand motionless",
+            "settle in place",
+        ],
+        Primitive::WalkForward => &[
+            "stride ahead",
+            "travel ahead",
+            "progress forward",
+            "amble ahead",
+            "go onward",
+            "move onward",
+            "step forward",
+            "walk frontward",
+            "press forward",
+            "continue forward",
+            "continue ahead",
+            "forge ahead",
+            "trek forward",
+            "tread forward",
+            "go straight",
+            "walk straight",
+        ],
+        Primitive::WalkBackward => &[
+            "backpedal",
+            "recede",
+            "backtrack",
+            "move rearward",
+            "go rearward",
+            "travel rearward",
+            "stride rearward",
+            "amble rearward",
+            "back off",
+            "back away",
+            "backstep",
+            "step backward",
+            "walk back",
+            "move back",
+            "go back",
+        ],
+        Primitive::StepLeft => &[
+            "drift left",
+            "edge left",
+            "edge to the left",
+            "shimmy left",
+            "crab left",
+            "sidle leftward",
+            "move leftward",
+            "go leftward",
+            "travel leftward",
+            "translate to the left",
+            "glide to the left",
+            "step to the left",
+            "step laterally left",
+            "make a lateral step left",
+            "drift to the left",
+            "shimmy to the left",
+        ],
+        Primitive::StepRight => &[
+            "drift right",
+            "edge right",
+            "edge to the right",
+            "shimmy right",
+            "crab right",
+            "sidle rightward",
+            "move rightward",
+            "go rightward",
+            "travel rightward",
+            "translate to the right",
+            "glide to the right",
+            "step to the right",
+            "step laterally right",
+            "make a lateral step right",
+            "drift to the right",
+            "shimmy to the right",
+        ],
+        Primitive::TurnLeft => &[
+            "swivel to the left",
+            "yaw to the left",
+            "wheel to the left",
+            "revolve left",
+            "rotate leftward",
+            "turn leftward",
+            "twist left",
+            "spin to the left",
+            "rotate to the left",
+            "spin counterclockwise",
+            "revolve counterclockwise",
+            "turn your heading left",
+            "reorient to the left",
+            "turn in place to the left",
+            "rotate in place to the left",
+        ],
+        Primitive::TurnRight => &[
+            "swivel to the right",
+            "yaw to the right",
+            "wheel to the right",
+            "revolve right",
+            "rotate rightward",
+            "turn rightward",
+            "twist right",
+            "spin to the right",
+            "rotate to the right",
+            "spin clockwise",
+            "revolve clockwise",
+            "turn your heading right",
+            "reorient to the right",
+            "turn in place to the right",
+            "rotate in place to the right",
+        ],
+        Primitive::RunForward => &[
+            "race ahead",
+            "hurry ahead",
+            "rush ahead",
+            "charge ahead",
+            "bolt ahead",
+            "gallop forward",
+            "speed forward",
+            "zoom forward",
+            "hustle forward",
+            "run full speed",
+            "go full speed",
+            "sprint flat out",
+            "sprint onward",
+            "run rapidly",
+            "hasten forward",
+        ],
+    }
+}
+
+/// Gerunds of a turn beyond the grammar's and [`extra_gerunds`]; empty for translations.
+pub fn wide_gerunds(primitive: Primitive) -> &'static [&'static str] {
+    match primitive {
+        Primitive::TurnLeft => &[
+            "swiveling to the left",
+            "yawing to the left",
+            "wheeling to the left",
+            "revolving left",
+            "twisting left",
+            "rotating leftward",
+            "turning leftward",
+            "spinning counterclockwise",
+            "rotating counterclockwise",
+            "rotating to the left",
+        ],
+        Primitive::TurnRight => &[
+            "swiveling to the right",
+            "yawing to the right",
+            "wheeling to the right",
+            "revolving right",
+            "twisting right",
+            "rotating rightward",
+            "turning rightward",
+            "spinning clockwise",
+            "rotating clockwise",
+            "rotating to the right",
+        ],
+        _ => &[],
+    }
+}
+
+/// Ways of saying "for N seconds": `{n}` is the count, `{u}` "second" or "seconds".
+const SECONDS_FORMS: [&str; 7] = [
+    "for {n} {u}",
+    "for {n} full {u}",
+    "for {n} whole {u}",
+    "lasting {n} {u}",
+    "during {n} {u}",
+    "for the next {n} {u}",
+    "for {n} {s}",
+];
+/// Ways of saying "for N steps": `{n}` is the count, `{u}` "step" or "steps", `{s}` the
+/// other noun's form.
+const STEPS_FORMS: [&str; 6] = [
+    "for {n} {u}",
+    "for {n} full {u}",
+    "taking {n} {u}",
+    "lasting {n} {u}",
+    "for the next {n} {u}",
+    "for {n} {s}",
+];
+/// Connectives for "then" beyond [`SEQUENCE_CONNECTIVES`] and [`EXTRA_SEQUENCE_CONNECTIVES`].
+const WIDE_SEQUENCE_CONNECTIVES: [&str; 9] = [
+    " followed by ",
+    ", and then ",
+    "; then ",
+    " and afterward ",
+    " and later ",
+    " thereafter ",
+    " and thereafter ",
+    " and when done ",
+    " and when finished ",
+];
+/// Connectives before a turn's gerund beyond [`PARALLEL_CONNECTIVES`].
+const WIDE_PARALLEL_CONNECTIVES: [&str; 4] = [
+    ", ",
+    " while simultaneously ",
+    " while concurrently ",
+    ", simultaneously ",
+];
+/// Conjunctions of a translation and a turn's imperative beyond [`PARALLEL_CONJUNCTIONS`].
+const WIDE_PARALLEL_CONJUNCTIONS: [(&str, &str); 5] = [
+    (" and ", " together"),
+    (" and meanwhile ", ""),
+    (" and ", " in parallel"),
+    (" plus ", ""),
+    (" and also ", " simultaneously"),
+];
+const WIDE_PREFIXES: [&str; 11] = [
+    "kindly ",
+    "would you ",
+    "robot, ",
+    "hey robot, ",
+    "i would like you to ",
+    "i'd like you to ",
+    "let's ",
+    "you should ",
+    "try to ",
+    "alright, ",
+    "ok ",
+];
+const WIDE_SUFFIXES: [&str; 7] = [
+    ", thank you",
+    " if possible",
+    " when ready",
+    " immediately",
+    " promptly",
+    " for now",
+    " straight away",
+];
+
+/// How a constrained part ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Constraint {
+    /// After this many seconds (1 to 6).
+    Seconds(u32),
+    /// After this many footsteps (1 to 6).
+    Steps(u32),
+}
+
+/// One primitive of an instruction, constrained or not.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Part {
+    /// What it does.
+    pub primitive: Primitive,
+    /// When it ends (`None`: until the next part or command).
+    pub constraint: Option<Constraint>,
+}
+
+/// A grammar instruction read into its parts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// A primitive or a constrained primitive.
+    Single(Part),
+    /// "A then B".
+    Sequence(Part, Part),
+    /// "T while G": a translation with a turn.
+    Parallel(Part, Primitive),
+}
+
+impl Shape {
+    /// Reads a grammar instruction (as [`crate::generator`] writes them) into its parts.
+    ///
+    /// # Errors
+    /// The parser's error when `instruction` is not in the grammar; [`ParseError::UnknownBehavior`]
+    /// for a phrasing the grammar accepts in another spelling than its own lists'.
+    pub fn of(instruction: &str) -> Result<Self, ParseError> {
+        crate::parse(instruction)?;
+        if let Some((first, second)) = instruction.split_once(" then ") {
+            return Ok(Self::Sequence(part(first)?, part(second)?));
+        }
+        if let Some((translation, gerund)) = instruction.split_once(" while ") {
+            let turn = Primitive::ALL
+                .into_iter()
+                .find(|p| p.gerunds().contains(&gerund))
+                .ok_or_else(|| unknown(gerund))?;
+            return Ok(Self::Parallel(part(translation)?, turn));
+        }
+        Ok(Self::Single(part(instruction)?))
+    }
+
+    /// The shape said in the grammar's first phrasings, digits and connectives.
+    pub fn canonical(&self) -> String {
+        let say = |part: &Part| {
+            let phrase = part.primitive.phrasings()[0];
+            match part.constraint {
+                None => phrase.to_string(),
+                Some(c) => {
+                    let (n, one, many) = match c {
+                        Constraint::Seconds(n) => (n, "second", "seconds"),
+                        Constraint::Steps(n) => (n, "step", "steps"),
+                    };
+                    format!("{phrase} for {n} {}", if n == 1 { one } else { many })
+                }
+            }
+        };
+        match self {
+            Self::Single(p) => say(p),
+            Self::Sequence(a, b) => format!("{} then {}", say(a), say(b)),
+            Self::Parallel(t, turn) => format!("{} while {}", say(t), turn.gerunds()[0]),
+        }
+    }
+}
+
+fn unknown(phrase: &str) -> ParseError {
+    ParseError::UnknownBehavior {
+        phrase: phrase.to_string(),
+    }
+}
+
+/// One part of a grammar instruction: a phrasing of a primitive, then maybe "for N unit".
+fn part(text: &str) -> Result<Part, ParseError> {
+    let constrained = text.rsplit_once(" for ").and_then(|(phrase, tail)| {
+        let (count, unit) = tail.split_once(' ')?;
+        let n: u32 = count.parse().ok()?;
+        let constraint = match unit {
+            "second" | "seconds" => Constraint::Seconds(n),
+            "step" | "steps" => Constraint::Steps(n),
+            _ => return None,
+        };
+        Some((phrase, constraint))
+    });
+    let (phrase, constraint) = match constrained {
+        Some((phrase, c)) => (phrase, Some(c)),
+        None => (text, None),
+    };
+    let primitive = Primitive::ALL
+        .into_iter()
+        .find(|p| p.phrasings().contains(&phrase))
+        .ok_or_else(|| unknown(phrase))?;
+    Ok(Part {
+        primitive,
+        constraint,
+    })
+}
+
+fn pick<'a>(options: &[&'a str], rng: &mut impl Rng) -> &'a str {
+    options[rng.random_range(0..options.len())]
+}
+
+/// Every phrasing of `primitive`: the grammar's, [`extra_phrasings`] and [`wide_phrasings`].
+fn all_phrasings(primitive: Primitive) -> Vec<&'static str> {
+    [
+        primitive.phrasings(),
+        extra_phrasings(primitive),
+        wide_phrasings(primitive),
+    ]
+    .concat()
+}
+
+/// Every gerund of a turn: the grammar's, [`extra_gerunds`] and [`wide_gerunds`].
+fn all_gerunds(turn: Primitive) -> Vec<&'static str> {
+    [turn.gerunds(), extra_gerunds(turn), wide_gerunds(turn)].concat()
+}
+
+/// A count as a digit or a number word, even odds.
+fn count(n: u32, rng: &mut impl Rng) -> String {
+    match NUMBER_WORDS.get((n as usize).wrapping_sub(1)) {
+        Some(word) if rng.random_bool(0.5) => word.to_string(),
+        _ => n.to_string(),
+    }
+}
+
+/// A duration or step count said one of several ways.
+fn constraint_text(constraint: Constraint, rng: &mut impl Rng) -> String {
+    let (n, forms, unit, other) = match constraint {
+        Constraint::Seconds(n) => (
+            n,
+            &SECONDS_FORMS[..],
+            ["second", "seconds"],
+            ["sec", "secs"],
+        ),
+        Constraint::Steps(n) => (
+            n,
+            &STEPS_FORMS[..],
+            ["step", "steps"],
+            ["stride", "strides"],
+        ),
+    };
+    if n == 1 && rng.random_bool(0.2) {
+        return format!("for a single {}", unit[0]);
+    }
+    let plural = usize::from(n != 1);
+    pick(forms, rng)
+        .replace("{n}", &count(n, rng))
+        .replace("{u}", unit[plural])
+        .replace("{s}", other[plural])
+}
+
+/// A part said anew: one of its primitive's phrasings and its constraint, if any.
+fn part_text(part: Part, rng: &mut impl Rng) -> String {
+    let phrase = pick(&all_phrasings(part.primitive), rng);
+    match part.constraint {
+        None => phrase.to_string(),
+        Some(c) => format!("{phrase} {}", constraint_text(c, rng)),
+    }
+}
+
+/// A random wide paraphrase of `shape`.
+pub fn paraphrase(shape: &Shape, rng: &mut impl Rng) -> String {
+    let core = match *shape {
+        Shape::Single(
+            part @ Part {
+                constraint: Some(c),
+                ..
+            },
+        ) if rng.random_bool(0.2) => {
+            format!(
+                "{}, {}",
+                constraint_text(c, rng),
+                pick(&all_phrasings(part.primitive), rng)
+            )
+        }
+        Shape::Single(part) => part_text(part, rng),
+        Shape::Sequence(first, second) => {
+            let connectives = [
+                &SEQUENCE_CONNECTIVES[..],
+                &EXTRA_SEQUENCE_CONNECTIVES,
+                &WIDE_SEQUENCE_CONNECTIVES,
+            ]
+            .concat();
+            let first = part_text(first, rng);
+            let connective = pick(&connectives, rng);
+            format!("{first}{connective}{}", part_text(second, rng))
+        }
+        Shape::Parallel(translation, turn) => {
+            let translation = part_text(translation, rng);
+            if rng.random_bool(0.5) {
+                let connectives = [&PARALLEL_CONNECTIVES[..], &WIDE_PARALLEL_CONNECTIVES].concat();
+                let connective = pick(&connectives, rng);
+                format!("{translation}{connective}{}", pick(&all_gerunds(turn), rng))
+            } else {
+                let conjunctions =
+                    [&PARALLEL_CONJUNCTIONS[..], &WIDE_PARALLEL_CONJUNCTIONS].concat();
+                let (between, after) = conjunctions[rng.random_range(0..conjunctions.len())];
+                let imperative = pick(&all_phrasings(turn), rng);
+                format!("{translation}{between}{imperative}{after}")
+            }
+        }
+    };
+    let prefixes = [&PREFIXES[..], &WIDE_PREFIXES].concat();
+    let suffixes = [&SUFFIXES[..], &WIDE_SUFFIXES].concat();
+    let prefix = if rng.random_bool(0.5) {
+        pick(&prefixes, rng)
+    } else {
+        ""
+    };
+    let suffix = if rng.random_bool(0.3) {
+        pick(&suffixes, rng)
+    } else {
+        ""
+    };
+    format!("{prefix}{core}{suffix}")
+}
+
+/// `count` distinct wide paraphrases of the grammar instruction `instruction`, the instruction
+/// itself first (fewer when the draws run out).
+///
+/// # Errors
+/// As [`Shape::of`].
+pub fn wide_wordings(
+    instruction: &str,
+    count: usize,
+    rng: &mut impl Rng,
+) -> Result<Vec<String>, ParseError> {
+    let shape = Shape::of(instruction)?;
+    Ok(distinct_draws(instruction, count, || {
+        paraphrase(&shape, rng)
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::augment::word_check;
+    use crate::generator;
+    use crate::grammar::Category;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn wide_words_avoid_the_words_of_the_paraphrase_sets() {
+        let allowed = word_check::allowed_words(&["you", "for", "s", "d", "i"]);
+        let phrasings = Primitive::ALL
+            .iter()
+            .flat_map(|&p| wide_phrasings(p).iter().chain(wide_gerunds(p)));
+        let conjunctions = WIDE_PARALLEL_CONJUNCTIONS.iter().flat_map(|(b, a)| [b, a]);
+        let texts = phrasings
+            .chain(&SECONDS_FORMS)
+            .chain(&STEPS_FORMS)
+            .chain(&WIDE_SEQUENCE_CONNECTIVES)
+            .chain(&WIDE_PARALLEL_CONNECTIVES)
+            .chain(conjunctions)
+            .chain(&WIDE_PREFIXES)
+            .chain(&WIDE_SUFFIXES);
+        for text in texts {
+            let text = text
+                .replace("{n}", "")
+                .replace("{u}", "")
+                .replace("{s}", "");
+            for word in word_check::words(&text) {
+                assert!(
+                    allowed(word),
+                    "'{word}' of '{text}' is a word of the paraphrase sets"
+                );
+            }
+        }
+        for p in Primitive::ALL {
+            for phrase in wide_phrasings(p) {
+                assert!(
+                    crate::parse(phrase).is_err(),
+                    "'{phrase}' is in the grammar"
+                );
+                assert!(!extra_phrasings(p).contains(phrase), "'{phrase}' twice");
+            }
+        }
+    }
+
+    #[test]
+    fn every_grammar_instruction_reads_into_parts_that_mean_it() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut instructions: Vec<String> = [Category::Primitive, Category::Constrained]
+            .iter()
+            .flat_map(|&c| generator::instructions(c).iter().cloned())
+            .collect();
+        instructions
+            .extend((0..3000).map(|_| generator::sample(Category::Composition, &mut rng).into()));
+        for instruction in &instructions {
+            let shape = Shape::of(instruction).expect(instruction);
+            assert_eq!(
+                crate::parse(&shape.canonical()),
+                crate::parse(instruction),
+                "{instruction}"
+            );
+        }
+        assert!(matches!(
+            Shape::of("walk forward for 3 steps then turn left"),
+            Ok(Shape::Sequence(
+                Part {
+                    primitive: Primitive::WalkForward,
+                    constraint: Some(Constraint::Steps(3))
+                },
+                Part {
+                    primitive: Primitive::TurnLeft,
+                    constraint: None
+                }
+            ))
+        ));
+        assert!(Shape::of("do a backflip").is_err());
+    }
+
+    #[test]
+    fn wide_wordings_are_distinct_reproducible_and_keep_the_counts() {
+        let instruction = "step left for 3 steps then turn right for 2 seconds";
+        let all = wide_wordings(instruction, 40, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+        assert_eq!(all[0], instruction);
+        assert_eq!(all.len(), 40);
+        let distinct: std::collections::HashSet<&String> = all.iter().collect();
+        assert_eq!(distinct.len(), all.len());
+        let again = wide_wordings(instruction, 40, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+        assert_eq!(all, again, "same seed, same wordings");
+        let said = |text: &str, n: &str, word: &str| text.contains(n) || text.contains(word);
+        for text in &all {
+            assert!(said(text, "3", "three") && said(text, "2", "two"), "{text}");
+            assert!(
+                !text.contains("forward") && !text.contains("backward"),
+                "{text}"
+            );
+        }
+        let wide = all.iter().filter(|t| {
+            wide_phrasings(Primitive::StepLeft)
+                .iter()
+                .chain(wide_phrasings(Primitive::TurnRight))
+                .any(|p| t.contains(p))
+        });
+        assert!(wide.count() >= 10, "{all:?}");
+        assert!(wide_wordings("fly away", 4, &mut ChaCha8Rng::seed_from_u64(1)).is_err());
+    }
+}

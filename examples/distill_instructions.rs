@@ -1,0 +1,229 @@
+//! Teaches a trained behavior transformer's instruction encoder wide paraphrases of the grammar,
+//! without physics (`ilc_behavior::distillation`).
+//!
+//! `cargo run --release --example distill_instructions -- --behavior assets/behavior/dagger23 --out runs/distilled [--compositions 6000 --wordings 12 --epochs 20]`
+//!
+//! Every primitive and constrained grammar instruction and `--compositions` sampled
+//! compositions, each in `--wordings` wordings from `ilc_behavior::paraphrase` (the instruction
+//! itself first), are embedded, with `--anchors` more sampled compositions in their own wording
+//! only; the encoder learns to give each wording its instruction's code.
+//!
+//! Writes `taught.txt` and `anchors.txt` (the instructions, one per line), `distillation.csv`
+//! (per epoch: training loss; held-out loss and program-probe accuracy, over all wordings and
+//! over the instructions' own; epoch 0 is the teacher) and, after every epoch,
+//! `behavior.safetensors` + `behavior.json` (atomically).
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Parser;
+use ilc::embed_with_bar;
+use ilc_behavior::distillation::{
+    DistillationConfig, DistillationExample, HeldOutFit, InstructionDistiller,
+};
+use ilc_behavior::grammar::Category;
+use ilc_behavior::{generator, paraphrase};
+use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// Distils wide paraphrases into a trained transformer's instruction encoder.
+#[derive(Parser)]
+struct Args {
+    /// Trained behavior weights folder (teacher and starting point).
+    #[arg(long)]
+    behavior: PathBuf,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Sampled composition instructions (beside every primitive and constrained one).
+    #[arg(long, default_value_t = 6000)]
+    compositions: usize,
+    /// More sampled composition instructions in their own wording only, anchors that keep the
+    /// codes of the grammar where the teacher had them.
+    #[arg(long, default_value_t = 0)]
+    anchors: usize,
+    /// Wordings per instruction, the instruction itself included.
+    #[arg(long, default_value_t = 12)]
+    wordings: usize,
+    /// Epochs.
+    #[arg(long, default_value_t = 20)]
+    epochs: usize,
+    /// Wordings per step.
+    #[arg(long, default_value_t = 256)]
+    batch_size: usize,
+    /// Adam's step size.
+    #[arg(long, default_value_t = 3e-4)]
+    learning_rate: f64,
+    /// Weight of the (frozen) program probe's loss on the student's codes (0: none).
+    #[arg(long, default_value_t = 0.0)]
+    probe_weight: f64,
+    /// Hidden size of an instruction adapter to add before the encoder (0: none; weights with
+    /// an adapter keep theirs).
+    #[arg(long, default_value_t = 0)]
+    adapter: usize,
+    /// Seed of the instructions, wordings and batch order.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Sentence-embedding model (default: all-MiniLM-L6-v2); it must be the weights' own.
+    #[arg(long)]
+    model: Option<String>,
+    /// Embedding cache file, reused across runs (default: none).
+    #[arg(long)]
+    embedding_cache: Option<PathBuf>,
+    /// Threads that embed (default: every core).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
+    let mut instructions: Vec<String> = [Category::Primitive, Category::Constrained]
+        .iter()
+        .flat_map(|&c| generator::instructions(c).iter().cloned())
+        .collect();
+    instructions.extend(
+        (0..args.compositions).map(|_| generator::sample(Category::Composition, &mut rng).into()),
+    );
+    instructions.sort_unstable();
+    instructions.dedup();
+    let mut wordings = instructions
+        .iter()
+        .map(|i| paraphrase::wide_wordings(i, args.wordings.max(1), &mut rng))
+        .collect::<Result<Vec<_>, _>>()?;
+    let paraphrased: std::collections::HashSet<String> = instructions.iter().cloned().collect();
+    let mut anchors: Vec<String> = (0..args.anchors)
+        .map(|_| generator::sample(Category::Composition, &mut rng).to_string())
+        .filter(|i| !paraphrased.contains(i))
+        .collect();
+    anchors.sort_unstable();
+    anchors.dedup();
+    wordings.extend(anchors.iter().map(|a| vec![a.clone()]));
+    let anchor_count = anchors.len();
+    instructions.extend(anchors);
+    let mut texts: Vec<&str> = wordings.iter().flatten().map(String::as_str).collect();
+    texts.sort_unstable();
+    texts.dedup();
+    eprintln!(
+        "{} wordings of {} instructions ({} distinct texts)",
+        wordings.iter().map(Vec::len).sum::<usize>(),
+        instructions.len(),
+        texts.len()
+    );
+    let source = match &args.model {
+        Some(m) => ModelSource::parse(m)?,
+        None => ModelSource::default_model()?,
+    };
+    let inner = ilc_language::load(&source, &Device::Cpu)?;
+    let embedder = match &args.embedding_cache {
+        Some(path) => CachedEmbedder::with_file(inner, path)?,
+        None => CachedEmbedder::in_memory(inner),
+    };
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    });
+    let vectors = embed_with_bar(&embedder, &texts, threads, "wordings")?;
+    embedder.save()?;
+    let by_text: std::collections::HashMap<&str, Vec<f32>> =
+        texts.iter().copied().zip(vectors).collect();
+    let mut examples = Vec::new();
+    for (instruction, wordings) in instructions.iter().zip(&wordings) {
+        let program = ilc_behavior::parse(instruction)?;
+        for wording in wordings {
+            examples.push(DistillationExample {
+                instruction: instruction.clone(),
+                program: program.clone(),
+                wording_embedding: by_text[wording.as_str()].clone(),
+                instruction_embedding: by_text[instruction.as_str()].clone(),
+            });
+        }
+    }
+    let config = DistillationConfig {
+        batch_size: args.batch_size,
+        learning_rate: args.learning_rate,
+        probe_weight: args.probe_weight,
+        seed: args.seed,
+        adapter_hidden: args.adapter,
+        ..DistillationConfig::default()
+    };
+    let mut distiller =
+        InstructionDistiller::new(&args.behavior, embedder.model_id(), &examples, config)
+            .with_context(|| format!("starting from {}", args.behavior.display()))?;
+    std::fs::create_dir_all(&args.out)?;
+    let (taught, anchored) = instructions.split_at(instructions.len() - anchor_count);
+    for (name, list) in [("taught.txt", taught), ("anchors.txt", anchored)] {
+        std::fs::write(args.out.join(name), list.join("\n") + "\n")?;
+    }
+    let csv_path = args.out.join("distillation.csv");
+    let mut csv = std::fs::File::create(&csv_path)?;
+    writeln!(
+        csv,
+        "epoch,train_loss,held_out_loss,held_out_probe_accuracy,held_out_instruction_loss,held_out_instruction_probe_accuracy,seconds"
+    )?;
+    let row = |csv: &mut std::fs::File, epoch: usize, train: f64, fit: HeldOutFit, s: f64| {
+        let (w, i) = (fit.wordings, fit.instructions);
+        writeln!(
+            csv,
+            "{epoch},{train},{},{},{},{},{s:.1}",
+            w.loss, w.probe_accuracy, i.loss, i.probe_accuracy
+        )
+    };
+    let teacher = distiller.held_out_fit()?;
+    row(&mut csv, 0, f64::NAN, teacher, 0.0)?;
+    let (train, held_out) = distiller.sizes();
+    eprintln!(
+        "{train} training and {held_out} held-out wordings; teacher: held-out loss {:.4}, probe accuracy {:.3} (on the instructions' own wordings {:.3})",
+        teacher.wordings.loss, teacher.wordings.probe_accuracy, teacher.instructions.probe_accuracy
+    );
+    let bar = ProgressBar::new(args.epochs as u64);
+    bar.set_style(ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:30}] epoch {pos}/{len} {msg}",
+    )?);
+    let provenance = format!(
+        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions sampled) in {} wide wordings each and {} anchor compositions in their own wording ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, seed {}",
+        instructions.len() - anchor_count,
+        args.compositions,
+        args.wordings,
+        anchor_count,
+        embedder.model_id(),
+        args.adapter,
+        args.epochs,
+        args.batch_size,
+        args.learning_rate,
+        args.probe_weight,
+        args.seed
+    );
+    for _ in 0..args.epochs {
+        let stats = distiller.epoch()?;
+        row(
+            &mut csv,
+            stats.epoch,
+            stats.train_loss,
+            stats.held_out,
+            stats.seconds,
+        )?;
+        csv.flush()?;
+        distiller.save(
+            &args.out,
+            &format!("{provenance}; saved after epoch {}", stats.epoch),
+        )?;
+        let (w, i) = (stats.held_out.wordings, stats.held_out.instructions);
+        let message = format!(
+            "train loss {:.4}, held-out loss {:.4}, probe {:.3}; own wordings: loss {:.4}, probe {:.3}",
+            stats.train_loss, w.loss, w.probe_accuracy, i.loss, i.probe_accuracy
+        );
+        eprintln!("epoch {}: {message}", stats.epoch);
+        bar.set_message(message);
+        bar.inc(1);
+    }
+    bar.finish();
+    println!(
+        "weights in {}, curve in {}",
+        args.out.display(),
+        csv_path.display()
+    );
+    Ok(())
+}
