@@ -27,7 +27,9 @@ use serde::Serialize;
 
 use crate::grammar::Program;
 use crate::probe::{self, ProgramProbe};
-use crate::training::{BehaviorError, BehaviorWeightsConfig, is_held_out_instruction};
+use crate::training::{
+    BehaviorError, BehaviorWeightsConfig, is_held_out_instruction, save_weights,
+};
 use crate::transformer::BehaviorTransformer;
 
 /// Name prefix of the instruction encoder's tensors, trained with the adapter's.
@@ -390,16 +392,11 @@ impl InstructionDistiller {
     /// # Errors
     /// [`BehaviorError::Io`] and candle errors.
     pub fn save(&self, out: &Path, provenance: &str) -> Result<(), BehaviorError> {
-        std::fs::create_dir_all(out).map_err(BehaviorError::io(out))?;
-        let weights = out.join("behavior.safetensors");
-        let tmp = weights.with_extension("tmp");
-        self.varmap.save(&tmp)?;
-        std::fs::rename(&tmp, &weights).map_err(BehaviorError::io(&weights))?;
         let config = BehaviorWeightsConfig {
             provenance: format!("{}; then {provenance}", self.weights.provenance),
             ..self.weights.clone()
         };
-        config.write(&out.join("behavior.json"))
+        save_weights(&self.varmap, &config, out)
     }
 }
 

@@ -918,16 +918,11 @@ impl BehaviorTrainer {
     /// # Errors
     /// I/O or candle errors.
     pub fn save(&self, dir: &Path, provenance: &str) -> Result<(), BehaviorError> {
-        std::fs::create_dir_all(dir).map_err(BehaviorError::io(dir))?;
-        let weights = dir.join("behavior.safetensors");
-        let tmp = weights.with_extension("tmp");
-        self.varmap.save(&tmp)?;
-        std::fs::rename(&tmp, &weights).map_err(BehaviorError::io(&weights))?;
         let config = BehaviorWeightsConfig {
             provenance: provenance.to_string(),
             ..self.weights.clone()
         };
-        config.write(&dir.join("behavior.json"))
+        save_weights(&self.varmap, &config, dir)
     }
 }
 
@@ -936,6 +931,24 @@ impl BehaviorTrainer {
 ///
 /// # Errors
 /// [`BehaviorError::StateSize`] when `buffer` holds another number of values from `start`.
+/// Writes `varmap` as `dir/behavior.safetensors` and `config` as `dir/behavior.json`, each
+/// atomically (a temporary file, then a rename), creating `dir`.
+///
+/// # Errors
+/// [`BehaviorError::Io`] and candle errors.
+pub(crate) fn save_weights(
+    varmap: &VarMap,
+    config: &BehaviorWeightsConfig,
+    dir: &Path,
+) -> Result<(), BehaviorError> {
+    std::fs::create_dir_all(dir).map_err(BehaviorError::io(dir))?;
+    let weights = dir.join("behavior.safetensors");
+    let tmp = weights.with_extension("tmp");
+    varmap.save(&tmp)?;
+    std::fs::rename(&tmp, &weights).map_err(BehaviorError::io(&weights))?;
+    config.write(&dir.join("behavior.json"))
+}
+
 fn state_counts(buffer: &[f32], start: usize) -> Result<(f32, f32), BehaviorError> {
     let got = buffer.len().saturating_sub(start);
     if got != STATE_DIM {
