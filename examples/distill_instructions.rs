@@ -48,6 +48,11 @@ struct Args {
     /// Wordings per instruction, the instruction itself included.
     #[arg(long, default_value_t = 12)]
     wordings: usize,
+    /// Times each primitive and constrained instruction's own wording is taught per epoch
+    /// (1: as often as each of its other wordings), so that the grammar's few short
+    /// instructions keep the teacher's codes among many compositions.
+    #[arg(long, default_value_t = 1)]
+    own_repeats: usize,
     /// Epochs.
     #[arg(long, default_value_t = 20)]
     epochs: usize,
@@ -64,6 +69,10 @@ struct Args {
     /// an adapter keep theirs).
     #[arg(long, default_value_t = 0)]
     adapter: usize,
+    /// Deviation of the Gaussian noise added to each standardised wording embedding at each
+    /// step (0: none).
+    #[arg(long, default_value_t = 0.0)]
+    embedding_noise: f64,
     /// Seed of the instructions, wordings and batch order.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -81,10 +90,11 @@ struct Args {
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
-    let mut instructions: Vec<String> = [Category::Primitive, Category::Constrained]
+    let short: std::collections::HashSet<&str> = [Category::Primitive, Category::Constrained]
         .iter()
-        .flat_map(|&c| generator::instructions(c).iter().cloned())
+        .flat_map(|&c| generator::instructions(c).iter().map(String::as_str))
         .collect();
+    let mut instructions: Vec<String> = short.iter().map(|s| s.to_string()).collect();
     instructions.extend(
         (0..args.compositions).map(|_| generator::sample(Category::Composition, &mut rng).into()),
     );
@@ -132,7 +142,13 @@ fn main() -> anyhow::Result<()> {
     let mut examples = Vec::new();
     for (instruction, wordings) in instructions.iter().zip(&wordings) {
         let program = ilc_behavior::parse(instruction)?;
-        for wording in wordings {
+        let repeats = if short.contains(instruction.as_str()) {
+            args.own_repeats.max(1)
+        } else {
+            1
+        };
+        let own = std::iter::repeat_n(instruction, repeats - 1);
+        for wording in wordings.iter().chain(own) {
             examples.push(DistillationExample {
                 instruction: instruction.clone(),
                 program: program.clone(),
@@ -147,6 +163,7 @@ fn main() -> anyhow::Result<()> {
         probe_weight: args.probe_weight,
         seed: args.seed,
         adapter_hidden: args.adapter,
+        embedding_noise: args.embedding_noise,
         ..DistillationConfig::default()
     };
     let mut distiller =
@@ -183,17 +200,19 @@ fn main() -> anyhow::Result<()> {
         "{elapsed_precise} [{bar:30}] epoch {pos}/{len} {msg}",
     )?);
     let provenance = format!(
-        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions sampled) in {} wide wordings each and {} anchor compositions in their own wording ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, seed {}",
+        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions sampled) in {} wide wordings each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, seed {}",
         instructions.len() - anchor_count,
         args.compositions,
         args.wordings,
         anchor_count,
+        args.own_repeats.max(1),
         embedder.model_id(),
         args.adapter,
         args.epochs,
         args.batch_size,
         args.learning_rate,
         args.probe_weight,
+        args.embedding_noise,
         args.seed
     );
     for _ in 0..args.epochs {

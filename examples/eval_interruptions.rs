@@ -77,7 +77,8 @@ struct RunArgs {
     counts: Vec<u32>,
     #[command(flatten)]
     stack: StackArgs,
-    /// Mitigation: none, or the learned detector.
+    /// Mitigation: none, the learned detector, or drop-all (a reference, not a mitigation:
+    /// every interruption dropped, so the falls left are those the interruptions did not cause).
     #[arg(long, value_enum, default_value = "none")]
     gate: GateKind,
     /// The detector (with `--gate detector`).
@@ -89,6 +90,7 @@ struct RunArgs {
 enum GateKind {
     None,
     Detector,
+    DropAll,
 }
 
 fn parse_shard(text: &str) -> anyhow::Result<(usize, usize)> {
@@ -326,15 +328,19 @@ fn main() -> anyhow::Result<()> {
     )?);
     let started = std::time::Instant::now();
     let detector = match args.gate {
-        GateKind::None => None,
+        GateKind::None | GateKind::DropAll => None,
         GateKind::Detector => Some(args.detector.config(embedder.model_id())?),
     };
     let make_gate = || -> Option<Box<dyn ilc_eval::Gate>> {
-        detector.as_ref()?;
-        args.detector
-            .gate(embedder.model_id())
-            .ok()
-            .map(|g| Box::new(g) as Box<dyn ilc_eval::Gate>)
+        match args.gate {
+            GateKind::None => None,
+            GateKind::DropAll => Some(Box::new(ilc_eval::DropEveryInterruption)),
+            GateKind::Detector => args
+                .detector
+                .gate(embedder.model_id())
+                .ok()
+                .map(|g| Box::new(g) as Box<dyn ilc_eval::Gate>),
+        }
     };
     let bare = loaded.model.bare_physics_realtime_factor(1.0)?;
     let bound = bare * threads as f64;
@@ -366,7 +372,11 @@ fn main() -> anyhow::Result<()> {
         "code_version": code_version(),
         "threads": threads,
         "lanes": stack.lanes,
-        "gate": detector.map(|(c, threshold)| serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "provenance": c.provenance })),
+        "gate": match detector {
+            Some((c, threshold)) => serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "provenance": c.provenance }),
+            None if args.gate == GateKind::DropAll => serde_json::json!("drop-all"),
+            None => serde_json::Value::Null,
+        },
         "wall_seconds": wall,
         "episodes_per_second": cells.iter().map(|c| c.episodes).sum::<usize>() as f64 / wall,
         "simulated_seconds_per_wall_second": realtime_factor,

@@ -19,9 +19,11 @@ use ilc_sim::{CassieModel, SimConfig};
 pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 
 /// The default behavior transformer: trained on the demonstrations of [`DEFAULT_POLICY`]
-/// (`assets/behavior/ppo_finetune_averaged`, the default of sessions 18 to 22), then continued
-/// by four DAgger iterations on demonstrations it executed itself (session 23).
-pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/dagger23";
+/// (`assets/behavior/ppo_finetune_averaged`, the default of sessions 18 to 22), continued by
+/// four DAgger iterations on demonstrations it executed itself (`assets/behavior/dagger23`,
+/// session 23), then its instruction encoder taught wide paraphrases without physics
+/// (session 25).
+pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/distilled25";
 
 /// The command-line options that pick the stack, shared by the protocol examples.
 #[derive(Debug, Clone, clap::Args)]

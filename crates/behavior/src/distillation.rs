@@ -60,6 +60,11 @@ pub struct DistillationConfig {
     /// Hidden size of an instruction adapter to add to a transformer that has none (0: none;
     /// a transformer with one keeps and trains its own).
     pub adapter_hidden: usize,
+    /// Standard deviation of the Gaussian noise added to every standardised wording embedding
+    /// at every step (in units of each dimension's spread over the training wordings; 0:
+    /// none), so that the encoder maps a neighbourhood of each wording, not only the wording,
+    /// onto its instruction's code.
+    pub embedding_noise: f64,
 }
 
 impl Default for DistillationConfig {
@@ -71,6 +76,7 @@ impl Default for DistillationConfig {
             max_grad_norm: 1.0,
             seed: 0,
             adapter_hidden: 0,
+            embedding_noise: 0.0,
         }
     }
 }
@@ -355,7 +361,16 @@ impl InstructionDistiller {
         order.shuffle(&mut self.rng);
         let (mut total, mut steps) = (0.0, 0usize);
         for batch in order.chunks(self.config.batch_size.max(1)) {
-            let (embeddings, codes, probe_targets) = self.train.select(batch)?;
+            let (mut embeddings, codes, probe_targets) = self.train.select(batch)?;
+            if self.config.embedding_noise > 0.0 {
+                let noise = gaussian(
+                    embeddings.elem_count(),
+                    self.config.embedding_noise,
+                    &mut self.rng,
+                );
+                let noise = Tensor::from_vec(noise, embeddings.shape(), &Device::Cpu)?;
+                embeddings = (embeddings + noise)?;
+            }
             let student = self.model.encode_instruction(&embeddings)?;
             let mut loss = candle_nn::loss::mse(&student, &codes)?;
             if let Some(probe) = self
@@ -436,6 +451,18 @@ fn new_adapter(
         );
     }
     Ok(tensors.len())
+}
+
+/// `count` draws of a zero-mean Gaussian of deviation `deviation` (Box-Muller on `rng`).
+fn gaussian(count: usize, deviation: f64, rng: &mut ChaCha8Rng) -> Vec<f32> {
+    use rand::Rng;
+    (0..count)
+        .map(|_| {
+            let u: f64 = 1.0 - rng.random::<f64>();
+            let v: f64 = rng.random();
+            (deviation * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()) as f32
+        })
+        .collect()
 }
 
 /// `f` over the rows of `x` in chunks of [`MEASURE_CHUNK`], concatenated.

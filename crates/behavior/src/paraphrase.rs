@@ -269,6 +269,103 @@ const WIDE_SUFFIXES: [&str; 7] = [
     " straight away",
 ];
 
+/// The -ing form of each verb a phrasing starts with, for parts said as gerunds ("after walking
+/// forward for 3 seconds, turn left"); "side step" phrasings have none.
+const GERUNDS: [(&str, &str); 64] = [
+    ("amble", "ambling"),
+    ("back", "backing"),
+    ("backpedal", "backpedaling"),
+    ("backstep", "backstepping"),
+    ("backtrack", "backtracking"),
+    ("be", "being"),
+    ("bolt", "bolting"),
+    ("cease", "ceasing"),
+    ("charge", "charging"),
+    ("come", "coming"),
+    ("continue", "continuing"),
+    ("crab", "crabbing"),
+    ("drift", "drifting"),
+    ("edge", "edging"),
+    ("forge", "forging"),
+    ("gallop", "galloping"),
+    ("glide", "gliding"),
+    ("go", "going"),
+    ("halt", "halting"),
+    ("hasten", "hastening"),
+    ("hurry", "hurrying"),
+    ("hustle", "hustling"),
+    ("jog", "jogging"),
+    ("make", "making"),
+    ("move", "moving"),
+    ("pause", "pausing"),
+    ("press", "pressing"),
+    ("progress", "progressing"),
+    ("race", "racing"),
+    ("recede", "receding"),
+    ("remain", "remaining"),
+    ("reorient", "reorienting"),
+    ("rest", "resting"),
+    ("revolve", "revolving"),
+    ("rotate", "rotating"),
+    ("run", "running"),
+    ("rush", "rushing"),
+    ("saunter", "sauntering"),
+    ("settle", "settling"),
+    ("shimmy", "shimmying"),
+    ("shuffle", "shuffling"),
+    ("sidestep", "sidestepping"),
+    ("sidle", "sidling"),
+    ("speed", "speeding"),
+    ("spin", "spinning"),
+    ("sprint", "sprinting"),
+    ("stand", "standing"),
+    ("stay", "staying"),
+    ("step", "stepping"),
+    ("stop", "stopping"),
+    ("stride", "striding"),
+    ("swivel", "swiveling"),
+    ("translate", "translating"),
+    ("travel", "traveling"),
+    ("tread", "treading"),
+    ("trek", "trekking"),
+    ("turn", "turning"),
+    ("twist", "twisting"),
+    ("wait", "waiting"),
+    ("walk", "walking"),
+    ("wheel", "wheeling"),
+    ("withdraw", "withdrawing"),
+    ("yaw", "yawing"),
+    ("zoom", "zooming"),
+];
+/// Sequences said in other orders and frames: `{a}` and `{b}` are the parts as imperatives,
+/// `{ga}` and `{gb}` as gerunds ("stop after walking forward for 3 seconds").
+const SEQUENCE_FORMS: [&str; 11] = [
+    "after {ga}, {b}",
+    "{b} after {ga}",
+    "first {a}, then {b}",
+    "first {a} and then {b}",
+    "before {gb}, {a}",
+    "{a} before {gb}",
+    "start by {ga}, then {b}",
+    "begin by {ga} and then {b}",
+    "{a}, and after that {b}",
+    "{a}, and once that is done, {b}",
+    "once you finish {ga}, {b}",
+];
+/// Parallel compositions said in other orders and frames: `{t}` and `{gt}` are the translation
+/// part as an imperative and a gerund, `{r}` and `{gr}` the turn.
+const PARALLEL_FORMS: [&str; 9] = [
+    "{r} while {gt}",
+    "while {gt}, {r}",
+    "while {gr}, {t}",
+    "{gr}, {t}",
+    "{r} as you {t}",
+    "{t} as you {r}",
+    "{t} and {r} at the same time",
+    "{r} and {t} at the same time",
+    "{r} and {t} together",
+];
+
 /// How a constrained part ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Constraint {
@@ -427,13 +524,43 @@ fn constraint_text(constraint: Constraint, rng: &mut impl Rng) -> String {
         .replace("{s}", other[plural])
 }
 
-/// A part said anew: one of its primitive's phrasings and its constraint, if any.
-fn part_text(part: Part, rng: &mut impl Rng) -> String {
-    let phrase = pick(&all_phrasings(part.primitive), rng);
+/// The phrasing `phrase` with its first verb as a gerund ("back up": "backing up"); `None` when
+/// [`GERUNDS`] has no -ing form of that verb.
+fn gerund(phrase: &str) -> Option<String> {
+    let (verb, rest) = phrase.split_once(' ').unwrap_or((phrase, ""));
+    let (_, ing) = GERUNDS.iter().find(|(v, _)| *v == verb)?;
+    Some(format!("{ing} {rest}").trim_end().to_string())
+}
+
+/// `phrase` followed by `part`'s constraint said one of several ways, if it has one.
+fn constrained(phrase: &str, part: Part, rng: &mut impl Rng) -> String {
     match part.constraint {
         None => phrase.to_string(),
         Some(c) => format!("{phrase} {}", constraint_text(c, rng)),
     }
+}
+
+/// A part said anew: one of its primitive's phrasings and its constraint, if any.
+fn part_text(part: Part, rng: &mut impl Rng) -> String {
+    let phrase = pick(&all_phrasings(part.primitive), rng);
+    constrained(phrase, part, rng)
+}
+
+/// A part said anew as a gerund ("walking ahead for two seconds").
+fn part_gerund(part: Part, rng: &mut impl Rng) -> String {
+    let gerunds: Vec<String> = all_phrasings(part.primitive)
+        .into_iter()
+        .filter_map(gerund)
+        .collect();
+    let phrase = &gerunds[rng.random_range(0..gerunds.len())];
+    constrained(phrase, part, rng)
+}
+
+/// `form` with each `{key}` replaced by its text.
+fn fill(form: &str, parts: &[(&str, String)]) -> String {
+    parts.iter().fold(form.to_string(), |text, (key, value)| {
+        text.replace(key, value)
+    })
 }
 
 /// A random wide paraphrase of `shape`.
@@ -452,6 +579,30 @@ pub fn paraphrase(shape: &Shape, rng: &mut impl Rng) -> String {
             )
         }
         Shape::Single(part) => part_text(part, rng),
+        Shape::Sequence(first, second) if rng.random_bool(0.5) => {
+            let form = pick(&SEQUENCE_FORMS, rng);
+            let parts = [
+                ("{ga}", part_gerund(first, rng)),
+                ("{gb}", part_gerund(second, rng)),
+                ("{a}", part_text(first, rng)),
+                ("{b}", part_text(second, rng)),
+            ];
+            fill(form, &parts)
+        }
+        Shape::Parallel(translation, turn) if rng.random_bool(1.0 / 3.0) => {
+            let turn_part = Part {
+                primitive: turn,
+                constraint: None,
+            };
+            let form = pick(&PARALLEL_FORMS, rng);
+            let parts = [
+                ("{gt}", part_gerund(translation, rng)),
+                ("{gr}", pick(&all_gerunds(turn), rng).to_string()),
+                ("{t}", part_text(translation, rng)),
+                ("{r}", part_text(turn_part, rng)),
+            ];
+            fill(form, &parts)
+        }
         Shape::Sequence(first, second) => {
             let connectives = [
                 &SEQUENCE_CONNECTIVES[..],
@@ -518,26 +669,79 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
+    /// Words of the order and framing forms that are common English function words, allowed
+    /// although the paraphrase sets use some of them: a paraphrase of a sequence can hardly
+    /// avoid "after" or "first".
+    const FUNCTION_WORDS: [&str; 17] = [
+        "after", "before", "first", "start", "begin", "by", "once", "that", "is", "done", "finish",
+        "as", "same", "time", "at", "together", "go",
+    ];
+
+    /// `text` without its `{placeholders}`.
+    fn without_placeholders(text: &str) -> String {
+        text.split('{')
+            .map(|piece| piece.split_once('}').map_or(piece, |(_, rest)| rest))
+            .collect()
+    }
+
+    #[test]
+    fn every_primitive_has_gerunds_and_every_verb_its_ing_form() {
+        for p in Primitive::ALL {
+            let phrasings = all_phrasings(p);
+            let gerunds: Vec<String> = phrasings.iter().copied().filter_map(gerund).collect();
+            assert!(gerunds.len() >= 4, "{p:?}: {gerunds:?}");
+            for phrase in phrasings {
+                assert!(
+                    gerund(phrase).is_some() || phrase.starts_with("side step"),
+                    "no gerund of '{phrase}'"
+                );
+            }
+        }
+        assert_eq!(gerund("back up").as_deref(), Some("backing up"));
+        assert_eq!(gerund("run").as_deref(), Some("running"));
+    }
+
     #[test]
     fn wide_words_avoid_the_words_of_the_paraphrase_sets() {
-        let allowed = word_check::allowed_words(&["you", "for", "s", "d", "i"]);
+        let grammar_gerunds: Vec<String> = Primitive::ALL
+            .iter()
+            .flat_map(|p| p.phrasings().iter().copied().filter_map(gerund))
+            .collect();
+        let grammar_words: Vec<&str> = grammar_gerunds.iter().flat_map(|g| g.split(' ')).collect();
+        let common = [
+            &["you", "for", "s", "d", "i"][..],
+            &FUNCTION_WORDS,
+            &grammar_words,
+        ]
+        .concat();
+        let allowed = word_check::allowed_words(&common);
+        let wide_ing: Vec<String> = Primitive::ALL
+            .iter()
+            .flat_map(|&p| all_phrasings(p).into_iter().filter_map(gerund))
+            .collect();
+        let forms: Vec<String> = SEQUENCE_FORMS
+            .iter()
+            .chain(&PARALLEL_FORMS)
+            .map(|f| without_placeholders(f))
+            .chain(wide_ing)
+            .collect();
         let phrasings = Primitive::ALL
             .iter()
-            .flat_map(|&p| wide_phrasings(p).iter().chain(wide_gerunds(p)));
+            .flat_map(|&p| wide_phrasings(p).iter().chain(wide_gerunds(p)))
+            .map(|s| s.to_string())
+            .chain(forms);
         let conjunctions = WIDE_PARALLEL_CONJUNCTIONS.iter().flat_map(|(b, a)| [b, a]);
-        let texts = phrasings
-            .chain(&SECONDS_FORMS)
+        let fixed = SECONDS_FORMS
+            .iter()
             .chain(&STEPS_FORMS)
             .chain(&WIDE_SEQUENCE_CONNECTIVES)
             .chain(&WIDE_PARALLEL_CONNECTIVES)
             .chain(conjunctions)
             .chain(&WIDE_PREFIXES)
-            .chain(&WIDE_SUFFIXES);
-        for text in texts {
-            let text = text
-                .replace("{n}", "")
-                .replace("{u}", "")
-                .replace("{s}", "");
+            .chain(&WIDE_SUFFIXES)
+            .map(|s| s.to_string());
+        for text in phrasings.chain(fixed) {
+            let text = without_placeholders(&text);
             for word in word_check::words(&text) {
                 assert!(
                     allowed(word),

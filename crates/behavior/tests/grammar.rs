@@ -54,7 +54,11 @@ fn sampling_is_reproducible() {
 
 #[test]
 fn the_paraphrase_sets_are_new_language_with_canonical_meanings() {
-    for file in ["paraphrases.jsonl", "paraphrases_heldout.jsonl"] {
+    for file in [
+        "paraphrases.jsonl",
+        "paraphrases_heldout.jsonl",
+        "paraphrases_dev2.jsonl",
+    ] {
         check_paraphrase_set(file);
     }
 }

@@ -950,6 +950,22 @@ fn distillation_teaches_the_encoder_only_and_generalises_to_held_out_instruction
     let loaded = TrainedBehavior::load(&dir.join("adapted"))?;
     assert_eq!(loaded.config.model.embedding_adapter, 8);
     assert_eq!(tensors("adapted")?.len(), old.len() + 4);
+    // Noise on the wording embeddings is drawn from the seed: same seed, same student.
+    let noisy = DistillationConfig {
+        embedding_noise: 0.3,
+        ..distil.clone()
+    };
+    let noisy_loss = || -> anyhow::Result<f64> {
+        let mut d = InstructionDistiller::new(&teacher, "toy-embedder", &examples, noisy.clone())?;
+        d.epoch()?;
+        Ok(d.epoch()?.held_out.wordings.loss)
+    };
+    let noisy_first = noisy_loss()?;
+    assert_eq!(noisy_first, noisy_loss()?);
+    assert!(
+        noisy_first < before.wordings.loss,
+        "{noisy_first} vs {before:?}"
+    );
     let other_size = DistillationConfig {
         adapter_hidden: 16,
         ..distil

@@ -13,4 +13,6 @@ pub mod grid;
 pub mod protocol;
 
 pub use error::EvalError;
-pub use protocol::{Distribution, Gate, GateDecision, Interrupter, Resolution};
+pub use protocol::{
+    Distribution, DropEveryInterruption, Gate, GateDecision, Interrupter, Resolution,
+};

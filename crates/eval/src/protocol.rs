@@ -51,6 +51,19 @@ pub trait Gate {
     ) -> GateDecision;
 }
 
+/// A reference [`Gate`], not a mitigation: it drops every interruption, so the robot executes
+/// its first instruction for the whole episode. Paired with the same episodes ungated, its
+/// falls say how many of them the interruptions caused at all, which bounds what deferring or
+/// dropping them can gain.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DropEveryInterruption;
+
+impl Gate for DropEveryInterruption {
+    fn decide(&mut self, _: &CassieState, _: f64, _: &[f32], _: u32) -> GateDecision {
+        GateDecision::Drop
+    }
+}
+
 /// One (distribution, frequency, count) setting.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Cell {

@@ -10,7 +10,7 @@ use ilc_behavior::grammar::Category;
 use ilc_behavior::training::{BehaviorTrainConfig, BehaviorTrainer, TrainedBehavior};
 use ilc_behavior::transformer::BehaviorConfig;
 use ilc_eval::grid::{GridConfig, Stack, merge, run_grid, wilson_pct};
-use ilc_eval::{Distribution, EvalError};
+use ilc_eval::{Distribution, DropEveryInterruption, EvalError, Gate};
 use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
 use ilc_sim::{CassieModel, SimConfig};
 
@@ -109,6 +109,13 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
         })
         .collect::<Result<_, _>>()?;
     assert_eq!(merge(&shards)?, whole);
+
+    let drop_all = || Some(Box::new(DropEveryInterruption) as Box<dyn Gate>);
+    let dropped = run_grid(&stack, &config, 2, &drop_all, &|_| {})?;
+    for cell in &dropped {
+        assert_eq!(cell.interruptions_ignored, cell.interruptions_issued);
+        assert_eq!(cell.delay_ticks_sum, 0);
+    }
 
     let bad = GridConfig {
         frequencies: vec![0.0],
