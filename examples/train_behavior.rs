@@ -16,7 +16,8 @@ use ilc::plot::{Panel, Series, read_numeric_csv, stacked_panels};
 use ilc_behavior::demonstrations::Dataset;
 use ilc_behavior::grammar::Category;
 use ilc_behavior::training::{
-    BehaviorTrainConfig, BehaviorTrainer, ProbeExample, WordingEmbeddings, model_state_dim,
+    BehaviorTrainConfig, BehaviorTrainer, BehaviorWeightsConfig, ProbeExample, WordingEmbeddings,
+    model_state_dim,
 };
 use ilc_behavior::transformer::BehaviorConfig;
 use ilc_behavior::{augment, generator};
@@ -90,7 +91,8 @@ struct Args {
     #[arg(long, default_value_t = 1.0)]
     switch_weight: f64,
     /// Start from the weights of an earlier run (a folder with behavior.{safetensors,json} of
-    /// the same sizes and embedder) instead of a fresh initialisation.
+    /// the same sizes and embedder) instead of a fresh initialisation. The model keeps that
+    /// run's instruction adapter, if it has one (a `distill_instructions` student).
     #[arg(long)]
     init: Option<PathBuf>,
     /// Only measure the weights given by `--init` on this run's split (train and test
@@ -201,7 +203,16 @@ fn main() -> anyhow::Result<()> {
         .collect();
     let demos = dataset.index.demos.len();
     let policy = dataset.index.policy.clone();
+    let embedding_adapter = match &args.init {
+        Some(init) => {
+            BehaviorWeightsConfig::read(&init.join("behavior.json"))?
+                .model
+                .embedding_adapter
+        }
+        None => 0,
+    };
     let model = BehaviorConfig {
+        embedding_adapter,
         attention_ticks: (args.attention_ticks > 0).then_some(args.attention_ticks),
         position_code: !args.no_position_code,
         layer_norm: !args.no_layer_norm,

@@ -34,5 +34,6 @@ se = math.sqrt(sum((d - mean) ** 2 for d in deltas) / (n - 1) / n) if n > 1 else
 print(f"{n} paired lines: mean change {mean:+.1f} points (standard error {se:.1f})")
 print(f"gained > 5 points: {sum(d > 5 for d in deltas)}, lost > 5 points: {sum(d < -5 for d in deltas)}")
 ranked = sorted(changes, key=lambda c: c[1] - c[0])
-for b, a, text in ranked[: args.show] + ranked[-args.show :]:
+shown = ranked if 2 * args.show >= n else ranked[: args.show] + ranked[n - args.show :]
+for b, a, text in shown:
     print(f"  {100 * b:5.1f} -> {100 * a:5.1f} %  {text}")

@@ -69,8 +69,8 @@ def relative_position_bucket(relative_position, buckets=32, max_distance=128):
     return bucket + np.where(distance < exact, distance, large)
 
 
-def embed(text):
-    """The unit-length mean of the last layer's token states, shape (hidden,)."""
+def token_states(text):
+    """The last layer's state of every token of `text`, [CLS] and [SEP] included: (tokens, hidden)."""
     ids = np.array(TOKENIZER.encode(text).ids)
     length = len(ids)
     x = WEIGHTS["embeddings.word_embeddings.weight"][ids]
@@ -108,7 +108,12 @@ def embed(text):
         hidden = linear(attended, prefix + "intermediate.dense")
         hidden = 0.5 * hidden * (1 + ERF(hidden / math.sqrt(2)))
         x = layer_norm(linear(hidden, prefix + "output.dense") + attended, prefix + "output.LayerNorm")
-    pooled = x.mean(0)
+    return x
+
+
+def embed(text):
+    """The unit-length mean of the last layer's token states, shape (hidden,)."""
+    pooled = token_states(text).mean(0)
     return pooled / np.linalg.norm(pooled)
 
 
