@@ -49,6 +49,19 @@ def phrasing_table(source, function):
     return pairs
 
 
+def primitive_queries(paths):
+    """(file, text, canonical) of every line of the paraphrase files whose canonical
+    instruction is a bare primitive."""
+    queries = []
+    for path in paths:
+        for line in open(path):
+            if line.strip():
+                entry = json.loads(line)
+                if entry["canonical"] in PRIMITIVES.values():
+                    queries.append((path, entry["text"], entry["canonical"]))
+    return queries
+
+
 def cosine(a, b):
     dot = sum(x * y for x, y in zip(a, b))
     return dot / math.sqrt(sum(x * x for x in a) * sum(y * y for y in b))
@@ -70,13 +83,7 @@ def main():
     pool = phrasing_table(grammar, "pub fn phrasings") + phrasing_table(
         augment, "pub fn extra_phrasings"
     )
-    queries = []
-    for path in args.files:
-        for line in open(path):
-            if line.strip():
-                entry = json.loads(line)
-                if entry["canonical"] in PRIMITIVES.values():
-                    queries.append((path, entry["text"], entry["canonical"]))
+    queries = primitive_queries(args.files)
     texts = sorted({p for p, _ in pool} | {t for _, t, _ in queries})
     embedded = subprocess.run(
         shlex.split(args.embed),

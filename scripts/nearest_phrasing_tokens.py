@@ -24,7 +24,7 @@ import json
 import numpy as np
 
 import embed_numpy
-from nearest_phrasing import PRIMITIVES, phrasing_table
+from nearest_phrasing import phrasing_table, primitive_queries
 
 
 def unit(rows):
@@ -44,13 +44,7 @@ def main():
         ("crates/behavior/src/paraphrase.rs", "pub fn wide_phrasings"),
     ]
     pool = [pair for path, function in tables for pair in phrasing_table(open(path).read(), function)]
-    queries = []
-    for path in args.files:
-        for line in open(path):
-            if line.strip():
-                entry = json.loads(line)
-                if entry["canonical"] in PRIMITIVES.values():
-                    queries.append((path, entry["text"], entry["canonical"]))
+    queries = primitive_queries(args.files)
     texts = {p for p, _ in pool} | {t for _, t, _ in queries}
     inner = {t: unit(embed_numpy.token_states(t)[1:-1]) for t in texts}
     sentence = {t: unit(embed_numpy.token_states(t).mean(0)) for t in texts}
