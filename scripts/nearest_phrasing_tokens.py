@@ -46,8 +46,9 @@ def main():
     pool = [pair for path, function in tables for pair in phrasing_table(open(path).read(), function)]
     queries = primitive_queries(args.files)
     texts = {p for p, _ in pool} | {t for _, t, _ in queries}
-    inner = {t: unit(embed_numpy.token_states(t)[1:-1]) for t in texts}
-    sentence = {t: unit(embed_numpy.token_states(t).mean(0)) for t in texts}
+    states = {t: embed_numpy.token_states(t) for t in texts}
+    inner = {t: unit(s[1:-1]) for t, s in states.items()}
+    sentence = {t: unit(s.mean(0)) for t, s in states.items()}
 
     def token_match(a, b):
         similarity = inner[a] @ inner[b].T
