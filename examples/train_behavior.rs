@@ -92,7 +92,8 @@ struct Args {
     switch_weight: f64,
     /// Start from the weights of an earlier run (a folder with behavior.{safetensors,json} of
     /// the same sizes and embedder) instead of a fresh initialisation. The model keeps that
-    /// run's instruction adapter, if it has one (a `distill_instructions` student).
+    /// run's instruction adapter, if it has one (a `distill_instructions` student), and its
+    /// ensemble of instruction encoders, if it is one (`ensemble_behavior`).
     #[arg(long)]
     init: Option<PathBuf>,
     /// Only measure the weights given by `--init` on this run's split (train and test
@@ -203,16 +204,16 @@ fn main() -> anyhow::Result<()> {
         .collect();
     let demos = dataset.index.demos.len();
     let policy = dataset.index.policy.clone();
-    let embedding_adapter = match &args.init {
+    let (embedding_adapter, instruction_encoders) = match &args.init {
         Some(init) => {
-            BehaviorWeightsConfig::read(&init.join("behavior.json"))?
-                .model
-                .embedding_adapter
+            let init = BehaviorWeightsConfig::read(&init.join("behavior.json"))?.model;
+            (init.embedding_adapter, init.instruction_encoders)
         }
-        None => 0,
+        None => (0, 1),
     };
     let model = BehaviorConfig {
         embedding_adapter,
+        instruction_encoders,
         attention_ticks: (args.attention_ticks > 0).then_some(args.attention_ticks),
         position_code: !args.no_position_code,
         layer_norm: !args.no_layer_norm,

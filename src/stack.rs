@@ -21,9 +21,9 @@ pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 /// The default behavior transformer: trained on the demonstrations of [`DEFAULT_POLICY`]
 /// (`assets/behavior/ppo_finetune_averaged`, the default of sessions 18 to 22), continued by
 /// four DAgger iterations on demonstrations it executed itself (`assets/behavior/dagger23`,
-/// session 23), then its instruction encoder taught wide paraphrases without physics
-/// (session 25).
-pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/distilled25";
+/// session 23), then its instruction encoder taught wide paraphrases without physics by six
+/// distillations (sessions 24 to 27), whose instruction encoders it averages (session 27).
+pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ensemble27";
 
 /// The command-line options that pick the stack, shared by the protocol examples.
 #[derive(Debug, Clone, clap::Args)]

@@ -17,6 +17,11 @@
 //! fine-tune's weights, as they are and with `mirror_averaged` (the network run on the robot's
 //! observation and on its mirror image in one batch of two): what the symmetric policy costs.
 //!
+//! `new_command/{one_encoder,ensemble_of_3}` is what a new command costs before its first tick
+//! (the session's start: the instruction encoder's pass with a distilled student's adapter
+//! [1024]), for one instruction encoder and for an ensemble of three
+//! (`BehaviorConfig::instruction_encoders`); it is paid once per command, not per tick.
+//!
 //! `memory_floor/read_transformer_weights` reads as many f32 values as the transformer has
 //! parameters, once per iteration: a batch-1 step multiplies every weight once, so no
 //! implementation of the step on this core can be faster than streaming its weights.
@@ -159,6 +164,29 @@ fn policy_step(c: &mut Criterion) {
     }
 }
 
+fn new_command(c: &mut Criterion) {
+    for (name, members) in [
+        ("new_command/one_encoder", 1),
+        ("new_command/ensemble_of_3", 3),
+    ] {
+        let varmap = VarMap::new();
+        let config = BehaviorConfig {
+            embedding_adapter: 1024,
+            instruction_encoders: members,
+            ..BehaviorConfig::paper(384, "sentence-transformers/all-MiniLM-L6-v2", STATE_DIM)
+        };
+        let transformer = BehaviorTransformer::new(
+            config,
+            VarBuilder::from_varmap(&varmap, DType::F32, &Device::Cpu),
+        )
+        .expect("transformer");
+        let embedding = vec![0.05f32; 384];
+        c.bench_function(name, |b| {
+            b.iter(|| black_box(transformer.session(black_box(&embedding)).expect("session")))
+        });
+    }
+}
+
 fn memory_floor(c: &mut Criterion) {
     let varmap = VarMap::new();
     let config = BehaviorConfig::paper(384, "sentence-transformers/all-MiniLM-L6-v2", STATE_DIM);
@@ -238,5 +266,12 @@ fn sixteen_lanes(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, full_tick, policy_step, memory_floor, sixteen_lanes);
+criterion_group!(
+    benches,
+    full_tick,
+    policy_step,
+    new_command,
+    memory_floor,
+    sixteen_lanes
+);
 criterion_main!(benches);

@@ -197,6 +197,13 @@ impl InstructionDistiller {
                 config.adapter_hidden
             )));
         }
+        if weights.model.instruction_encoders > 1 {
+            return Err(BehaviorError::NotDistillable(format!(
+                "{} is an ensemble of {} instruction encoders; distil one student at a time and join them with ensemble_behavior",
+                dir.display(),
+                weights.model.instruction_encoders
+            )));
+        }
         let Some(first) = examples.first() else {
             return Err(BehaviorError::NotDistillable(
                 "no wordings were given".into(),

@@ -74,11 +74,7 @@ pub fn interpolate(
             (a.affine(1.0 - fraction, 0.0)? + b.affine(fraction, 0.0)?)?,
         );
     }
-    std::fs::create_dir_all(out).map_err(BehaviorError::io(out))?;
-    let weights = out.join("behavior.safetensors");
-    let tmp = weights.with_extension("tmp");
-    candle_core::safetensors::save(&mixed, &tmp)?;
-    std::fs::rename(&tmp, &weights).map_err(BehaviorError::io(&weights))?;
+    write_tensors(out, &mixed)?;
     let config = BehaviorWeightsConfig {
         provenance: format!(
             "interpolate_behavior: {:.3} x {} + {fraction:.3} x {}; first: {}; second: {}",
@@ -95,8 +91,21 @@ pub fn interpolate(
 }
 
 /// The tensors of `dir/behavior.safetensors`, by name.
-fn read_tensors(dir: &Path) -> Result<HashMap<String, Tensor>, BehaviorError> {
+pub(crate) fn read_tensors(dir: &Path) -> Result<HashMap<String, Tensor>, BehaviorError> {
     let path = dir.join("behavior.safetensors");
     let bytes = std::fs::read(&path).map_err(BehaviorError::io(&path))?;
     Ok(candle_core::safetensors::load_buffer(&bytes, &Device::Cpu)?)
+}
+
+/// Writes `tensors` to `out/behavior.safetensors` atomically (temporary file, then rename),
+/// creating `out`.
+pub(crate) fn write_tensors(
+    out: &Path,
+    tensors: &HashMap<String, Tensor>,
+) -> Result<(), BehaviorError> {
+    std::fs::create_dir_all(out).map_err(BehaviorError::io(out))?;
+    let weights = out.join("behavior.safetensors");
+    let tmp = weights.with_extension("tmp");
+    candle_core::safetensors::save(tensors, &tmp)?;
+    std::fs::rename(&tmp, &weights).map_err(BehaviorError::io(&weights))
 }

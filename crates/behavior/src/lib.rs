@@ -6,12 +6,14 @@
 //! Beside them: annotated [`demonstrations`], the behavior [`transformer`] and its
 //! [`training`], the 50 Hz language [`controller`] (transformer + locomotion policy) and the
 //! [`generalization`] evaluation on paraphrases; the wide [`paraphrase`] generator and the
-//! text-only [`distillation`] of the transformer's instruction encoder.
+//! text-only [`distillation`] of the transformer's instruction encoder, and the [`ensemble`] of
+//! several distilled instruction encoders.
 
 pub mod augment;
 pub mod controller;
 pub mod demonstrations;
 pub mod distillation;
+pub mod ensemble;
 mod error;
 pub mod generalization;
 pub mod generator;

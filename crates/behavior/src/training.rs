@@ -81,6 +81,9 @@ pub enum BehaviorError {
     /// Two transformers that cannot be interpolated ([`crate::interpolation::interpolate`]).
     #[error("cannot interpolate: {0}")]
     NotInterpolable(String),
+    /// Transformers that cannot be joined into an ensemble ([`crate::ensemble::join`]).
+    #[error("cannot join into an ensemble: {0}")]
+    NotJoinable(String),
     /// An instruction encoder that cannot be distilled as asked
     /// ([`crate::distillation::InstructionDistiller`]).
     #[error("cannot distil the instruction encoder: {0}")]

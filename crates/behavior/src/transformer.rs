@@ -87,10 +87,22 @@ pub struct BehaviorConfig {
     /// capacity to read wide paraphrases.
     #[serde(default)]
     pub embedding_adapter: usize,
+    /// 1 (the paper's, and every file written before this field): one instruction encoder.
+    /// `k > 1`: an ensemble of `k` instruction encoders (each with its own adapter when
+    /// `embedding_adapter > 0`) whose language parts are averaged; [`crate::ensemble`] joins
+    /// students distilled from one teacher with different seeds, which differ in nothing else.
+    /// Member 0's tensors keep the single encoder's names, member `j`'s are prefixed
+    /// `instruction{j}.`.
+    #[serde(default = "one")]
+    pub instruction_encoders: usize,
 }
 
 fn enabled() -> bool {
     true
+}
+
+fn one() -> usize {
+    1
 }
 
 impl BehaviorConfig {
@@ -110,6 +122,7 @@ impl BehaviorConfig {
             position_code: true,
             layer_norm: true,
             embedding_adapter: 0,
+            instruction_encoders: 1,
         }
     }
 
@@ -382,12 +395,57 @@ impl Block {
     }
 }
 
+/// One instruction encoder: the standardised embedding `[B, embedding_dim]`, through the
+/// residual adapter when there is one, to the language part `[B, part_dim]`.
+#[derive(Clone)]
+struct InstructionEncoder {
+    adapter: Option<Mlp>,
+    encoder: Mlp,
+}
+
+impl InstructionEncoder {
+    fn new(config: &BehaviorConfig, vb: VarBuilder) -> candle_core::Result<Self> {
+        let e = config.embedding_dim;
+        Ok(Self {
+            adapter: (config.embedding_adapter > 0)
+                .then(|| Mlp::new(e, config.embedding_adapter, e, vb.pp("embedding_adapter")))
+                .transpose()?,
+            encoder: Mlp::new(
+                e,
+                config.encoder_hidden,
+                config.part_dim,
+                vb.pp("embedding_encoder"),
+            )?,
+        })
+    }
+
+    fn rounded(&self, precision: Precision) -> candle_core::Result<Self> {
+        Ok(Self {
+            adapter: self
+                .adapter
+                .as_ref()
+                .map(|adapter| adapter.rounded(precision))
+                .transpose()?,
+            encoder: self.encoder.rounded(precision)?,
+        })
+    }
+
+    fn forward(&self, embedding: &Tensor) -> candle_core::Result<Tensor> {
+        match &self.adapter {
+            Some(adapter) => self
+                .encoder
+                .forward(&(embedding + adapter.forward(embedding)?)?),
+            None => self.encoder.forward(embedding),
+        }
+    }
+}
+
 /// The behavior transformer.
 #[derive(Clone)]
 pub struct BehaviorTransformer {
     config: BehaviorConfig,
-    embedding_adapter: Option<Mlp>,
-    embedding_encoder: Mlp,
+    /// [`BehaviorConfig::instruction_encoders`] of them (at least one).
+    instruction_encoders: Vec<InstructionEncoder>,
     state_encoder: Mlp,
     blocks: Vec<Block>,
     final_norm: Norm,
@@ -441,24 +499,19 @@ impl BehaviorTransformer {
             .map(|k| Block::new(&config, vb.pp(format!("block{k}"))))
             .collect::<candle_core::Result<_>>()?;
         let head = |name: &str, n: usize| Projection::new(d, n, vb.pp(name));
-        let embedding_adapter = (config.embedding_adapter > 0)
-            .then(|| {
-                Mlp::new(
-                    config.embedding_dim,
-                    config.embedding_adapter,
-                    config.embedding_dim,
-                    vb.pp("embedding_adapter"),
-                )
+        if config.instruction_encoders == 0 {
+            return Err(candle_core::Error::Msg(
+                "instruction_encoders is 0: a behavior transformer needs at least one instruction encoder".into(),
+            ));
+        }
+        let instruction_encoders = (0..config.instruction_encoders)
+            .map(|j| match j {
+                0 => InstructionEncoder::new(&config, vb.clone()),
+                j => InstructionEncoder::new(&config, vb.pp(format!("instruction{j}"))),
             })
-            .transpose()?;
+            .collect::<candle_core::Result<_>>()?;
         Ok(Self {
-            embedding_adapter,
-            embedding_encoder: Mlp::new(
-                config.embedding_dim,
-                config.encoder_hidden,
-                p,
-                vb.pp("embedding_encoder"),
-            )?,
+            instruction_encoders,
             state_encoder: Mlp::new(
                 config.state_dim,
                 config.encoder_hidden,
@@ -500,12 +553,11 @@ impl BehaviorTransformer {
     pub fn rounded(&self, precision: Precision) -> candle_core::Result<Self> {
         let [x, y, turn, stop] = &self.heads;
         Ok(Self {
-            embedding_adapter: self
-                .embedding_adapter
-                .as_ref()
-                .map(|adapter| adapter.rounded(precision))
-                .transpose()?,
-            embedding_encoder: self.embedding_encoder.rounded(precision)?,
+            instruction_encoders: self
+                .instruction_encoders
+                .iter()
+                .map(|encoder| encoder.rounded(precision))
+                .collect::<candle_core::Result<_>>()?,
             state_encoder: self.state_encoder.rounded(precision)?,
             blocks: self
                 .blocks
@@ -523,16 +575,25 @@ impl BehaviorTransformer {
     }
 
     /// The language part of the tokens: `embedding` `[B, embedding_dim]` (standardised) to
-    /// `[B, part_dim]`, through the instruction adapter first when there is one.
+    /// `[B, part_dim]`, through the instruction adapter first when there is one; the mean of
+    /// the members' parts for an ensemble ([`BehaviorConfig::instruction_encoders`]).
     ///
     /// # Errors
     /// candle shape errors.
     pub fn encode_instruction(&self, embedding: &Tensor) -> candle_core::Result<Tensor> {
-        match &self.embedding_adapter {
-            Some(adapter) => self
-                .embedding_encoder
-                .forward(&(embedding + adapter.forward(embedding)?)?),
-            None => self.embedding_encoder.forward(embedding),
+        let mut members = self.instruction_encoders.iter();
+        let Some(first) = members.next() else {
+            return Err(candle_core::Error::Msg(
+                "a behavior transformer without an instruction encoder".into(),
+            ));
+        };
+        let mut sum = first.forward(embedding)?;
+        for member in members {
+            sum = (sum + member.forward(embedding)?)?;
+        }
+        match self.instruction_encoders.len() {
+            1 => Ok(sum),
+            k => sum.affine(1.0 / k as f64, 0.0),
         }
     }
 

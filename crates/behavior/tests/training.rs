@@ -808,28 +808,16 @@ fn interpolation_mixes_the_weights_of_one_lineage_only() -> anyhow::Result<()> {
     Ok(())
 }
 
-#[test]
-fn distillation_teaches_the_encoder_only_and_generalises_to_held_out_instructions()
--> anyhow::Result<()> {
-    use ilc_behavior::distillation::{
-        DistillationConfig, DistillationExample, InstructionDistiller,
-    };
+/// Distillation examples for the teacher in `teacher`: each wording is its instruction's
+/// embedding moved by one of three fixed "styles" (as a polite prefix moves a sentence
+/// embedding): learnable, and the same for unseen instructions: the instructions differ in the
+/// first three dimensions, the styles move the fourth, which the encoder can learn to ignore.
+/// Both are drawn in the teacher's standardised units.
+fn styled_wordings(
+    teacher: &std::path::Path,
+) -> anyhow::Result<Vec<ilc_behavior::distillation::DistillationExample>> {
     use rand::{Rng, SeedableRng};
-    let (dataset, embeddings) = synthetic();
-    let config = BehaviorTrainConfig {
-        batch_size: 4,
-        ..BehaviorTrainConfig::default()
-    };
-    let dir = std::env::temp_dir().join(format!("ilc-distillation-{}", std::process::id()));
-    let mut trainer = BehaviorTrainer::new(config, toy_model(), dataset, embeddings)?;
-    trainer.epoch()?;
-    trainer.save(&dir.join("teacher"), "teacher")?;
-    // Each wording is its instruction's embedding moved by one of three fixed "styles" (as a
-    // polite prefix moves a sentence embedding): learnable, and the same for unseen
-    // instructions: the instructions differ in the first three dimensions, the styles move
-    // the fourth, which the encoder can learn to ignore. Both are drawn in the teacher's
-    // standardised units.
-    let standard = BehaviorWeightsConfig::read(&dir.join("teacher").join("behavior.json"))?;
+    let standard = BehaviorWeightsConfig::read(&teacher.join("behavior.json"))?;
     let (mean, std) = (&standard.embedding_mean, &standard.embedding_std);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let styles: Vec<Vec<f32>> = [-1.0, 0.5, 1.0]
@@ -849,7 +837,7 @@ fn distillation_teaches_the_encoder_only_and_generalises_to_held_out_instruction
         embedding[3] = mean[3];
         let program = ilc_behavior::parse(instruction)?;
         for style in [&vec![0.0; 4]].into_iter().chain(&styles) {
-            examples.push(DistillationExample {
+            examples.push(ilc_behavior::distillation::DistillationExample {
                 instruction: instruction.clone(),
                 program: program.clone(),
                 wording_embedding: embedding.iter().zip(style).map(|(e, s)| e + s).collect(),
@@ -857,6 +845,25 @@ fn distillation_teaches_the_encoder_only_and_generalises_to_held_out_instruction
             });
         }
     }
+    Ok(examples)
+}
+
+#[test]
+fn distillation_teaches_the_encoder_only_and_generalises_to_held_out_instructions()
+-> anyhow::Result<()> {
+    use ilc_behavior::distillation::{
+        DistillationConfig, DistillationExample, InstructionDistiller,
+    };
+    let (dataset, embeddings) = synthetic();
+    let config = BehaviorTrainConfig {
+        batch_size: 4,
+        ..BehaviorTrainConfig::default()
+    };
+    let dir = std::env::temp_dir().join(format!("ilc-distillation-{}", std::process::id()));
+    let mut trainer = BehaviorTrainer::new(config, toy_model(), dataset, embeddings)?;
+    trainer.epoch()?;
+    trainer.save(&dir.join("teacher"), "teacher")?;
+    let examples = styled_wordings(&dir.join("teacher"))?;
     let distil = DistillationConfig {
         batch_size: 32,
         learning_rate: 3e-3,
@@ -989,6 +996,120 @@ fn distillation_teaches_the_encoder_only_and_generalises_to_held_out_instruction
         TrainedBehavior::load(&dir.join("adapted")),
         Err(BehaviorError::Config { .. })
     ));
+    std::fs::remove_dir_all(&dir)?;
+    Ok(())
+}
+
+#[test]
+fn an_ensemble_of_distilled_students_averages_their_instruction_codes() -> anyhow::Result<()> {
+    use candle_core::{Device, Tensor};
+    use ilc_behavior::distillation::{DistillationConfig, InstructionDistiller};
+    use ilc_behavior::ensemble::join;
+    use ilc_behavior::transformer::Precision;
+    let (dataset, embeddings) = synthetic();
+    let config = BehaviorTrainConfig {
+        batch_size: 4,
+        ..BehaviorTrainConfig::default()
+    };
+    let dir = std::env::temp_dir().join(format!("ilc-ensemble-{}", std::process::id()));
+    let mut trainer = BehaviorTrainer::new(config, toy_model(), dataset, embeddings)?;
+    trainer.epoch()?;
+    trainer.save(&dir.join("teacher"), "teacher")?;
+    trainer.epoch()?;
+    trainer.save(&dir.join("trained_on"), "trained on")?;
+    let teacher = dir.join("teacher");
+    let examples = styled_wordings(&teacher)?;
+    let distil = |teacher: &std::path::Path, seed: u64, out: &str| {
+        let config = DistillationConfig {
+            batch_size: 32,
+            learning_rate: 3e-3,
+            adapter_hidden: 8,
+            seed,
+            ..DistillationConfig::default()
+        };
+        let mut student = InstructionDistiller::new(teacher, "toy-embedder", &examples, config)?;
+        student.epoch()?;
+        student.epoch()?;
+        student.save(&dir.join(out), &format!("seed {seed}"))?;
+        anyhow::Ok(dir.join(out))
+    };
+    let students = (1..=3)
+        .map(|seed| distil(&teacher, seed, &format!("student{seed}")))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let other_teachers = distil(&dir.join("trained_on"), 4, "other_teachers")?;
+    let joined = join(&students, &dir.join("ensemble"))?;
+    assert_eq!(joined.model.instruction_encoders, 3);
+    assert!(joined.provenance.contains("seed 1") && joined.provenance.contains("seed 3"));
+    let ensemble = TrainedBehavior::load(&dir.join("ensemble"))?;
+    assert_eq!(ensemble.config, joined);
+    let members = students
+        .iter()
+        .map(|dir| TrainedBehavior::load(dir))
+        .collect::<Result<Vec<_>, _>>()?;
+    let dim = ensemble.model.config().embedding_dim;
+    let embedding = ensemble
+        .config
+        .normalize_embedding(&(0..dim).map(|i| 0.1 * i as f32).collect::<Vec<_>>());
+    let e = Tensor::from_slice(&embedding, (1, dim), &Device::Cpu)?;
+    let codes = members
+        .iter()
+        .map(|member| member.model.encode_instruction(&e))
+        .collect::<candle_core::Result<Vec<_>>>()?;
+    let mean = (Tensor::stack(&codes, 0)?.sum(0)? / 3.0)?;
+    let gap = (ensemble.model.encode_instruction(&e)? - &mean)?
+        .abs()?
+        .flatten_all()?
+        .max(0)?
+        .to_scalar::<f32>()?;
+    assert!(
+        gap < 1e-5,
+        "the ensemble's code is the members' mean: {gap}"
+    );
+    let spread = (&codes[0] - &codes[1])?
+        .abs()?
+        .flatten_all()?
+        .max(0)?
+        .to_scalar::<f32>()?;
+    assert!(spread > 1e-4, "the seeds gave different students: {spread}");
+    let state = vec![0.0; ensemble.model.config().state_dim];
+    let step = ensemble.model.session(&embedding)?.step(&state)?;
+    let rounded = ensemble.rounded(Precision::F32)?;
+    assert_eq!(rounded.model.session(&embedding)?.step(&state)?, step);
+    // Only students of one teacher join, at least two, none an ensemble; a refusal writes
+    // nothing, and an ensemble is not distilled further.
+    for refused in [
+        vec![students[0].clone()],
+        vec![students[0].clone(), other_teachers],
+        vec![students[0].clone(), dir.join("ensemble")],
+        vec![students[0].clone(), teacher.clone()],
+    ] {
+        assert!(
+            matches!(
+                join(&refused, &dir.join("refused")),
+                Err(BehaviorError::NotJoinable(_))
+            ),
+            "{refused:?}"
+        );
+    }
+    assert!(!dir.join("refused").exists());
+    assert!(matches!(
+        join(
+            &[students[0].clone(), dir.join("absent")],
+            &dir.join("refused")
+        ),
+        Err(BehaviorError::Io { .. })
+    ));
+    let further = InstructionDistiller::new(
+        &dir.join("ensemble"),
+        "toy-embedder",
+        &examples,
+        DistillationConfig::default(),
+    );
+    assert!(
+        matches!(&further, Err(BehaviorError::NotDistillable(m)) if m.contains("ensemble")),
+        "{:?}",
+        further.err()
+    );
     std::fs::remove_dir_all(&dir)?;
     Ok(())
 }
