@@ -17,9 +17,9 @@
 //! fine-tune's weights, as they are and with `mirror_averaged` (the network run on the robot's
 //! observation and on its mirror image in one batch of two): what the symmetric policy costs.
 //!
-//! `new_command/{one_encoder,ensemble_of_3}` is what a new command costs before its first tick
+//! `new_command/{one_encoder,ensemble_of_6}` is what a new command costs before its first tick
 //! (the session's start: the instruction encoder's pass with a distilled student's adapter
-//! [1024]), for one instruction encoder and for an ensemble of three
+//! [1024]), for one instruction encoder and for an ensemble of six (the default transformer's)
 //! (`BehaviorConfig::instruction_encoders`); it is paid once per command, not per tick.
 //!
 //! `memory_floor/read_transformer_weights` reads as many f32 values as the transformer has
@@ -167,7 +167,7 @@ fn policy_step(c: &mut Criterion) {
 fn new_command(c: &mut Criterion) {
     for (name, members) in [
         ("new_command/one_encoder", 1),
-        ("new_command/ensemble_of_3", 3),
+        ("new_command/ensemble_of_6", 6),
     ] {
         let varmap = VarMap::new();
         let config = BehaviorConfig {
