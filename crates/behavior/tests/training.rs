@@ -808,6 +808,19 @@ fn interpolation_mixes_the_weights_of_one_lineage_only() -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A toy transformer trained one epoch, saved as `dir/teacher`; returns its trainer.
+fn toy_teacher(dir: &std::path::Path) -> anyhow::Result<BehaviorTrainer> {
+    let (dataset, embeddings) = synthetic();
+    let config = BehaviorTrainConfig {
+        batch_size: 4,
+        ..BehaviorTrainConfig::default()
+    };
+    let mut trainer = BehaviorTrainer::new(config, toy_model(), dataset, embeddings)?;
+    trainer.epoch()?;
+    trainer.save(&dir.join("teacher"), "teacher")?;
+    Ok(trainer)
+}
+
 /// Distillation examples for the teacher in `teacher`: each wording is its instruction's
 /// embedding moved by one of three fixed "styles" (as a polite prefix moves a sentence
 /// embedding): learnable, and the same for unseen instructions: the instructions differ in the
@@ -854,15 +867,8 @@ fn distillation_teaches_the_encoder_only_and_generalises_to_held_out_instruction
     use ilc_behavior::distillation::{
         DistillationConfig, DistillationExample, InstructionDistiller,
     };
-    let (dataset, embeddings) = synthetic();
-    let config = BehaviorTrainConfig {
-        batch_size: 4,
-        ..BehaviorTrainConfig::default()
-    };
     let dir = std::env::temp_dir().join(format!("ilc-distillation-{}", std::process::id()));
-    let mut trainer = BehaviorTrainer::new(config, toy_model(), dataset, embeddings)?;
-    trainer.epoch()?;
-    trainer.save(&dir.join("teacher"), "teacher")?;
+    toy_teacher(&dir)?;
     let examples = styled_wordings(&dir.join("teacher"))?;
     let distil = DistillationConfig {
         batch_size: 32,
@@ -1006,15 +1012,8 @@ fn an_ensemble_of_distilled_students_averages_their_instruction_codes() -> anyho
     use ilc_behavior::distillation::{DistillationConfig, InstructionDistiller};
     use ilc_behavior::ensemble::join;
     use ilc_behavior::transformer::Precision;
-    let (dataset, embeddings) = synthetic();
-    let config = BehaviorTrainConfig {
-        batch_size: 4,
-        ..BehaviorTrainConfig::default()
-    };
     let dir = std::env::temp_dir().join(format!("ilc-ensemble-{}", std::process::id()));
-    let mut trainer = BehaviorTrainer::new(config, toy_model(), dataset, embeddings)?;
-    trainer.epoch()?;
-    trainer.save(&dir.join("teacher"), "teacher")?;
+    let mut trainer = toy_teacher(&dir)?;
     trainer.epoch()?;
     trainer.save(&dir.join("trained_on"), "trained on")?;
     let teacher = dir.join("teacher");
