@@ -373,7 +373,7 @@ fn main() -> anyhow::Result<()> {
         "threads": threads,
         "lanes": stack.lanes,
         "gate": match detector {
-            Some((c, threshold)) => serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "provenance": c.provenance }),
+            Some((c, threshold)) => serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "release_ticks": args.detector.release_ticks, "provenance": c.provenance }),
             None if args.gate == GateKind::DropAll => serde_json::json!("drop-all"),
             None => serde_json::Value::Null,
         },

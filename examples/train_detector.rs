@@ -6,8 +6,13 @@
 //! Dataset generation is resumable: episodes are saved in chunks under `<out>/dataset/`, and a
 //! rerun with the same `--out` (and the same stack and seed) continues where it stopped.
 //!
-//! Writes per classifier `<out>/<random|adversarial>/detector.{safetensors,json}` (threshold
-//! chosen for TPR > 99% on its own test set), `scores_<classifier>_on_<dataset>.csv`
+//! Episodes are split 80:20 by episode into training and test sides, and `--validation-fraction`
+//! of the training episodes is held out for validation: each classifier keeps the epoch with the
+//! best validation AUROC, and its threshold is the highest that gives TPR > 99% on the
+//! validation examples, so that the test figures are measured on episodes nothing was chosen on.
+//!
+//! Writes per classifier `<out>/<random|adversarial>/detector.{safetensors,json}` (with that
+//! threshold), `scores_<classifier>_on_<dataset>.csv`
 //! (`label,score`), `roc_<classifier>.png` and `summary.json`. The summary also measures each
 //! classifier where the gate uses it: on the state at the tick each test interruption took
 //! effect (`at_switch`: AUROC, and the shares of unstable and stable switches its threshold
@@ -49,6 +54,11 @@ struct Args {
     /// Adam learning rate.
     #[arg(long, default_value_t = 1e-3)]
     learning_rate: f64,
+    /// Share of the training episodes held out for validation: the kept epoch is the one with
+    /// the best validation AUROC, and the decision threshold is chosen on the validation ROC
+    /// (0: keep the last epoch and choose the threshold on the test ROC).
+    #[arg(long, default_value_t = 0.1)]
+    validation_fraction: f64,
     /// Seed.
     #[arg(long, default_value_t = 4)]
     seed: u64,
@@ -56,12 +66,13 @@ struct Args {
     stack: StackArgs,
 }
 
-/// One distribution's examples: the balanced train and test sides, and the test side's
+/// One distribution's examples: the balanced train, validation and test sides, and the test side's
 /// examples at the tick each instruction took effect (unbalanced: every interruption of the
 /// test episodes), the decisions a gate actually makes.
 struct Split {
     distribution: Distribution,
     train: Vec<Example>,
+    validation: Vec<Example>,
     test: Vec<Example>,
     at_switch: Vec<Example>,
 }
@@ -71,6 +82,19 @@ fn name(d: Distribution) -> &'static str {
         Distribution::Random => "random",
         Distribution::Adversarial => "adversarial",
     }
+}
+
+/// The share of the examples labelled `unstable` whose score reaches `threshold` (the TPR for
+/// `true`, the FPR for `false`).
+fn flagged_share(labels: &[bool], scores: &[f32], unstable: bool, threshold: f32) -> f64 {
+    let (n, flagged) = labels
+        .iter()
+        .zip(scores)
+        .filter(|(l, _)| **l == unstable)
+        .fold((0usize, 0usize), |(n, flagged), (_, s)| {
+            (n + 1, flagged + usize::from(*s >= threshold))
+        });
+    flagged as f64 / n.max(1) as f64
 }
 
 fn main() -> anyhow::Result<()> {
@@ -113,8 +137,11 @@ fn main() -> anyhow::Result<()> {
         let raw = all.len();
         let unstable = all.iter().filter(|e| e.unstable).count();
         let (raw_train, raw_test) = split_by_episode(all, 0.2, &mut rng);
+        let (raw_train, raw_validation) =
+            split_by_episode(raw_train, args.validation_fraction, &mut rng);
         let at_switch: Vec<Example> = raw_test.iter().filter(|e| e.at_switch).cloned().collect();
         let train_set = balance(raw_train, &mut rng);
+        let validation_set = balance(raw_validation, &mut rng);
         let test_set = balance(raw_test, &mut rng);
         sizes.insert(
             name(distribution).into(),
@@ -123,6 +150,7 @@ fn main() -> anyhow::Result<()> {
                 "raw_examples": raw,
                 "unstable_examples": unstable,
                 "train": train_set.len(),
+                "validation": validation_set.len(),
                 "test": test_set.len(),
                 "test_at_switch": at_switch.len(),
                 "test_at_switch_unstable": at_switch.iter().filter(|e| e.unstable).count(),
@@ -132,6 +160,7 @@ fn main() -> anyhow::Result<()> {
         splits.push(Split {
             distribution,
             train: train_set,
+            validation: validation_set,
             test: test_set,
             at_switch,
         });
@@ -142,6 +171,7 @@ fn main() -> anyhow::Result<()> {
             split
                 .train
                 .iter()
+                .chain(&split.validation)
                 .chain(&split.test)
                 .chain(&split.at_switch)
         })
@@ -159,6 +189,7 @@ fn main() -> anyhow::Result<()> {
     for Split {
         distribution: classifier,
         train: train_set,
+        validation,
         test: own_test,
         ..
     } in &splits
@@ -177,26 +208,42 @@ fn main() -> anyhow::Result<()> {
             threshold: 0.5,
             provenance: String::new(),
         };
-        let (detector, varmap, losses) = train(
+        let (detector, varmap, curve) = train(
             config,
             train_set,
+            validation,
             &embeddings,
             args.epochs,
             args.learning_rate,
             args.seed,
         )?;
+        // The threshold comes from the validation ROC when there is one, so that the test
+        // figures at it are measured on episodes nothing was chosen on.
+        let threshold_set = if validation.is_empty() {
+            own_test
+        } else {
+            validation
+        };
+        let threshold_labels: Vec<bool> = threshold_set.iter().map(|e| e.unstable).collect();
+        let threshold = threshold_for_tpr(
+            &threshold_labels,
+            &detector.score(threshold_set, &embeddings)?,
+            0.99,
+        )
+        .context("no threshold reaches TPR > 99%")?;
         let own_scores = detector.score(own_test, &embeddings)?;
         let own_labels: Vec<bool> = own_test.iter().map(|e| e.unstable).collect();
-        let threshold = threshold_for_tpr(&own_labels, &own_scores, 0.99)
-            .context("no threshold reaches TPR > 99%")?;
         let mut final_config = detector.config().clone();
         final_config.threshold = threshold.threshold;
         final_config.provenance = format!(
-            "train_detector: {} episodes per distribution, {} training examples ({} interruptions), {} epochs, lr {}, seed {}; policy: {}; behavior: {}",
+            "train_detector: {} episodes per distribution, {} training examples ({} interruptions), epoch {} of {} kept (best validation AUROC on {} examples of {} of the training episodes), lr {}, seed {}; policy: {}; behavior: {}",
             args.episodes,
             train_set.len(),
             name(*classifier),
+            curve.kept_epoch,
             args.epochs,
+            validation.len(),
+            args.validation_fraction,
             args.learning_rate,
             args.seed,
             policy_config.provenance,
@@ -215,22 +262,12 @@ fn main() -> anyhow::Result<()> {
         {
             let scores = detector.score(at_switch, &embeddings)?;
             let labels: Vec<bool> = at_switch.iter().map(|e| e.unstable).collect();
-            let deferred = |unstable: bool| {
-                let (n, hit) = labels
-                    .iter()
-                    .zip(&scores)
-                    .filter(|(l, _)| **l == unstable)
-                    .fold((0usize, 0usize), |(n, hit), (_, s)| {
-                        (n + 1, hit + usize::from(*s >= threshold.threshold))
-                    });
-                hit as f64 / n.max(1) as f64
-            };
             at_switch_row.insert(
                 name(*dataset).into(),
                 serde_json::json!({
                     "auroc": auroc(&labels, &scores),
-                    "tpr_at_threshold": deferred(true),
-                    "fpr_at_threshold": deferred(false),
+                    "tpr_at_threshold": flagged_share(&labels, &scores, true, threshold.threshold),
+                    "fpr_at_threshold": flagged_share(&labels, &scores, false, threshold.threshold),
                 }),
             );
             let scores = detector.score(test_set, &embeddings)?;
@@ -274,9 +311,12 @@ fn main() -> anyhow::Result<()> {
                 "auroc": row,
                 "at_switch": at_switch_row,
                 "threshold": threshold.threshold,
-                "tpr": threshold.tpr,
-                "fpr": threshold.fpr,
-                "final_loss": losses.last()
+                "threshold_chosen_on": if validation.is_empty() { "test" } else { "validation" },
+                "tpr": flagged_share(&own_labels, &own_scores, true, threshold.threshold),
+                "fpr": flagged_share(&own_labels, &own_scores, false, threshold.threshold),
+                "losses": curve.losses,
+                "validation_auroc": curve.validation_auroc,
+                "kept_epoch": curve.kept_epoch
             }),
         );
     }

@@ -188,6 +188,11 @@ pub struct GateArgs {
     /// Decision threshold on P(unstable); default: the one stored with the detector.
     #[arg(long)]
     pub threshold: Option<f32>,
+    /// A deferred instruction switches only after the detector has judged it stable on this
+    /// many consecutive ticks (1: the paper's rule, at the first such tick). An instruction
+    /// judged stable on arrival switches at once either way.
+    #[arg(long, default_value_t = 1)]
+    pub release_ticks: u32,
 }
 
 impl GateArgs {
@@ -220,9 +225,9 @@ impl GateArgs {
     /// As [`GateArgs::config`].
     pub fn gate(&self, embedder_id: &str) -> anyhow::Result<DetectorGate> {
         let (_, threshold) = self.config(embedder_id)?;
-        Ok(DetectorGate::new(
-            Detector::load(&self.detector)?,
-            threshold,
-        ))
+        Ok(
+            DetectorGate::new(Detector::load(&self.detector)?, threshold)
+                .with_release_ticks(self.release_ticks),
+        )
     }
 }

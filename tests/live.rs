@@ -215,6 +215,7 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
     let gate_args = GateArgs {
         detector: root().join("assets/detector/adversarial"),
         threshold: Some(0.0),
+        release_ticks: 1,
     };
     // Threshold 0: every instruction looks unstable, so the gate defers it for good.
     let gate = gate_args.gate(stack.embedder.model_id())?;
@@ -261,6 +262,7 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
     let missing = GateArgs {
         detector: root().join("assets/no-such-detector"),
         threshold: None,
+        release_ticks: 1,
     };
     let Err(error) = missing.gate(stack.embedder.model_id()) else {
         anyhow::bail!("a missing detector must be an error");

@@ -16,6 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::Example;
+use crate::roc::auroc;
 
 /// Errors of the detector.
 #[derive(Debug, thiserror::Error)]
@@ -34,6 +35,11 @@ pub enum DetectorError {
         expected: usize,
         got: usize,
     },
+    /// Validation examples of one class only: their AUROC is undefined.
+    #[error(
+        "the validation examples hold only {0} examples: give held-out episodes with both stable and unstable examples (record more episodes), or none"
+    )]
+    OneClassValidation(&'static str),
     /// candle failed.
     #[error("candle: {0}")]
     Candle(#[from] candle_core::Error),
@@ -247,8 +253,22 @@ pub fn stable_bce_with_logits(logits: &Tensor, targets: &Tensor) -> candle_core:
         .mean_all()
 }
 
-/// Trains a fresh detector on `train` for `epochs` (Adam, batch 256, BCE with logits) and
-/// returns it with the per-epoch mean loss.
+/// What [`train`] measured, epoch by epoch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainingCurve {
+    /// Mean training loss per epoch.
+    pub losses: Vec<f64>,
+    /// AUROC on the validation examples after each epoch (empty without them).
+    pub validation_auroc: Vec<f64>,
+    /// The epoch (1-based) whose weights were kept: the best validation AUROC, or the last
+    /// epoch without validation examples.
+    pub kept_epoch: usize,
+}
+
+/// Trains a fresh detector on `train` for `epochs` (Adam, batch 256, BCE with logits). With
+/// `validation` examples (held-out episodes, both classes), keeps the weights of the epoch with
+/// the highest validation AUROC (early stopping: a detector this wide memorises a few hundred
+/// failed episodes within a few epochs); otherwise the last epoch's.
 ///
 /// # Errors
 /// [`DetectorError::Size`] for an example whose state is not `config.state_dim` long,
@@ -256,17 +276,31 @@ pub fn stable_bce_with_logits(logits: &Tensor, targets: &Tensor) -> candle_core:
 pub fn train(
     mut config: DetectorConfig,
     train: &[Example],
+    validation: &[Example],
     embeddings: &HashMap<String, Vec<f32>>,
     epochs: usize,
     learning_rate: f64,
     seed: u64,
-) -> Result<(Detector, VarMap, Vec<f64>), DetectorError> {
-    if let Some(e) = train.iter().find(|e| e.state.len() != config.state_dim) {
+) -> Result<(Detector, VarMap, TrainingCurve), DetectorError> {
+    if let Some(e) = train
+        .iter()
+        .chain(validation)
+        .find(|e| e.state.len() != config.state_dim)
+    {
         return Err(DetectorError::Size {
             what: "example state (the detector's state_dim)",
             expected: config.state_dim,
             got: e.state.len(),
         });
+    }
+    let validation_labels: Vec<bool> = validation.iter().map(|e| e.unstable).collect();
+    if !validation.is_empty() {
+        if validation_labels.iter().all(|&l| l) {
+            return Err(DetectorError::OneClassValidation("unstable"));
+        }
+        if !validation_labels.iter().any(|&l| l) {
+            return Err(DetectorError::OneClassValidation("stable"));
+        }
     }
     let (mean, std) = state_statistics(train, config.state_dim);
     config.state_mean = mean;
@@ -276,8 +310,9 @@ pub fn train(
         config,
         SeededVarMap::var_builder(&varmap, seed, DType::F32, &Device::Cpu),
     )?;
+    let vars = sorted_vars(&varmap)?;
     let mut optimizer = candle_nn::AdamW::new(
-        sorted_vars(&varmap)?,
+        vars.clone(),
         candle_nn::ParamsAdamW {
             lr: learning_rate,
             weight_decay: 0.0,
@@ -286,8 +321,13 @@ pub fn train(
     )?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x0bad_5eed);
     let mut order: Vec<usize> = (0..train.len()).collect();
-    let mut losses = Vec::with_capacity(epochs);
-    for _ in 0..epochs {
+    let mut curve = TrainingCurve {
+        losses: Vec::with_capacity(epochs),
+        validation_auroc: Vec::new(),
+        kept_epoch: epochs,
+    };
+    let mut best: Option<(f64, Vec<Tensor>)> = None;
+    for epoch in 1..=epochs {
         order.shuffle(&mut rng);
         let (mut sum, mut batches) = (0.0f64, 0.0f64);
         for idx in order.chunks(256) {
@@ -298,9 +338,27 @@ pub fn train(
             sum += loss.to_scalar::<f32>()? as f64;
             batches += 1.0;
         }
-        losses.push(sum / batches.max(1.0));
+        curve.losses.push(sum / batches.max(1.0));
+        if validation.is_empty() {
+            continue;
+        }
+        let area = auroc(&validation_labels, &detector.score(validation, embeddings)?);
+        curve.validation_auroc.push(area);
+        if best.as_ref().is_none_or(|(b, _)| area > *b) {
+            let values = vars
+                .iter()
+                .map(|v| v.as_tensor().copy())
+                .collect::<Result<_, _>>()?;
+            best = Some((area, values));
+            curve.kept_epoch = epoch;
+        }
     }
-    Ok((detector, varmap, losses))
+    if let Some((_, values)) = best {
+        for (var, value) in vars.iter().zip(&values) {
+            var.set(value)?;
+        }
+    }
+    Ok((detector, varmap, curve))
 }
 
 /// Writes `detector.safetensors` + `detector.json` into `dir`, each atomically.

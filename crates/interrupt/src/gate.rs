@@ -2,6 +2,10 @@
 //! (current state, its embedding); stable -> switch now; unstable -> keep executing the previous
 //! command and re-classify at every tick with the current state. (An instruction that arrives
 //! while one is pending replaces it; the protocol counts the replaced one as ignored.)
+//!
+//! Optionally (beyond the paper) a deferred instruction switches only once the detector has
+//! judged it stable on several consecutive ticks: re-classifying a risky switch at every tick
+//! otherwise lets it through at the first tick whose score happens to dip below the threshold.
 
 use ilc_behavior::demonstrations::{ROBOT_STATE_DIM, push_robot_state};
 use ilc_eval::{Gate, GateDecision};
@@ -13,16 +17,31 @@ use crate::classifier::Detector;
 pub struct DetectorGate {
     detector: Detector,
     threshold: f32,
+    release_ticks: u32,
+    /// Consecutive ticks the pending, deferred instruction has been judged stable.
+    stable_streak: u32,
     scratch: Vec<f32>,
 }
 
 impl DetectorGate {
-    /// A gate deferring while `P(unstable) >= threshold`.
+    /// A gate deferring while `P(unstable) >= threshold`, as in the paper.
     pub fn new(detector: Detector, threshold: f32) -> Self {
         Self {
             detector,
             threshold,
+            release_ticks: 1,
+            stable_streak: 0,
             scratch: Vec::with_capacity(ROBOT_STATE_DIM),
+        }
+    }
+
+    /// The same gate releasing a deferred instruction only after `release_ticks` consecutive
+    /// ticks judged stable (1, or 0: the paper's rule, at the first such tick). An instruction
+    /// judged stable on arrival still switches at once.
+    pub fn with_release_ticks(self, release_ticks: u32) -> Self {
+        Self {
+            release_ticks: release_ticks.max(1),
+            ..self
         }
     }
 }
@@ -33,15 +52,30 @@ impl Gate for DetectorGate {
         state: &CassieState,
         phase: f64,
         embedding: &[f32],
-        _waited_ticks: u32,
+        waited_ticks: u32,
     ) -> GateDecision {
+        if waited_ticks == 0 {
+            self.stable_streak = 0;
+        }
         self.scratch.clear();
         push_robot_state(&mut self.scratch, state, phase);
-        match self.detector.probability(embedding, &self.scratch) {
-            Ok(p) if p < self.threshold => GateDecision::Switch,
-            Ok(_) => GateDecision::Wait,
+        let stable = match self.detector.probability(embedding, &self.scratch) {
+            Ok(p) => p < self.threshold,
             // A detector that cannot judge must not block commands forever.
-            Err(_) => GateDecision::Switch,
+            Err(_) => true,
+        };
+        if !stable {
+            self.stable_streak = 0;
+            return GateDecision::Wait;
+        }
+        if waited_ticks == 0 {
+            return GateDecision::Switch;
+        }
+        self.stable_streak += 1;
+        if self.stable_streak >= self.release_ticks {
+            GateDecision::Switch
+        } else {
+            GateDecision::Wait
         }
     }
 }

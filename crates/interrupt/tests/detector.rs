@@ -145,15 +145,37 @@ fn detector_learns_a_separable_rule_and_reloads() -> anyhow::Result<()> {
     };
     assert!(
         matches!(
-            train(wrong_size, &examples, &embeddings, 1, 1e-3, 2),
+            train(wrong_size, &examples, &[], &embeddings, 1, 1e-3, 2),
             Err(ilc_interrupt::classifier::DetectorError::Size { .. })
         ),
         "states of another size are an error, not a panic"
     );
-    let (detector, varmap, losses) = train(config, &examples, &embeddings, 30, 1e-3, 2)?;
+    let only_stable: Vec<Example> = examples.iter().filter(|e| !e.unstable).cloned().collect();
+    assert!(
+        matches!(
+            train(
+                config.clone(),
+                &examples,
+                &only_stable,
+                &embeddings,
+                1,
+                1e-3,
+                2
+            ),
+            Err(ilc_interrupt::classifier::DetectorError::OneClassValidation("stable"))
+        ),
+        "validation examples of one class are an error: their AUROC is undefined"
+    );
+    let (detector, varmap, curve) =
+        train(config.clone(), &examples, &[], &embeddings, 30, 1e-3, 2)?;
+    let losses = &curve.losses;
     assert!(
         losses.last().expect("epochs") < &(losses[0] * 0.5),
         "{losses:?}"
+    );
+    assert_eq!(
+        curve.kept_epoch, 30,
+        "without validation the last epoch is kept"
     );
     let scores = detector.score(&examples, &embeddings)?;
     let labels: Vec<bool> = examples.iter().map(|e| e.unstable).collect();
@@ -167,5 +189,146 @@ fn detector_learns_a_separable_rule_and_reloads() -> anyhow::Result<()> {
         loaded.probability(&[1.0], &examples[0].state).is_err(),
         "a wrong embedding size is an error"
     );
+    Ok(())
+}
+
+#[test]
+fn early_stopping_keeps_the_epoch_with_the_best_validation_auroc() -> anyhow::Result<()> {
+    // Training labels follow state[0] > 0 but are flipped on a third of the examples, which a
+    // wide network memorises through the other (pseudo-random) features; the validation
+    // labels are the clean rule.
+    let embeddings = HashMap::from([("walk forward".to_string(), vec![1.0, 0.0, 0.0, 0.0])]);
+    let example = |k: usize, noisy: bool| {
+        let x = ((k * 37 % 200) as f32 - 100.0) / 50.0;
+        let mut state = vec![0.0; 42];
+        state[0] = x;
+        for (j, value) in state.iter_mut().enumerate().skip(1) {
+            *value = ((k * 7919 + j * 104_729) % 1000) as f32 / 500.0 - 1.0;
+        }
+        Example {
+            state,
+            instruction: "walk forward".into(),
+            unstable: (x > 0.0) != (noisy && k.is_multiple_of(3)),
+            episode: k,
+            at_switch: false,
+        }
+    };
+    let training: Vec<Example> = (0..200).map(|k| example(k, true)).collect();
+    let validation: Vec<Example> = (400..600).map(|k| example(k, false)).collect();
+    let config = DetectorConfig {
+        embedding_dim: 4,
+        embedder_id: "toy".into(),
+        state_dim: 42,
+        state_mean: vec![],
+        state_std: vec![],
+        threshold: 0.5,
+        provenance: "test".into(),
+    };
+    let (detector, _, curve) = train(config, &training, &validation, &embeddings, 40, 3e-3, 3)?;
+    assert_eq!(curve.losses.len(), 40);
+    assert_eq!(curve.validation_auroc.len(), 40);
+    let best = curve
+        .validation_auroc
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(curve.validation_auroc[curve.kept_epoch - 1], best);
+    assert!(
+        curve.kept_epoch < 40,
+        "memorising the flipped labels costs validation AUROC: {:?}",
+        curve.validation_auroc
+    );
+    let labels: Vec<bool> = validation.iter().map(|e| e.unstable).collect();
+    let kept = auroc(&labels, &detector.score(&validation, &embeddings)?);
+    assert!(
+        (kept - best).abs() < 1e-9,
+        "the returned detector is the kept epoch's: {kept} against {best}"
+    );
+    Ok(())
+}
+
+#[test]
+fn the_gate_defers_risky_switches_and_releases_after_its_streak() -> anyhow::Result<()> {
+    use ilc_behavior::demonstrations::push_robot_state;
+    use ilc_eval::{Gate, GateDecision};
+    use ilc_interrupt::gate::DetectorGate;
+    use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
+
+    // A real robot state; the detector learns "unstable in the first half of the gait cycle"
+    // from the state's phase features, so the gait phase alone decides.
+    let model = CassieModel::embedded()?;
+    let sim = CassieSim::new(&model, SimConfig::nominal())?;
+    let state = sim.measured_state().clone();
+    let embeddings = HashMap::from([("turn left".to_string(), vec![1.0, 0.0, 0.0, 0.0])]);
+    let examples: Vec<Example> = (0..400)
+        .map(|k| {
+            let phase = (k as f64 + 0.5) / 400.0;
+            let mut features = Vec::new();
+            push_robot_state(&mut features, &state, phase);
+            Example {
+                state: features,
+                instruction: "turn left".into(),
+                unstable: phase < 0.5,
+                episode: k,
+                at_switch: false,
+            }
+        })
+        .collect();
+    let config = DetectorConfig {
+        embedding_dim: 4,
+        embedder_id: "toy".into(),
+        state_dim: 42,
+        state_mean: vec![],
+        state_std: vec![],
+        threshold: 0.5,
+        provenance: "test".into(),
+    };
+    let (trained, varmap, _) = train(config, &examples, &[], &embeddings, 15, 1e-3, 2)?;
+    let dir = std::env::temp_dir().join(format!("ilc-gate-{}", std::process::id()));
+    save(&varmap, trained.config(), &dir)?;
+    let (risky, safe) = (0.25, 0.75);
+    let embedding = [1.0, 0.0, 0.0, 0.0];
+    let score = |phase: f64| -> anyhow::Result<f32> {
+        let mut features = Vec::new();
+        push_robot_state(&mut features, &state, phase);
+        Ok(trained.probability(&embedding, &features)?)
+    };
+    assert!(
+        score(risky)? > 0.9 && score(safe)? < 0.1,
+        "the toy rule is learnt"
+    );
+
+    // The paper's rule: stable on arrival switches at once; a deferred one at its first stable
+    // tick.
+    let mut paper = DetectorGate::new(Detector::load(&dir)?, 0.5);
+    assert_eq!(
+        paper.decide(&state, safe, &embedding, 0),
+        GateDecision::Switch
+    );
+    assert_eq!(
+        paper.decide(&state, risky, &embedding, 0),
+        GateDecision::Wait
+    );
+    assert_eq!(
+        paper.decide(&state, safe, &embedding, 1),
+        GateDecision::Switch
+    );
+
+    // Three stable ticks in a row release a deferred instruction; a risky tick restarts the
+    // count, and a new instruction starts afresh.
+    let mut streak = DetectorGate::new(Detector::load(&dir)?, 0.5).with_release_ticks(3);
+    assert_eq!(
+        streak.decide(&state, safe, &embedding, 0),
+        GateDecision::Switch
+    );
+    let decisions: Vec<GateDecision> = [risky, safe, safe, risky, safe, safe, safe]
+        .iter()
+        .enumerate()
+        .map(|(waited, &phase)| streak.decide(&state, phase, &embedding, waited as u32))
+        .collect();
+    use GateDecision::{Switch, Wait};
+    assert_eq!(decisions, [Wait, Wait, Wait, Wait, Wait, Wait, Switch]);
+    assert_eq!(streak.decide(&state, risky, &embedding, 0), Wait);
+    assert_eq!(streak.decide(&state, safe, &embedding, 1), Wait);
     Ok(())
 }
