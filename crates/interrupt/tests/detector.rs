@@ -49,6 +49,19 @@ fn episode(failed: bool) -> EpisodeOutcome {
     }
 }
 
+/// A detector of 4-value toy embeddings and the 42 robot-state features, untrained.
+fn toy_config() -> DetectorConfig {
+    DetectorConfig {
+        embedding_dim: 4,
+        embedder_id: "toy".into(),
+        state_dim: 42,
+        state_mean: vec![],
+        state_std: vec![],
+        threshold: 0.5,
+        provenance: "test".into(),
+    }
+}
+
 #[test]
 fn labels_follow_the_paper() {
     let failed = examples_from_episode(&episode(true), 7);
@@ -130,15 +143,7 @@ fn detector_learns_a_separable_rule_and_reloads() -> anyhow::Result<()> {
             }
         })
         .collect();
-    let config = DetectorConfig {
-        embedding_dim: 4,
-        embedder_id: "toy".into(),
-        state_dim: 42,
-        state_mean: vec![],
-        state_std: vec![],
-        threshold: 0.5,
-        provenance: "test".into(),
-    };
+    let config = toy_config();
     let wrong_size = DetectorConfig {
         state_dim: 44,
         ..config.clone()
@@ -215,15 +220,7 @@ fn early_stopping_keeps_the_epoch_with_the_best_validation_auroc() -> anyhow::Re
     };
     let training: Vec<Example> = (0..200).map(|k| example(k, true)).collect();
     let validation: Vec<Example> = (400..600).map(|k| example(k, false)).collect();
-    let config = DetectorConfig {
-        embedding_dim: 4,
-        embedder_id: "toy".into(),
-        state_dim: 42,
-        state_mean: vec![],
-        state_std: vec![],
-        threshold: 0.5,
-        provenance: "test".into(),
-    };
+    let config = toy_config();
     let (detector, _, curve) = train(config, &training, &validation, &embeddings, 40, 3e-3, 3)?;
     assert_eq!(curve.losses.len(), 40);
     assert_eq!(curve.validation_auroc.len(), 40);
@@ -274,15 +271,7 @@ fn the_gate_defers_risky_switches_and_releases_after_its_streak() -> anyhow::Res
             }
         })
         .collect();
-    let config = DetectorConfig {
-        embedding_dim: 4,
-        embedder_id: "toy".into(),
-        state_dim: 42,
-        state_mean: vec![],
-        state_std: vec![],
-        threshold: 0.5,
-        provenance: "test".into(),
-    };
+    let config = toy_config();
     let (trained, varmap, _) = train(config, &examples, &[], &embeddings, 15, 1e-3, 2)?;
     let dir = std::env::temp_dir().join(format!("ilc-gate-{}", std::process::id()));
     save(&varmap, trained.config(), &dir)?;
