@@ -99,6 +99,11 @@ fn flagged_share(labels: &[bool], scores: &[f32], unstable: bool, threshold: f32
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
+    anyhow::ensure!(
+        (0.0..1.0).contains(&args.validation_fraction),
+        "--validation-fraction must be in [0, 1), got {}",
+        args.validation_fraction
+    );
     let loaded = args.stack.load()?;
     let stack = loaded.stack(args.stack.lanes);
     let (policy_config, behavior, embedder) = (&loaded.policy, &loaded.behavior, &loaded.embedder);
@@ -235,15 +240,22 @@ fn main() -> anyhow::Result<()> {
         let own_labels: Vec<bool> = own_test.iter().map(|e| e.unstable).collect();
         let mut final_config = detector.config().clone();
         final_config.threshold = threshold.threshold;
+        let kept = if validation.is_empty() {
+            format!("{} epochs", args.epochs)
+        } else {
+            format!(
+                "epoch {} of {} kept (best validation AUROC on {} examples of {} of the training episodes)",
+                curve.kept_epoch,
+                args.epochs,
+                validation.len(),
+                args.validation_fraction
+            )
+        };
         final_config.provenance = format!(
-            "train_detector: {} episodes per distribution, {} training examples ({} interruptions), epoch {} of {} kept (best validation AUROC on {} examples of {} of the training episodes), lr {}, seed {}; policy: {}; behavior: {}",
+            "train_detector: {} episodes per distribution, {} training examples ({} interruptions), {kept}, lr {}, seed {}; policy: {}; behavior: {}",
             args.episodes,
             train_set.len(),
             name(*classifier),
-            curve.kept_epoch,
-            args.epochs,
-            validation.len(),
-            args.validation_fraction,
             args.learning_rate,
             args.seed,
             policy_config.provenance,
