@@ -29,7 +29,7 @@ use ilc_behavior::demonstrations::ROBOT_STATE_DIM;
 use ilc_eval::Distribution;
 use ilc_interrupt::classifier::{DetectorConfig, save, train};
 use ilc_interrupt::dataset::{Example, balance, generate_resumable, split_by_episode};
-use ilc_interrupt::roc::{auroc, roc_curve, threshold_for_tpr};
+use ilc_interrupt::roc::{auroc, rates_at, roc_curve, threshold_for_tpr};
 use ilc_language::Embedder;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
@@ -82,19 +82,6 @@ fn name(d: Distribution) -> &'static str {
         Distribution::Random => "random",
         Distribution::Adversarial => "adversarial",
     }
-}
-
-/// The share of the examples labelled `unstable` whose score reaches `threshold` (the TPR for
-/// `true`, the FPR for `false`).
-fn flagged_share(labels: &[bool], scores: &[f32], unstable: bool, threshold: f32) -> f64 {
-    let (n, flagged) = labels
-        .iter()
-        .zip(scores)
-        .filter(|(l, _)| **l == unstable)
-        .fold((0usize, 0usize), |(n, flagged), (_, s)| {
-            (n + 1, flagged + usize::from(*s >= threshold))
-        });
-    flagged as f64 / n.max(1) as f64
 }
 
 fn main() -> anyhow::Result<()> {
@@ -278,8 +265,8 @@ fn main() -> anyhow::Result<()> {
                 name(*dataset).into(),
                 serde_json::json!({
                     "auroc": auroc(&labels, &scores),
-                    "tpr_at_threshold": flagged_share(&labels, &scores, true, threshold.threshold),
-                    "fpr_at_threshold": flagged_share(&labels, &scores, false, threshold.threshold),
+                    "tpr_at_threshold": rates_at(&labels, &scores, threshold.threshold).tpr,
+                    "fpr_at_threshold": rates_at(&labels, &scores, threshold.threshold).fpr,
                 }),
             );
             let scores = detector.score(test_set, &embeddings)?;
@@ -324,8 +311,8 @@ fn main() -> anyhow::Result<()> {
                 "at_switch": at_switch_row,
                 "threshold": threshold.threshold,
                 "threshold_chosen_on": if validation.is_empty() { "test" } else { "validation" },
-                "tpr": flagged_share(&own_labels, &own_scores, true, threshold.threshold),
-                "fpr": flagged_share(&own_labels, &own_scores, false, threshold.threshold),
+                "tpr": rates_at(&own_labels, &own_scores, threshold.threshold).tpr,
+                "fpr": rates_at(&own_labels, &own_scores, threshold.threshold).fpr,
                 "losses": curve.losses,
                 "validation_auroc": curve.validation_auroc,
                 "kept_epoch": curve.kept_epoch

@@ -80,6 +80,28 @@ pub fn threshold_for_tpr(labels: &[bool], scores: &[f32], min_tpr: f64) -> Optio
         .find(|p| p.tpr > min_tpr)
 }
 
+/// The true- and false-positive rates of flagging every score at or above `threshold` (the
+/// shares of unstable and of stable examples a gate at that threshold defers; 0 for a class
+/// with no examples).
+pub fn rates_at(labels: &[bool], scores: &[f32], threshold: f32) -> RocPoint {
+    let (mut positives, mut negatives, mut tp, mut fp) = (0usize, 0usize, 0usize, 0usize);
+    for (&label, &score) in labels.iter().zip(scores) {
+        let flagged = usize::from(score >= threshold);
+        if label {
+            positives += 1;
+            tp += flagged;
+        } else {
+            negatives += 1;
+            fp += flagged;
+        }
+    }
+    RocPoint {
+        threshold,
+        tpr: tp as f64 / positives.max(1) as f64,
+        fpr: fp as f64 / negatives.max(1) as f64,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -98,5 +120,12 @@ mod tests {
         let t = threshold_for_tpr(&labels, &scores, 0.99).expect("a threshold");
         assert_eq!(t.threshold, 0.4);
         assert!((t.fpr - 0.5).abs() < 1e-12);
+        assert_eq!(
+            rates_at(&labels, &scores, 0.4),
+            t,
+            "the curve's point at its threshold"
+        );
+        let strict = rates_at(&labels, &scores, 0.85);
+        assert_eq!((strict.tpr, strict.fpr), (0.5, 0.0));
     }
 }
