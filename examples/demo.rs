@@ -25,7 +25,6 @@ use ilc::live::{
 };
 use ilc::render::write_gif;
 use ilc::stack::{GateArgs, LoadedStack, StackArgs};
-use ilc_language::Embedder;
 use ilc_sim::RobotSim;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -81,8 +80,7 @@ type Frames = Vec<(Vec<ilc_sim::Shape>, [f64; 3], String)>;
 impl Run<'_> {
     fn session(&self, gate: bool) -> anyhow::Result<LiveSession<'_>> {
         let gate = if gate {
-            let embedder_id = self.stack.embedder.model_id();
-            let g = self.gate.gate(embedder_id)?;
+            let g = self.gate.gate(&self.stack.embedder)?;
             let name = format!("detector {}", self.gate.detector.display());
             Some((name, Box::new(g) as Box<dyn ilc_eval::Gate>))
         } else {

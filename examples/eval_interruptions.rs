@@ -3,6 +3,7 @@
 //! `cargo run --release --example eval_interruptions -- --distribution both --episodes-per-cell 16 --json out.json --plot out/ [--shard 0/4] [--seed 1]`
 //! `cargo run --release --example eval_interruptions -- --distribution adversarial --frequencies 1.5,1.75 --counts 4 --episodes-per-cell 256 --json cells.json` (other cells)
 //! `cargo run --release --example eval_interruptions -- merge --json all.json --plot out/ shard0.json shard1.json ...`
+//! `cargo run --release --example eval_interruptions -- compare --baseline none.json --plot tradeoff.png paper:0.5=gated.json ...` (paired gate figures)
 
 use std::path::{Path, PathBuf};
 
@@ -21,13 +22,13 @@ use indicatif::{ProgressBar, ProgressStyle};
 #[command(args_conflicts_with_subcommands = true)]
 struct Cli {
     #[command(subcommand)]
-    merge: Option<Merge>,
+    command: Option<Command>,
     #[command(flatten)]
     run: RunArgs,
 }
 
 #[derive(Subcommand)]
-enum Merge {
+enum Command {
     /// Combine shard outputs into one result.
     Merge {
         /// Where to write the merged JSON.
@@ -38,6 +39,25 @@ enum Merge {
         plot: Option<PathBuf>,
         /// Shard JSON files.
         inputs: Vec<PathBuf>,
+    },
+    /// Paired gate figures: runs of the same episodes (grid, seed and shards) with a gate
+    /// against the run without one. Prints per run and distribution the falls, the failure
+    /// reduction, the interruptions ignored and the mean delay per interruption.
+    Compare {
+        /// The run without a gate: result files, comma-separated (shards are summed).
+        #[arg(long)]
+        baseline: String,
+        /// Where to write the figures (JSON).
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Where to draw failure reduction against interruptions ignored (PNG), one line per
+        /// series, beside the paper's figures.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Gated runs as `SERIES:POINT=FILE[,FILE...]` (the points of one series, e.g. a
+        /// threshold sweep, are drawn as one line in the order given; `NAME=FILE` is a series
+        /// of one point).
+        runs: Vec<String>,
     },
 }
 
@@ -138,10 +158,7 @@ fn plot_cells(dir: &Path, cells: &[CellResult]) -> anyhow::Result<()> {
                     .collect()
             })
             .collect();
-        let name = match distribution {
-            Distribution::Random => "random",
-            Distribution::Adversarial => "adversarial",
-        };
+        let name = distribution.name();
         for ext in ["png", "svg"] {
             heatmap(
                 &dir.join(format!("failure_{name}.{ext}")),
@@ -292,10 +309,195 @@ fn merge_shards(json: &Path, plot: Option<&Path>, inputs: &[PathBuf]) -> anyhow:
     Ok(())
 }
 
+/// The cells of result files (comma-separated shards of one run), and the grid they ran:
+/// its configuration without the shard, and the shards.
+fn load_run(files: &str) -> anyhow::Result<(Vec<CellResult>, serde_json::Value)> {
+    let mut cells = Vec::new();
+    let mut grid: Option<serde_json::Value> = None;
+    let mut shards = Vec::new();
+    for path in files.split(',') {
+        let report: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(path).with_context(|| format!("reading {path}"))?,
+        )
+        .with_context(|| format!("{path} is not JSON"))?;
+        let mut config = report["config"].clone();
+        let shard = config
+            .as_object_mut()
+            .and_then(|c| c.remove("shard"))
+            .with_context(|| {
+                format!("{path} has no config.shard: not an eval_interruptions result")
+            })?;
+        match &grid {
+            None => grid = Some(config),
+            Some(first) if *first != config => {
+                bail!("{path}: another grid configuration than the other files of its run")
+            }
+            Some(_) => {}
+        }
+        shards.push(shard);
+        cells.extend(
+            serde_json::from_value::<Vec<CellResult>>(report["cells"].clone())
+                .with_context(|| format!("{path} has no valid 'cells'"))?,
+        );
+    }
+    shards.sort_by_key(|s| s.to_string());
+    Ok((
+        cells,
+        serde_json::json!({ "config": grid, "shards": shards }),
+    ))
+}
+
+/// The paper's gate figures (failure reduction, and the bound it gives for interruptions
+/// ignored, %) per distribution.
+fn paper_gate(distribution: Distribution) -> (f64, f64) {
+    match distribution {
+        Distribution::Random => (73.5, 1.0),
+        Distribution::Adversarial => (80.1, 3.0),
+    }
+}
+
+/// `eval_interruptions compare`.
+fn compare(
+    baseline: &str,
+    json: Option<&Path>,
+    plot: Option<&Path>,
+    runs: &[String],
+) -> anyhow::Result<()> {
+    use ilc::plot::{LabelledPoint, PointSeries, labelled_points};
+    use ilc_eval::grid::GateTotals;
+    let distributions = [Distribution::Random, Distribution::Adversarial];
+    let (base_cells, grid) = load_run(baseline)?;
+    let base = distributions.map(|d| GateTotals::of(&base_cells, d));
+    println!(
+        "| run | distribution | episodes | falls | reduction | ignored | mean delay (ticks) |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for (d, t) in distributions.iter().zip(&base) {
+        println!(
+            "| no gate | {} | {} | {} ({:.2} %) | | | |",
+            d.name(),
+            t.episodes,
+            t.failures,
+            t.failure_pct()
+        );
+    }
+    // Per series its points: (label, the totals per distribution).
+    type Points = Vec<(String, [GateTotals; 2])>;
+    let mut series: Vec<(String, Points)> = Vec::new();
+    let mut figures = Vec::new();
+    for run in runs {
+        let (name, files) = run
+            .split_once('=')
+            .with_context(|| format!("{run}: give a gated run as SERIES:POINT=FILE[,FILE...]"))?;
+        let (cells, this_grid) = load_run(files)?;
+        anyhow::ensure!(
+            this_grid == grid,
+            "{name}: not the baseline's episodes (grid, seed or shards differ)"
+        );
+        let totals = distributions.map(|d| GateTotals::of(&cells, d));
+        for ((d, t), b) in distributions.iter().zip(&totals).zip(&base) {
+            let reduction = t.failure_reduction_pct(b);
+            println!(
+                "| {name} | {} | {} | {} ({:.2} %) | {} | {:.2} % | {:.2} |",
+                d.name(),
+                t.episodes,
+                t.failures,
+                t.failure_pct(),
+                reduction.map_or("n/a".into(), |r| format!("{r:.1} %")),
+                t.ignored_pct(),
+                t.mean_delay_ticks()
+            );
+            figures.push(serde_json::json!({
+                "run": name, "distribution": d.name(), "episodes": t.episodes,
+                "failures": t.failures, "baseline_failures": b.failures,
+                "failure_reduction_pct": reduction, "ignored_pct": t.ignored_pct(),
+                "mean_delay_ticks": t.mean_delay_ticks(),
+            }));
+        }
+        let (series_name, point) = name.split_once(':').unwrap_or((name, ""));
+        match series.iter_mut().find(|(s, _)| s == series_name) {
+            Some((_, points)) => points.push((point.to_string(), totals)),
+            None => series.push((series_name.to_string(), vec![(point.to_string(), totals)])),
+        }
+    }
+    if let Some(path) = json {
+        write_atomically(
+            path,
+            &serde_json::to_string_pretty(&serde_json::json!({
+                "baseline": baseline, "grid": grid, "runs": figures,
+            }))?,
+        )?;
+    }
+    let Some(path) = plot else {
+        return Ok(());
+    };
+    let panels: Vec<(String, Vec<PointSeries>)> = distributions
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            let (paper_reduction, paper_ignored) = paper_gate(*d);
+            let mut lines: Vec<PointSeries> = series
+                .iter()
+                .map(|(name, points)| PointSeries {
+                    label: name.clone(),
+                    points: points
+                        .iter()
+                        .filter_map(|(label, totals)| {
+                            Some(LabelledPoint {
+                                label: label.clone(),
+                                x: totals[k].ignored_pct(),
+                                y: totals[k].failure_reduction_pct(&base[k])?,
+                            })
+                        })
+                        .collect(),
+                })
+                .collect();
+            lines.push(PointSeries {
+                label: format!("paper (ignored under {paper_ignored} %)"),
+                points: vec![LabelledPoint {
+                    label: "paper".into(),
+                    x: paper_ignored,
+                    y: paper_reduction,
+                }],
+            });
+            lines.push(PointSeries {
+                label: "goal (90 % avoided, under 1 % ignored)".into(),
+                points: vec![LabelledPoint {
+                    label: "goal".into(),
+                    x: 1.0,
+                    y: 90.0,
+                }],
+            });
+            let title = format!(
+                "{} interruptions ({} falls without a gate)",
+                d.name(),
+                base[k].failures
+            );
+            (title, lines)
+        })
+        .collect();
+    labelled_points(
+        path,
+        "Gate: falls avoided against commands ignored (paired episodes)",
+        "interruptions ignored (%)",
+        "falls avoided (%)",
+        &panels,
+    )
+}
+
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    if let Some(Merge::Merge { json, plot, inputs }) = cli.merge {
-        return merge_shards(&json, plot.as_deref(), &inputs);
+    match cli.command {
+        Some(Command::Merge { json, plot, inputs }) => {
+            return merge_shards(&json, plot.as_deref(), &inputs);
+        }
+        Some(Command::Compare {
+            baseline,
+            json,
+            plot,
+            runs,
+        }) => return compare(&baseline, json.as_deref(), plot.as_deref(), &runs),
+        None => {}
     }
     let args = cli.run;
     let json = args.json.context("--json OUT is required")?;
@@ -329,7 +531,11 @@ fn main() -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let detector = match args.gate {
         GateKind::None | GateKind::DropAll => None,
-        GateKind::Detector => Some(args.detector.config(embedder.model_id())?),
+        GateKind::Detector => {
+            // Every error of building the lanes' gates, found once here.
+            args.detector.gate(embedder)?;
+            Some(args.detector.config(embedder.model_id())?)
+        }
     };
     let make_gate = || -> Option<Box<dyn ilc_eval::Gate>> {
         match args.gate {
@@ -337,7 +543,7 @@ fn main() -> anyhow::Result<()> {
             GateKind::DropAll => Some(Box::new(ilc_eval::DropEveryInterruption)),
             GateKind::Detector => args
                 .detector
-                .gate(embedder.model_id())
+                .gate(embedder)
                 .ok()
                 .map(|g| Box::new(g) as Box<dyn ilc_eval::Gate>),
         }
@@ -373,7 +579,7 @@ fn main() -> anyhow::Result<()> {
         "threads": threads,
         "lanes": stack.lanes,
         "gate": match detector {
-            Some((c, threshold)) => serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "release_ticks": args.detector.release_ticks, "provenance": c.provenance }),
+            Some((c, threshold)) => serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "release_ticks": args.detector.release_ticks, "detour": args.detector.detour, "provenance": c.provenance }),
             None if args.gate == GateKind::DropAll => serde_json::json!("drop-all"),
             None => serde_json::Value::Null,
         },

@@ -77,13 +77,6 @@ struct Split {
     at_switch: Vec<Example>,
 }
 
-fn name(d: Distribution) -> &'static str {
-    match d {
-        Distribution::Random => "random",
-        Distribution::Adversarial => "adversarial",
-    }
-}
-
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     anyhow::ensure!(
@@ -111,7 +104,7 @@ fn main() -> anyhow::Result<()> {
         let bar = ProgressBar::new(args.episodes as u64);
         bar.set_style(ProgressStyle::with_template(&format!(
             "{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {} episodes ({{eta}})",
-            name(distribution)
+            distribution.name()
         ))?);
         let started = std::time::Instant::now();
         let all = generate_resumable(
@@ -136,7 +129,7 @@ fn main() -> anyhow::Result<()> {
         let validation_set = balance(raw_validation, &mut rng);
         let test_set = balance(raw_test, &mut rng);
         sizes.insert(
-            name(distribution).into(),
+            distribution.name().into(),
             serde_json::json!({
                 "episodes": args.episodes,
                 "raw_examples": raw,
@@ -189,7 +182,7 @@ fn main() -> anyhow::Result<()> {
         anyhow::ensure!(
             train_set.iter().any(|e| e.unstable),
             "no unstable {} examples: run more episodes",
-            name(*classifier)
+            classifier.name()
         );
         let config = DetectorConfig {
             embedding_dim: embedder.dim(),
@@ -242,13 +235,13 @@ fn main() -> anyhow::Result<()> {
             "train_detector: {} episodes per distribution, {} training examples ({} interruptions), {kept}, lr {}, seed {}; policy: {}; behavior: {}",
             args.episodes,
             train_set.len(),
-            name(*classifier),
+            classifier.name(),
             args.learning_rate,
             args.seed,
             policy_config.provenance,
             behavior.config.provenance
         );
-        save(&varmap, &final_config, &args.out.join(name(*classifier)))?;
+        save(&varmap, &final_config, &args.out.join(classifier.name()))?;
         let mut row = serde_json::Map::new();
         let mut at_switch_row = serde_json::Map::new();
         let mut roc_series = Vec::new();
@@ -262,7 +255,7 @@ fn main() -> anyhow::Result<()> {
             let scores = detector.score(at_switch, &embeddings)?;
             let labels: Vec<bool> = at_switch.iter().map(|e| e.unstable).collect();
             at_switch_row.insert(
-                name(*dataset).into(),
+                dataset.name().into(),
                 serde_json::json!({
                     "auroc": auroc(&labels, &scores),
                     "tpr_at_threshold": rates_at(&labels, &scores, threshold.threshold).tpr,
@@ -278,17 +271,17 @@ fn main() -> anyhow::Result<()> {
             std::fs::write(
                 args.out.join(format!(
                     "scores_{}_on_{}.csv",
-                    name(*classifier),
-                    name(*dataset)
+                    classifier.name(),
+                    dataset.name()
                 )),
                 csv,
             )?;
             row.insert(
-                name(*dataset).into(),
+                dataset.name().into(),
                 serde_json::json!(auroc(&labels, &scores)),
             );
             roc_series.push(Series {
-                label: name(*dataset),
+                label: dataset.name(),
                 points: roc_curve(&labels, &scores)
                     .iter()
                     .map(|p| (p.fpr, p.tpr))
@@ -296,8 +289,8 @@ fn main() -> anyhow::Result<()> {
             });
         }
         stacked_panels(
-            &args.out.join(format!("roc_{}.png", name(*classifier))),
-            &format!("ROC of the {} classifier", name(*classifier)),
+            &args.out.join(format!("roc_{}.png", classifier.name())),
+            &format!("ROC of the {} classifier", classifier.name()),
             "false-positive rate",
             &[Panel {
                 y_label: "true-positive rate",
@@ -305,7 +298,7 @@ fn main() -> anyhow::Result<()> {
             }],
         )?;
         table.insert(
-            name(*classifier).into(),
+            classifier.name().into(),
             serde_json::json!({
                 "auroc": row,
                 "at_switch": at_switch_row,

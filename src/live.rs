@@ -483,6 +483,7 @@ impl<'a> LiveSession<'a> {
             let falls = self.falls() as u64;
             self.sim.reset(self.seed.wrapping_add(falls))?;
             self.controller.reset();
+            self.interrupter.robot_reset();
             self.active = None;
         }
         Ok(())

@@ -245,3 +245,96 @@ where
     root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(())
 }
+
+/// A point with a short label drawn beside it.
+pub struct LabelledPoint {
+    /// Drawn beside the point (none when empty).
+    pub label: String,
+    /// Where (x-axis units).
+    pub x: f64,
+    /// Where (y-axis units).
+    pub y: f64,
+}
+
+/// Points drawn as one line (in the given order) with a legend entry.
+pub struct PointSeries {
+    /// Legend label.
+    pub label: String,
+    /// The points.
+    pub points: Vec<LabelledPoint>,
+}
+
+/// Side-by-side panels (titled by `panels[i].0`) of labelled point series on shared axes
+/// (`x_label` and `y_label`, with units), into a PNG at `path`.
+///
+/// # Errors
+/// Any drawing or file error.
+pub fn labelled_points(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    panels: &[(String, Vec<PointSeries>)],
+) -> anyhow::Result<()> {
+    let root =
+        BitMapBackend::new(path, (640 * panels.len().max(1) as u32, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(title, ("sans-serif", 22))?;
+    let all = || {
+        panels
+            .iter()
+            .flat_map(|(_, s)| s.iter().flat_map(|s| &s.points))
+    };
+    let x1 = all().map(|p| p.x).fold(1.0f64, f64::max) * 1.15;
+    let y0 = all().map(|p| p.y).fold(0.0f64, f64::min);
+    let y1 = all().map(|p| p.y).fold(100.0f64, f64::max);
+    for (area, (panel_title, series)) in root
+        .split_evenly((1, panels.len().max(1)))
+        .iter()
+        .zip(panels)
+    {
+        let mut chart = ChartBuilder::on(area)
+            .caption(panel_title, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..x1, (y0 - 5.0)..(y1 + 5.0))?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .draw()?;
+        for (k, s) in series.iter().enumerate() {
+            let color = Palette99::pick(k).to_rgba();
+            chart
+                .draw_series(LineSeries::new(
+                    s.points.iter().map(|p| (p.x, p.y)),
+                    color.stroke_width(2),
+                ))?
+                .label(s.label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+            chart.draw_series(
+                s.points
+                    .iter()
+                    .map(|p| Circle::new((p.x, p.y), 4, color.filled())),
+            )?;
+            chart.draw_series(s.points.iter().filter(|p| !p.label.is_empty()).map(|p| {
+                Text::new(
+                    p.label.clone(),
+                    (p.x, p.y),
+                    ("sans-serif", 12).into_font().color(&color),
+                )
+            }))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+    }
+    root.present()?;
+    Ok(())
+}

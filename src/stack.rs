@@ -193,6 +193,11 @@ pub struct GateArgs {
     /// judged stable on arrival switches at once either way.
     #[arg(long, default_value_t = 1)]
     pub release_ticks: u32,
+    /// While a risky instruction waits, run this instruction instead of the previous one when
+    /// the detector judges switching to it stable (beyond the paper; e.g. "stop": step in
+    /// place until the switch is safe). Default: keep the previous one, the paper's rule.
+    #[arg(long)]
+    pub detour: Option<String>,
 }
 
 impl GateArgs {
@@ -219,15 +224,20 @@ impl GateArgs {
         Ok((config, threshold))
     }
 
-    /// A fresh gate (one per robot).
+    /// A fresh gate (one per robot); `embedder` embeds the detour instruction.
     ///
     /// # Errors
-    /// As [`GateArgs::config`].
-    pub fn gate(&self, embedder_id: &str) -> anyhow::Result<DetectorGate> {
-        let (_, threshold) = self.config(embedder_id)?;
-        Ok(
-            DetectorGate::new(Detector::load(&self.detector)?, threshold)
-                .with_release_ticks(self.release_ticks),
-        )
+    /// As [`GateArgs::config`]; a detour that is not an instruction of the grammar, or that
+    /// cannot be embedded.
+    pub fn gate(&self, embedder: &dyn Embedder) -> anyhow::Result<DetectorGate> {
+        let (_, threshold) = self.config(embedder.model_id())?;
+        let gate = DetectorGate::new(Detector::load(&self.detector)?, threshold)
+            .with_release_ticks(self.release_ticks);
+        let Some(detour) = &self.detour else {
+            return Ok(gate);
+        };
+        ilc_behavior::parse(detour)
+            .with_context(|| format!("--detour \"{detour}\" is not an instruction"))?;
+        Ok(gate.with_detour(embedder.embed(detour)?))
     }
 }

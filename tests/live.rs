@@ -216,9 +216,10 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         detector: root().join("assets/detector/adversarial"),
         threshold: Some(0.0),
         release_ticks: 1,
+        detour: None,
     };
     // Threshold 0: every instruction looks unstable, so the gate defers it for good.
-    let gate = gate_args.gate(stack.embedder.model_id())?;
+    let gate = gate_args.gate(&stack.embedder)?;
     let mut session =
         LiveSession::new(&stack, &check, Some(("detector".into(), Box::new(gate))), 1)?;
     let script = parse_script("0.0 walk forward\n")?;
@@ -236,7 +237,7 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
     );
 
     // Live: the end of the input still ends a run whose last instruction the gate defers.
-    let gate = gate_args.gate(stack.embedder.model_id())?;
+    let gate = gate_args.gate(&stack.embedder)?;
     let mut session =
         LiveSession::new(&stack, &check, Some(("detector".into(), Box::new(gate))), 1)?;
     run_live(
@@ -259,12 +260,24 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         timeline.ticks.len()
     );
 
+    // A detour must be an instruction of the grammar.
+    let detour = |text: &str| GateArgs {
+        detour: Some(text.into()),
+        ..gate_args.clone()
+    };
+    detour("stop").gate(&stack.embedder)?;
+    let Err(error) = detour("do a backflip").gate(&stack.embedder) else {
+        anyhow::bail!("a detour outside the grammar must be an error");
+    };
+    assert!(format!("{error:#}").contains("--detour"), "{error:#}");
+
     let missing = GateArgs {
         detector: root().join("assets/no-such-detector"),
         threshold: None,
         release_ticks: 1,
+        detour: None,
     };
-    let Err(error) = missing.gate(stack.embedder.model_id()) else {
+    let Err(error) = missing.gate(&stack.embedder) else {
         anyhow::bail!("a missing detector must be an error");
     };
     assert!(format!("{error:#}").contains("train_detector"), "{error:#}");

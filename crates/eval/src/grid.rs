@@ -369,6 +369,60 @@ fn finish_cell(r: &mut CellResult, gated: bool) {
     }
 }
 
+/// One distribution's counts summed over cells, for comparing runs of the same episodes with
+/// and without a gate (paired: the same starts, instructions and interruption times).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct GateTotals {
+    /// Episodes run.
+    pub episodes: usize,
+    /// Episodes that ended in a fall.
+    pub failures: usize,
+    /// Interruptions issued.
+    pub issued: usize,
+    /// Of which a gate ignored.
+    pub ignored: usize,
+    /// Ticks switched interruptions waited, summed.
+    pub delay_ticks: u64,
+}
+
+impl GateTotals {
+    /// The counts of `distribution`'s cells.
+    pub fn of(cells: &[CellResult], distribution: Distribution) -> Self {
+        cells
+            .iter()
+            .filter(|c| c.distribution == distribution)
+            .fold(Self::default(), |t, c| Self {
+                episodes: t.episodes + c.episodes,
+                failures: t.failures + c.failures,
+                issued: t.issued + c.interruptions_issued,
+                ignored: t.ignored + c.interruptions_ignored,
+                delay_ticks: t.delay_ticks + c.delay_ticks_sum,
+            })
+    }
+
+    /// Falls in 100 episodes.
+    pub fn failure_pct(&self) -> f64 {
+        100.0 * self.failures as f64 / self.episodes.max(1) as f64
+    }
+
+    /// Interruptions ignored (%).
+    pub fn ignored_pct(&self) -> f64 {
+        100.0 * self.ignored as f64 / self.issued.max(1) as f64
+    }
+
+    /// Mean command delay per interruption issued (ticks), as the paper reports it.
+    pub fn mean_delay_ticks(&self) -> f64 {
+        self.delay_ticks as f64 / self.issued.max(1) as f64
+    }
+
+    /// The share of `baseline`'s falls these avoid (%); `None` when the baseline has none.
+    pub fn failure_reduction_pct(&self, baseline: &Self) -> Option<f64> {
+        (baseline.failures > 0).then(|| {
+            100.0 * (baseline.failures as f64 - self.failures as f64) / baseline.failures as f64
+        })
+    }
+}
+
 /// Merges shard results: counts add up per cell, percentages are recomputed.
 ///
 /// # Errors

@@ -27,13 +27,27 @@ pub enum Distribution {
     Adversarial,
 }
 
+impl Distribution {
+    /// Its name in results and file names: "random" or "adversarial".
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Random => "random",
+            Self::Adversarial => "adversarial",
+        }
+    }
+}
+
 /// A mitigation strategy's answer about a pending instruction.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum GateDecision {
     /// Switch to it now.
     Switch,
     /// Keep the current command and ask again next tick.
     Wait,
+    /// Keep it pending and ask again next tick, but meanwhile run the instruction with this
+    /// embedding (a detour, e.g. "stop": step in place until the switch is safe). The robot
+    /// switches to the detour once; while it runs, a repeated `Detour` is a [`Self::Wait`].
+    Detour(Vec<f32>),
     /// Drop it.
     Drop,
 }
@@ -149,6 +163,8 @@ pub enum Resolution {
 #[derive(Debug, Default)]
 pub struct Interrupter {
     pending: Option<(usize, Vec<f32>, u32)>,
+    /// The robot runs a gate's detour instead of the last instruction that switched.
+    detouring: bool,
 }
 
 impl Interrupter {
@@ -165,9 +181,15 @@ impl Interrupter {
         self.pending.is_some()
     }
 
+    /// The robot was reset (it runs no instruction, so no detour either).
+    pub fn robot_reset(&mut self) {
+        self.detouring = false;
+    }
+
     /// Asks `gate` about the pending instruction (before this tick's step) in the measured
     /// `state` at gait `phase`, and when allowed switches the robot to it through `switch`
-    /// (given the instruction's embedding). `None` when nothing is pending.
+    /// (given the instruction's embedding), or to the gate's detour while it waits. `None` when
+    /// nothing is pending.
     ///
     /// # Errors
     /// What `switch` returns (e.g. an embedding that does not fit the transformer).
@@ -188,9 +210,19 @@ impl Interrupter {
         Ok(Some(match decision {
             GateDecision::Switch => {
                 switch(&embedding)?;
+                self.detouring = false;
                 Resolution::Switched { index, waited }
             }
-            GateDecision::Wait => {
+            GateDecision::Detour(detour) if !self.detouring => {
+                switch(&detour)?;
+                self.detouring = true;
+                self.pending = Some((index, embedding, waited + 1));
+                Resolution::Deferred {
+                    index,
+                    waited: waited + 1,
+                }
+            }
+            GateDecision::Wait | GateDecision::Detour(_) => {
                 self.pending = Some((index, embedding, waited + 1));
                 Resolution::Deferred {
                     index,

@@ -153,3 +153,46 @@ fn wilson_interval_matches_a_hand_computation() {
     assert_eq!(lo, 0.0);
     assert!(hi > 0.0 && hi < 0.2);
 }
+
+#[test]
+fn gate_totals_sum_a_distributions_cells_and_pair_them_with_a_baseline() {
+    use ilc_eval::grid::{CellResult, GateTotals};
+    let cell = |distribution, failures, ignored, delay| CellResult {
+        distribution,
+        frequency: 1.0,
+        interruptions: 2,
+        episodes: 10,
+        failures,
+        failure_pct: 10.0 * failures as f64,
+        ci_low_pct: 0.0,
+        ci_high_pct: 0.0,
+        ignored_pct: None,
+        mean_delay_ticks: None,
+        interruptions_issued: 20,
+        interruptions_ignored: ignored,
+        delay_ticks_sum: delay,
+        simulated_ms: 0,
+    };
+    let gated = [
+        cell(Distribution::Random, 1, 2, 30),
+        cell(Distribution::Random, 0, 1, 10),
+        cell(Distribution::Adversarial, 5, 9, 99),
+    ];
+    let random = GateTotals::of(&gated, Distribution::Random);
+    assert_eq!(
+        random,
+        GateTotals {
+            episodes: 20,
+            failures: 1,
+            issued: 40,
+            ignored: 3,
+            delay_ticks: 40,
+        }
+    );
+    assert!((random.failure_pct() - 5.0).abs() < 1e-12);
+    assert!((random.ignored_pct() - 7.5).abs() < 1e-12);
+    assert!((random.mean_delay_ticks() - 1.0).abs() < 1e-12);
+    let baseline = GateTotals::of(&[cell(Distribution::Random, 4, 0, 0)], Distribution::Random);
+    assert_eq!(random.failure_reduction_pct(&baseline), Some(75.0));
+    assert_eq!(random.failure_reduction_pct(&GateTotals::default()), None);
+}

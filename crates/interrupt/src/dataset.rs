@@ -216,10 +216,7 @@ pub fn generate_resumable(
         Ok(_) => {}
         Err(_) => std::fs::write(&id_path, run_id).map_err(|e| io(&id_path, &e))?,
     }
-    let name = match distribution {
-        ilc_eval::Distribution::Random => "random",
-        ilc_eval::Distribution::Adversarial => "adversarial",
-    };
+    let name = distribution.name();
     let mut all = Vec::new();
     for start in (0..episodes).step_by(chunk.max(1)) {
         let end = (start + chunk.max(1)).min(episodes);

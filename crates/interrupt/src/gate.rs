@@ -3,9 +3,15 @@
 //! command and re-classify at every tick with the current state. (An instruction that arrives
 //! while one is pending replaces it; the protocol counts the replaced one as ignored.)
 //!
-//! Optionally (beyond the paper) a deferred instruction switches only once the detector has
-//! judged it stable on several consecutive ticks: re-classifying a risky switch at every tick
-//! otherwise lets it through at the first tick whose score happens to dip below the threshold.
+//! Two options beyond the paper:
+//! - a deferred instruction switches only once the detector has judged it stable on several
+//!   consecutive ticks: re-classifying a risky switch at every tick otherwise lets it through at
+//!   the first tick whose score happens to dip below the threshold;
+//! - a detour: while a risky instruction waits, the robot runs a detour instruction (e.g.
+//!   "stop", stepping in place) when the detector judges switching to that one stable. Keeping
+//!   the previous command keeps the robot in the state that made the switch risky (running
+//!   when told to walk backward); stepping in place leaves it, so the pending instruction
+//!   becomes safe sooner instead of waiting to be replaced.
 
 use ilc_behavior::demonstrations::{ROBOT_STATE_DIM, push_robot_state};
 use ilc_eval::{Gate, GateDecision};
@@ -18,6 +24,8 @@ pub struct DetectorGate {
     detector: Detector,
     threshold: f32,
     release_ticks: u32,
+    /// The embedding of the detour instruction, if any.
+    detour: Option<Vec<f32>>,
     /// Consecutive ticks the pending, deferred instruction has been judged stable.
     stable_streak: u32,
     scratch: Vec<f32>,
@@ -30,6 +38,7 @@ impl DetectorGate {
             detector,
             threshold,
             release_ticks: 1,
+            detour: None,
             stable_streak: 0,
             scratch: Vec::with_capacity(ROBOT_STATE_DIM),
         }
@@ -44,6 +53,55 @@ impl DetectorGate {
             ..self
         }
     }
+
+    /// The same gate running the instruction with embedding `detour` (e.g. "stop") while a
+    /// risky instruction waits, whenever the detector judges switching to the detour stable.
+    pub fn with_detour(self, detour: Vec<f32>) -> Self {
+        Self {
+            detour: Some(detour),
+            ..self
+        }
+    }
+
+    /// What a risky instruction does: wait, on the detour when switching to it is judged
+    /// stable.
+    fn defer(&mut self, state: &CassieState, phase: f64) -> GateDecision {
+        self.stable_streak = 0;
+        match &self.detour {
+            Some(detour)
+                if judged_stable(
+                    &self.detector,
+                    self.threshold,
+                    &mut self.scratch,
+                    state,
+                    phase,
+                    detour,
+                ) =>
+            {
+                GateDecision::Detour(detour.clone())
+            }
+            _ => GateDecision::Wait,
+        }
+    }
+}
+
+/// Whether `detector` judges switching to the instruction with `embedding` stable
+/// (`P(unstable) < threshold`) in `state` at gait `phase`; `scratch` holds the state features.
+fn judged_stable(
+    detector: &Detector,
+    threshold: f32,
+    scratch: &mut Vec<f32>,
+    state: &CassieState,
+    phase: f64,
+    embedding: &[f32],
+) -> bool {
+    scratch.clear();
+    push_robot_state(scratch, state, phase);
+    match detector.probability(embedding, scratch) {
+        Ok(p) => p < threshold,
+        // A detector that cannot judge must not block commands forever.
+        Err(_) => true,
+    }
 }
 
 impl Gate for DetectorGate {
@@ -57,16 +115,16 @@ impl Gate for DetectorGate {
         if waited_ticks == 0 {
             self.stable_streak = 0;
         }
-        self.scratch.clear();
-        push_robot_state(&mut self.scratch, state, phase);
-        let stable = match self.detector.probability(embedding, &self.scratch) {
-            Ok(p) => p < self.threshold,
-            // A detector that cannot judge must not block commands forever.
-            Err(_) => true,
-        };
+        let stable = judged_stable(
+            &self.detector,
+            self.threshold,
+            &mut self.scratch,
+            state,
+            phase,
+            embedding,
+        );
         if !stable {
-            self.stable_streak = 0;
-            return GateDecision::Wait;
+            return self.defer(state, phase);
         }
         if waited_ticks == 0 {
             return GateDecision::Switch;

@@ -321,3 +321,85 @@ fn the_gate_defers_risky_switches_and_releases_after_its_streak() -> anyhow::Res
     assert_eq!(streak.decide(&state, safe, &embedding, 1), Wait);
     Ok(())
 }
+
+#[test]
+fn the_detour_gate_steps_aside_while_a_risky_switch_waits() -> anyhow::Result<()> {
+    use ilc_behavior::demonstrations::push_robot_state;
+    use ilc_eval::{Gate, GateDecision, Interrupter, Resolution};
+    use ilc_interrupt::gate::DetectorGate;
+    use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
+
+    // The toy detector learns that switching to "turn left" is unstable in the first half of
+    // the gait cycle and that switching to "stop" never is.
+    let model = CassieModel::embedded()?;
+    let sim = CassieSim::new(&model, SimConfig::nominal())?;
+    let state = sim.measured_state().clone();
+    let (turn, stop) = (vec![1.0, 0.0, 0.0, 0.0], vec![0.0, 1.0, 0.0, 0.0]);
+    let embeddings = HashMap::from([
+        ("turn left".to_string(), turn.clone()),
+        ("stop".to_string(), stop.clone()),
+    ]);
+    let examples: Vec<Example> = (0..800)
+        .map(|k| {
+            let phase = ((k / 2) as f64 + 0.5) / 400.0;
+            let mut features = Vec::new();
+            push_robot_state(&mut features, &state, phase);
+            let turning = k % 2 == 0;
+            Example {
+                state: features,
+                instruction: if turning { "turn left" } else { "stop" }.into(),
+                unstable: turning && phase < 0.5,
+                episode: k,
+                at_switch: false,
+            }
+        })
+        .collect();
+    let (trained, varmap, _) = train(toy_config(), &examples, &[], &embeddings, 15, 1e-3, 2)?;
+    let dir = std::env::temp_dir().join(format!("ilc-detour-{}", std::process::id()));
+    save(&varmap, trained.config(), &dir)?;
+    let (risky, safe) = (0.25, 0.75);
+
+    // Without a detour a risky instruction waits on the previous command (the paper); with one
+    // it waits on the detour, which a stable instruction never takes.
+    let mut paper = DetectorGate::new(Detector::load(&dir)?, 0.5);
+    assert_eq!(paper.decide(&state, risky, &turn, 0), GateDecision::Wait);
+    let mut gate = DetectorGate::new(Detector::load(&dir)?, 0.5).with_detour(stop.clone());
+    assert_eq!(
+        gate.decide(&state, risky, &turn, 0),
+        GateDecision::Detour(stop.clone())
+    );
+    assert_eq!(gate.decide(&state, safe, &turn, 1), GateDecision::Switch);
+
+    // The interrupter switches the robot to the detour once, keeps the instruction pending,
+    // and switches to it when the gate allows.
+    let mut interrupter = Interrupter::default();
+    let mut switched_to: Vec<Vec<f32>> = Vec::new();
+    interrupter.offer(0, turn.clone());
+    let mut resolutions = Vec::new();
+    for phase in [risky, risky, safe] {
+        let resolution = interrupter.resolve(Some(&mut gate), &state, phase, |e| {
+            switched_to.push(e.to_vec());
+            Ok(())
+        })?;
+        resolutions.push(resolution);
+    }
+    assert_eq!(
+        resolutions,
+        [
+            Some(Resolution::Deferred {
+                index: 0,
+                waited: 1
+            }),
+            Some(Resolution::Deferred {
+                index: 0,
+                waited: 2
+            }),
+            Some(Resolution::Switched {
+                index: 0,
+                waited: 2
+            }),
+        ]
+    );
+    assert_eq!(switched_to, [stop.clone(), turn.clone()]);
+    Ok(())
+}
