@@ -26,6 +26,9 @@ pub struct DetectorGate {
     release_ticks: u32,
     /// The embedding of the detour instruction, if any.
     detour: Option<Vec<f32>>,
+    /// The detour was proposed while the pending instruction waits (the robot runs it: no
+    /// need to judge it again until the next instruction).
+    detour_proposed: bool,
     /// Consecutive ticks the pending, deferred instruction has been judged stable.
     stable_streak: u32,
     scratch: Vec<f32>,
@@ -39,6 +42,7 @@ impl DetectorGate {
             threshold,
             release_ticks: 1,
             detour: None,
+            detour_proposed: false,
             stable_streak: 0,
             scratch: Vec::with_capacity(ROBOT_STATE_DIM),
         }
@@ -69,15 +73,17 @@ impl DetectorGate {
         self.stable_streak = 0;
         match &self.detour {
             Some(detour)
-                if judged_stable(
-                    &self.detector,
-                    self.threshold,
-                    &mut self.scratch,
-                    state,
-                    phase,
-                    detour,
-                ) =>
+                if !self.detour_proposed
+                    && judged_stable(
+                        &self.detector,
+                        self.threshold,
+                        &mut self.scratch,
+                        state,
+                        phase,
+                        detour,
+                    ) =>
             {
+                self.detour_proposed = true;
                 GateDecision::Detour(detour.clone())
             }
             _ => GateDecision::Wait,
@@ -114,6 +120,7 @@ impl Gate for DetectorGate {
     ) -> GateDecision {
         if waited_ticks == 0 {
             self.stable_streak = 0;
+            self.detour_proposed = false;
         }
         let stable = judged_stable(
             &self.detector,

@@ -368,7 +368,12 @@ fn the_detour_gate_steps_aside_while_a_risky_switch_waits() -> anyhow::Result<()
         gate.decide(&state, risky, &turn, 0),
         GateDecision::Detour(stop.clone())
     );
-    assert_eq!(gate.decide(&state, safe, &turn, 1), GateDecision::Switch);
+    assert_eq!(
+        gate.decide(&state, risky, &turn, 1),
+        GateDecision::Wait,
+        "the robot runs the detour: it is not proposed again while the instruction waits"
+    );
+    assert_eq!(gate.decide(&state, safe, &turn, 2), GateDecision::Switch);
 
     // The interrupter switches the robot to the detour once, keeps the instruction pending,
     // and switches to it when the gate allows.
