@@ -19,12 +19,13 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Parser;
 use ilc::embed_with_bar;
+use ilc::stack::load_embedder;
 use ilc_behavior::distillation::{
     DistillationConfig, DistillationExample, HeldOutFit, InstructionDistiller,
 };
 use ilc_behavior::grammar::Category;
 use ilc_behavior::{generator, paraphrase};
-use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
+use ilc_language::{CachedEmbedder, Embedder, Pooling};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -85,6 +86,12 @@ struct Args {
     /// Threads that embed (default: every core).
     #[arg(long)]
     threads: Option<usize>,
+    /// Embed with order-aware pooling (`ilc_language::Pooling::MeanAndHalfDifference`: the mean
+    /// over all tokens beside the difference of the means over each half, twice the model's
+    /// width) instead of the model's own; the weights record it, and the stack's examples pick
+    /// it from them.
+    #[arg(long)]
+    order_aware_pooling: bool,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -123,11 +130,11 @@ fn main() -> anyhow::Result<()> {
         instructions.len(),
         texts.len()
     );
-    let source = match &args.model {
-        Some(m) => ModelSource::parse(m)?,
-        None => ModelSource::default_model()?,
-    };
-    let inner = ilc_language::load(&source, &Device::Cpu)?;
+    let inner = load_embedder(
+        args.model.as_deref(),
+        args.order_aware_pooling
+            .then_some(Pooling::MeanAndHalfDifference),
+    )?;
     let embedder = match &args.embedding_cache {
         Some(path) => CachedEmbedder::with_file(inner, path)?,
         None => CachedEmbedder::in_memory(inner),

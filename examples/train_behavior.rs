@@ -13,6 +13,7 @@ use anyhow::Context;
 use clap::Parser;
 use ilc::embed_with_bar;
 use ilc::plot::{Panel, Series, read_numeric_csv, stacked_panels};
+use ilc::stack::load_embedder;
 use ilc_behavior::demonstrations::Dataset;
 use ilc_behavior::grammar::Category;
 use ilc_behavior::training::{
@@ -21,7 +22,7 @@ use ilc_behavior::training::{
 };
 use ilc_behavior::transformer::BehaviorConfig;
 use ilc_behavior::{augment, generator};
-use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
+use ilc_language::{CachedEmbedder, Embedder, Pooling};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -63,6 +64,12 @@ struct Args {
     /// Embedder: a local model folder or a hub id (default: the installed all-MiniLM-L6-v2).
     #[arg(long)]
     model: Option<String>,
+    /// Embed with order-aware pooling (`ilc_language::Pooling::MeanAndHalfDifference`: the mean
+    /// over all tokens beside the difference of the means over each half, twice the model's
+    /// width) instead of the model's own; the weights record it, and the stack's examples pick
+    /// it from them.
+    #[arg(long)]
+    order_aware_pooling: bool,
     /// Wordings per instruction (its own and surface variants of the same meaning: politeness,
     /// number words, connectives); training draws one per demonstration and batch. 1 = none.
     #[arg(long, default_value_t = 8)]
@@ -165,11 +172,11 @@ fn main() -> anyhow::Result<()> {
         "no demonstration in {} matches --category / --containing",
         demos_display
     );
-    let source = match &args.model {
-        Some(m) => ModelSource::parse(m)?,
-        None => ModelSource::default_model()?,
-    };
-    let embedder = CachedEmbedder::in_memory(ilc_language::load(&source, &Device::Cpu)?);
+    let embedder = CachedEmbedder::in_memory(load_embedder(
+        args.model.as_deref(),
+        args.order_aware_pooling
+            .then_some(Pooling::MeanAndHalfDifference),
+    )?);
     let mut texts: Vec<&str> = dataset
         .index
         .demos

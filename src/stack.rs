@@ -10,7 +10,7 @@ use ilc_behavior::transformer::Precision;
 use ilc_eval::grid::Stack;
 use ilc_interrupt::classifier::{Detector, DetectorConfig};
 use ilc_interrupt::gate::DetectorGate;
-use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
+use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource, Pooling};
 use ilc_policy::PolicyConfig;
 use ilc_sim::{CassieModel, SimConfig};
 
@@ -100,6 +100,22 @@ impl StackArgs {
     }
 }
 
+/// Loads the embedder `model` (a folder or hub id; the installed all-MiniLM-L6-v2 when `None`)
+/// on the CPU, a BERT-family model with `pooling` (`None`: the model's own).
+///
+/// # Errors
+/// A bad `model` argument, or the loader's error.
+pub fn load_embedder(
+    model: Option<&str>,
+    pooling: Option<Pooling>,
+) -> anyhow::Result<Box<dyn Embedder>> {
+    let source = match model {
+        Some(m) => ModelSource::parse(m)?,
+        None => ModelSource::default_model()?,
+    };
+    Ok(ilc_language::load_pooled(&source, pooling, &Device::Cpu)?)
+}
+
 /// Everything the protocol needs, owned.
 pub struct LoadedStack {
     /// The locomotion policy's folder.
@@ -131,11 +147,9 @@ impl LoadedStack {
             .context("loading the locomotion policy")?;
         let behavior =
             TrainedBehavior::load(behavior_dir).context("loading the behavior transformer")?;
-        let source = match model {
-            Some(m) => ModelSource::parse(m)?,
-            None => ModelSource::default_model()?,
-        };
-        let embedder = CachedEmbedder::in_memory(ilc_language::load(&source, &Device::Cpu)?);
+        // The pooling the transformer was trained with (order-aware or the model's own).
+        let pooling = Pooling::in_model_id(&behavior.config.model.embedder_id);
+        let embedder = CachedEmbedder::in_memory(load_embedder(model, pooling)?);
         behavior
             .config
             .check_embedder(embedder.model_id(), embedder.dim())?;

@@ -4,9 +4,9 @@
 //! lane of a lockstep batch, and executing demonstrations that the oracle labels (DAgger).
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use ilc::stack::DEFAULT_POLICY;
+use ilc::stack::{DEFAULT_POLICY, LoadedStack, load_embedder};
 use ilc_behavior::Oracle;
 use ilc_behavior::controller::{ControlError, LanguageController, LanguageLanes};
 use ilc_behavior::demonstrations::{
@@ -18,7 +18,7 @@ use ilc_behavior::training::{
     BehaviorError, BehaviorTrainConfig, BehaviorTrainer, TrainedBehavior,
 };
 use ilc_behavior::transformer::BehaviorConfig;
-use ilc_language::{Device, Embedder, ModelSource};
+use ilc_language::{Device, Embedder, ModelSource, Pooling};
 use ilc_policy::GruPolicy;
 use ilc_policy::evaluation::{EpisodeKind, EpisodeSpec, load_gru, run_episodes};
 use ilc_sim::{CassieModel, CassieSim, RobotSim, SimConfig};
@@ -64,10 +64,13 @@ fn acceptance_evaluation_runs_on_the_shipped_policy() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// An untrained, reduced behavior transformer for MiniLM, and the embeddings of two
-/// instructions.
-fn small_behavior(name: &str) -> anyhow::Result<(TrainedBehavior, Vec<Vec<f32>>)> {
-    let embedder = ilc_language::load(&ModelSource::default_model()?, &Device::Cpu)?;
+/// An untrained, reduced behavior transformer for MiniLM with `pooling` (`None`: its own), its
+/// folder, and the embeddings of two instructions.
+fn small_behavior_pooled(
+    name: &str,
+    pooling: Option<Pooling>,
+) -> anyhow::Result<(TrainedBehavior, PathBuf, Vec<Vec<f32>>)> {
+    let embedder = load_embedder(None, pooling)?;
     let texts = ["walk forward", "turn left for 2 seconds"];
     let vectors = embedder.embed_batch(&texts)?;
     let index = DatasetIndex {
@@ -113,7 +116,39 @@ fn small_behavior(name: &str) -> anyhow::Result<(TrainedBehavior, Vec<Vec<f32>>)
         .config
         .check_embedder(embedder.model_id(), embedder.dim())?;
 
+    Ok((behavior, dir, vectors))
+}
+
+/// [`small_behavior_pooled`] with MiniLM's own pooling.
+fn small_behavior(name: &str) -> anyhow::Result<(TrainedBehavior, Vec<Vec<f32>>)> {
+    let (behavior, _, vectors) = small_behavior_pooled(name, None)?;
     Ok((behavior, vectors))
+}
+
+#[test]
+fn the_stack_embeds_as_its_transformer_was_trained() -> anyhow::Result<()> {
+    let (_, order_aware, _) =
+        small_behavior_pooled("order-aware", Some(Pooling::MeanAndHalfDifference))?;
+    let stack = LoadedStack::load(&policy_dir(), &order_aware, None)?;
+    assert_eq!(stack.embedder.dim(), 768);
+    assert_eq!(
+        Pooling::in_model_id(stack.embedder.model_id()),
+        Some(Pooling::MeanAndHalfDifference)
+    );
+    let (_, mean, _) = small_behavior_pooled("mean", None)?;
+    let stack = LoadedStack::load(&policy_dir(), &mean, None)?;
+    assert_eq!(stack.embedder.dim(), 384);
+    // Weights trained with one pooling refuse an embedder with the other.
+    let trained = TrainedBehavior::load(&order_aware)?;
+    let error = trained
+        .config
+        .check_embedder(stack.embedder.model_id(), stack.embedder.dim())
+        .unwrap_err();
+    assert!(
+        error.to_string().contains("pooling=MeanAndHalfDifference"),
+        "{error}"
+    );
+    Ok(())
 }
 
 #[test]

@@ -36,6 +36,65 @@ pub enum Pooling {
     Mean,
     /// The vector of the first (`[CLS]`) token (e.g. the BGE models).
     Cls,
+    /// Order-aware (not a sentence-transformers mode): two blocks of `hidden`, the mean over
+    /// all tokens and the difference of the means over the first and the second half of the
+    /// tokens (the middle token of an odd count in both), each of unit norm and scaled by
+    /// 1/sqrt(2), so the whole is of unit norm and `2 * hidden` long. Mean pooling all but
+    /// loses which part of a sentence a word is in: all-MiniLM-L6-v2 embeds "go forward for 3
+    /// seconds then turn left for 2 seconds" and its swap "... for 2 seconds then ... for 3
+    /// seconds" at a cosine of 0.9997, and their difference blocks at 0.923 (as far apart as
+    /// "go forward for 3 seconds" and "... for 2 seconds" under mean pooling, 0.938). Chosen
+    /// with [`BertOptions::pooling`].
+    MeanAndHalfDifference,
+}
+
+impl Pooling {
+    /// The pooling a model id names: [`Pooling::MeanAndHalfDifference`] for a [`BertEmbedder`] that
+    /// pools so (its id ends in [`Pooling::ORDER_AWARE_ID_SUFFIX`]), `None` for every other
+    /// id (the model's own pooling, as the model ids of older weights record it).
+    pub fn in_model_id(model_id: &str) -> Option<Self> {
+        model_id
+            .ends_with(Self::ORDER_AWARE_ID_SUFFIX)
+            .then_some(Self::MeanAndHalfDifference)
+    }
+
+    /// What a [`BertEmbedder`] with [`Pooling::MeanAndHalfDifference`] appends to its model id.
+    pub const ORDER_AWARE_ID_SUFFIX: &'static str = " pooling=MeanAndHalfDifference";
+
+    /// Vectors of `hidden` in one embedding.
+    fn blocks(self) -> usize {
+        match self {
+            Self::Mean | Self::Cls => 1,
+            Self::MeanAndHalfDifference => 2,
+        }
+    }
+
+    /// Pools one text's token states (`tokens * hidden`, row-major), un-normalised.
+    fn pool(self, rows: &[f32], hidden: usize) -> Vec<f32> {
+        let mean = |rows: &[f32]| {
+            let mut pooled = vec![0f32; hidden];
+            let count = rows.len() / hidden;
+            for row in rows.chunks_exact(hidden) {
+                for (p, v) in pooled.iter_mut().zip(row) {
+                    *p += v;
+                }
+            }
+            pooled.iter_mut().for_each(|p| *p /= count as f32);
+            pooled
+        };
+        match self {
+            Self::Cls => rows[..hidden].to_vec(),
+            Self::Mean => mean(rows),
+            Self::MeanAndHalfDifference => {
+                let tokens = rows.len() / hidden;
+                let first = mean(&rows[..tokens.div_ceil(2) * hidden]);
+                let second = mean(&rows[tokens / 2 * hidden..]);
+                let mut pooled = mean(rows);
+                pooled.extend(first.iter().zip(&second).map(|(a, b)| a - b));
+                pooled
+            }
+        }
+    }
 }
 
 /// Which implementation runs the BERT encoder.
@@ -66,6 +125,8 @@ pub struct BertOptions {
     pub max_batch: usize,
     /// The implementation of the encoder.
     pub engine: BertEngine,
+    /// The pooling; `None` takes the model's own (`1_Pooling/config.json`, mean without it).
+    pub pooling: Option<Pooling>,
 }
 
 impl Default for BertOptions {
@@ -74,6 +135,7 @@ impl Default for BertOptions {
             max_tokens: None,
             max_batch: 32,
             engine: BertEngine::Auto,
+            pooling: None,
         }
     }
 }
@@ -96,6 +158,9 @@ pub struct BertEmbedder {
     max_tokens: usize,
     max_batch: usize,
     pad_id: u32,
+    /// The encoder's width.
+    hidden: usize,
+    /// The embedding's length: `hidden` times the pooling's blocks.
     dim: usize,
     model_id: String,
     device: Device,
@@ -137,7 +202,10 @@ impl BertEmbedder {
             });
         }
         let config: Config = read_json(&dir.config, "BERT config.json")?;
-        let pooling = read_pooling(dir)?;
+        let pooling = match options.pooling {
+            Some(pooling) => pooling,
+            None => read_pooling(dir)?,
+        };
         let max_tokens = match options.max_tokens {
             Some(max) => max,
             None => read_max_seq_length(dir)?.unwrap_or(config.max_position_embeddings),
@@ -200,9 +268,12 @@ impl BertEmbedder {
         } else {
             ""
         };
-        let model_id = dir.model_id(&format!(
+        let mut model_id = dir.model_id(&format!(
             "bert pooling={pooling:?} max_tokens={max_tokens}{precision}"
         ))?;
+        if pooling == Pooling::MeanAndHalfDifference {
+            model_id.push_str(Pooling::ORDER_AWARE_ID_SUFFIX);
+        }
         Ok(Self {
             encoder,
             tokenizer,
@@ -210,7 +281,8 @@ impl BertEmbedder {
             max_tokens,
             max_batch: options.max_batch,
             pad_id,
-            dim: config.hidden_size,
+            hidden: config.hidden_size,
+            dim: config.hidden_size * pooling.blocks(),
             model_id,
             device: device.clone(),
         })
@@ -280,23 +352,8 @@ impl BertEmbedder {
                 message: format!("{message}; the tokenizer does not match the model"),
             })?;
         Ok(states
-            .into_iter()
-            .map(|rows| {
-                let mut pooled = vec![0f32; self.dim];
-                match self.pooling {
-                    Pooling::Cls => pooled.copy_from_slice(&rows[..self.dim]),
-                    Pooling::Mean => {
-                        let count = rows.len() / self.dim;
-                        for row in rows.chunks_exact(self.dim) {
-                            for (p, v) in pooled.iter_mut().zip(row) {
-                                *p += v;
-                            }
-                        }
-                        pooled.iter_mut().for_each(|p| *p /= count as f32);
-                    }
-                }
-                pooled
-            })
+            .iter()
+            .map(|rows| self.pooling.pool(rows, self.hidden))
             .collect())
     }
 
@@ -335,6 +392,18 @@ impl BertEmbedder {
                     let summed = hidden.broadcast_mul(&mask)?.sum(1)?;
                     summed.broadcast_div(&mask.sum(1)?)?
                 }
+                Pooling::MeanAndHalfDifference => {
+                    // Each row's own tokens, pooled as the native engine pools them.
+                    return Ok(hidden
+                        .to_vec3::<f32>()?
+                        .iter()
+                        .zip(encoded)
+                        .map(|(states, (row_ids, _))| {
+                            self.pooling
+                                .pool(&states[..row_ids.len()].concat(), self.hidden)
+                        })
+                        .collect());
+                }
             };
             pooled.to_vec2::<f32>()
         };
@@ -343,12 +412,23 @@ impl BertEmbedder {
         )))
     }
 
-    /// Normalises pooled rows, checking that they are finite.
+    /// Normalises a pooled row block by block (see [`Pooling`]), checking that it is finite.
     fn finish(&self, pooled: Vec<f32>, text: &str) -> Result<Vec<f32>, LanguageError> {
-        l2_normalised(pooled).ok_or_else(|| LanguageError::NonFinite {
+        let non_finite = || LanguageError::NonFinite {
             model_id: self.model_id.clone(),
             text: excerpt(text),
-        })
+        };
+        let blocks = self.pooling.blocks();
+        if blocks == 1 {
+            return l2_normalised(pooled).ok_or_else(non_finite);
+        }
+        let scale = 1.0 / (blocks as f32).sqrt();
+        let mut out = Vec::with_capacity(pooled.len());
+        for block in pooled.chunks_exact(self.hidden) {
+            let block = l2_normalised(block.to_vec()).ok_or_else(non_finite)?;
+            out.extend(block.iter().map(|x| x * scale));
+        }
+        Ok(out)
     }
 }
 

@@ -128,13 +128,35 @@ impl<E: Embedder + ?Sized> Embedder for std::sync::Arc<E> {
 /// # Errors
 /// [`LanguageError::UnsupportedModel`] for another architecture, and the loaders' errors.
 pub fn load(source: &ModelSource, device: &Device) -> Result<Box<dyn Embedder>, LanguageError> {
+    load_pooled(source, None, device)
+}
+
+/// As [`load`], with a BERT-family model's pooling set to `pooling` ([`BertOptions::pooling`];
+/// `None`: the model's own).
+///
+/// # Errors
+/// As [`load`]; [`LanguageError::InvalidOption`] for a pooling given to a model that is not
+/// BERT-family.
+pub fn load_pooled(
+    source: &ModelSource,
+    pooling: Option<Pooling>,
+    device: &Device,
+) -> Result<Box<dyn Embedder>, LanguageError> {
     let dir = source.resolve()?;
     match dir.model_type()?.as_str() {
         "bert" => Ok(Box::new(BertEmbedder::load(
             &dir,
-            &BertOptions::default(),
+            &BertOptions {
+                pooling,
+                ..BertOptions::default()
+            },
             device,
         )?)),
+        "mistral" if pooling.is_some() => Err(LanguageError::InvalidOption {
+            option: "pooling",
+            value: format!("{pooling:?} for {}", dir.name),
+            expected: "none: e5-mistral pools its last token".to_owned(),
+        }),
         "mistral" => Ok(Box::new(E5MistralEmbedder::load(
             &dir,
             &E5Options::default(),

@@ -295,3 +295,70 @@ fn a_cache_returns_what_the_model_computes() {
     assert_eq!(again, direct);
     assert_eq!(cached.len(), 1);
 }
+
+#[test]
+fn order_aware_pooling_keeps_each_count_with_its_part() {
+    let dir = ModelSource::default_model().unwrap().resolve().unwrap();
+    let load_order_aware = |engine| {
+        let options = BertOptions {
+            engine,
+            pooling: Some(Pooling::MeanAndHalfDifference),
+            ..BertOptions::default()
+        };
+        BertEmbedder::load(&dir, &options, &Device::Cpu).unwrap()
+    };
+    let order_aware = load_order_aware(BertEngine::Auto);
+    assert_eq!(order_aware.dim(), 2 * 384);
+    assert_eq!(
+        Pooling::in_model_id(order_aware.model_id()),
+        Some(Pooling::MeanAndHalfDifference)
+    );
+    assert_eq!(Pooling::in_model_id(model().model_id()), None);
+    let loaded = ilc_language::load_pooled(
+        &ModelSource::default_model().unwrap(),
+        Some(Pooling::MeanAndHalfDifference),
+        &Device::Cpu,
+    )
+    .unwrap();
+    assert_eq!(loaded.model_id(), order_aware.model_id());
+
+    let pairs = [
+        (
+            "go forward for 3 seconds then turn left for 2 seconds",
+            "go forward for 2 seconds then turn left for 3 seconds",
+        ),
+        (
+            "walk ahead for 2 steps then move right for 3 steps",
+            "walk ahead for 3 steps then move right for 2 steps",
+        ),
+        ("turn left then walk forward", "walk forward then turn left"),
+    ];
+    for (text, swap) in pairs {
+        let embedding = order_aware.embed(text).unwrap();
+        let norm: f32 = embedding.iter().map(|x| x * x).sum::<f32>().sqrt();
+        assert!((norm - 1.0).abs() < 1e-5, "{text:?}: norm {norm}");
+        // The first block is the model's own embedding, scaled.
+        let mean = model().embed(text).unwrap();
+        let first: Vec<f32> = embedding[..384].iter().map(|x| x * 2f32.sqrt()).collect();
+        assert!(max_abs_diff(&first, &mean) < 1e-5, "{text:?}");
+        let mean_cosine = cosine(&mean, &model().embed(swap).unwrap());
+        let order_aware_cosine = cosine(&embedding, &order_aware.embed(swap).unwrap());
+        // Measured: 0.9997 / 0.9614, 0.9982 / 0.9233, 0.9868 / 0.3303.
+        eprintln!(
+            "{text:?} and its swap: cosine {mean_cosine:.4} mean, {order_aware_cosine:.4} order-aware"
+        );
+        assert!(
+            1.0 - order_aware_cosine > 20.0 * (1.0 - mean_cosine),
+            "{text:?}: {order_aware_cosine} against {mean_cosine}"
+        );
+    }
+    // candle's padded batches pool each text's own tokens alike.
+    let texts: Vec<&str> = pairs.iter().flat_map(|(a, b)| [*a, *b]).collect();
+    let native = order_aware.embed_batch(&texts).unwrap();
+    let candle = load_order_aware(BertEngine::Candle)
+        .embed_batch(&texts)
+        .unwrap();
+    for ((text, a), b) in texts.iter().zip(&native).zip(&candle) {
+        assert!(max_abs_diff(a, b) < 1e-5, "{text:?}");
+    }
+}
