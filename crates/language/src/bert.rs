@@ -4,6 +4,7 @@
 //!
 //! Shapes: token ids `(batch, tokens)` u32, encoder output `(batch, tokens, hidden)` f32,
 //! embeddings `(batch, hidden)`, each of unit L2 norm. `hidden` is 384 for all-MiniLM-L6-v2.
+//! The order-aware [`Pooling::MeanAndHalfDifference`] gives `(batch, 2 * hidden)` instead.
 //!
 //! The `tokenizer.json` of all-MiniLM-L6-v2 asks to pad every input to 128 tokens; that padding is
 //! switched off. A batch is sorted by token count and cut into chunks of at most
