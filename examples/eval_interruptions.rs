@@ -534,7 +534,7 @@ fn main() -> anyhow::Result<()> {
         GateKind::Detector => {
             // Every error of building the lanes' gates, found once here.
             args.detector.gate(embedder)?;
-            Some(args.detector.config(embedder.model_id())?)
+            Some(args.detector.config(embedder)?)
         }
     };
     let make_gate = || -> Option<Box<dyn ilc_eval::Gate>> {

@@ -18,12 +18,14 @@ use ilc_sim::{CassieModel, SimConfig};
 /// locomotion issue (`assets/README.md`).
 pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 
-/// The default behavior transformer: trained on the demonstrations of [`DEFAULT_POLICY`]
-/// (`assets/behavior/ppo_finetune_averaged`, the default of sessions 18 to 22), continued by
-/// four DAgger iterations on demonstrations it executed itself (`assets/behavior/dagger23`,
-/// session 23), then its instruction encoder taught wide paraphrases without physics by six
-/// distillations (sessions 24 to 27), whose instruction encoders it averages (session 27).
-pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ensemble27";
+/// The default behavior transformer (since session 32): trained on the demonstrations of
+/// [`DEFAULT_POLICY`] with order-aware instruction embeddings
+/// (`ilc_language::Pooling::MeanAndHalfDifference`, `assets/behavior/order30`), continued by one
+/// DAgger iteration on compositions it executed itself (`assets/behavior/dagger31`), then its
+/// instruction encoder taught wide paraphrases without physics (`distill_instructions`).
+/// The shipped detectors, trained on mean-pooled embeddings, read its embeddings' mean block
+/// ([`GateArgs::config`]).
+pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/distilled31_dagger";
 
 /// The command-line options that pick the stack, shared by the protocol examples.
 #[derive(Debug, Clone, clap::Args)]
@@ -215,12 +217,12 @@ pub struct GateArgs {
 }
 
 impl GateArgs {
-    /// Loads the detector, checks it was trained with `embedder_id`, and returns its
-    /// configuration and the threshold in use.
+    /// Loads the detector, checks that it reads `embedder`'s embeddings (see
+    /// [`GateArgs::reads_mean_blocks`]), and returns its configuration and the threshold in use.
     ///
     /// # Errors
     /// A missing or corrupt detector, or one trained with another embedder.
-    pub fn config(&self, embedder_id: &str) -> anyhow::Result<(DetectorConfig, f32)> {
+    pub fn config(&self, embedder: &dyn Embedder) -> anyhow::Result<(DetectorConfig, f32)> {
         let detector = Detector::load(&self.detector).with_context(|| {
             format!(
                 "loading the detector from {} (train one with `cargo run --release --example train_detector`, or run without the gate)",
@@ -228,14 +230,34 @@ impl GateArgs {
             )
         })?;
         let config = detector.config().clone();
-        anyhow::ensure!(
-            config.embedder_id == embedder_id,
-            "the detector in {} was trained with embedder {}, not {embedder_id}",
-            self.detector.display(),
-            config.embedder_id
-        );
+        self.reads_mean_blocks(&config, embedder)?;
         let threshold = self.threshold.unwrap_or(config.threshold);
         Ok((config, threshold))
+    }
+
+    /// Whether the detector of `config` reads the mean block of `embedder`'s embeddings
+    /// ([`ilc_language::Pooling::mean_block`]): it was trained with the same model's mean
+    /// pooling and the transformer's embedder pools order-aware. `false` when it was trained
+    /// with `embedder` itself.
+    ///
+    /// # Errors
+    /// A detector trained with another embedder.
+    fn reads_mean_blocks(
+        &self,
+        config: &DetectorConfig,
+        embedder: &dyn Embedder,
+    ) -> anyhow::Result<bool> {
+        if config.embedder_id == embedder.model_id() {
+            return Ok(false);
+        }
+        anyhow::ensure!(
+            embedder.mean_block_model_id() == Some(config.embedder_id.as_str()),
+            "the detector in {} was trained with embedder {}, not {} (train one for this transformer's embedder with `train_detector`)",
+            self.detector.display(),
+            config.embedder_id,
+            embedder.model_id()
+        );
+        Ok(true)
     }
 
     /// A fresh gate (one per robot); `embedder` embeds the detour instruction.
@@ -244,9 +266,12 @@ impl GateArgs {
     /// As [`GateArgs::config`]; a detour that is not an instruction of the grammar, or that
     /// cannot be embedded.
     pub fn gate(&self, embedder: &dyn Embedder) -> anyhow::Result<DetectorGate> {
-        let (_, threshold) = self.config(embedder.model_id())?;
-        let gate = DetectorGate::new(Detector::load(&self.detector)?, threshold)
+        let (config, threshold) = self.config(embedder)?;
+        let mut gate = DetectorGate::new(Detector::load(&self.detector)?, threshold)
             .with_release_ticks(self.release_ticks);
+        if self.reads_mean_blocks(&config, embedder)? {
+            gate = gate.reading_mean_blocks();
+        }
         let Some(detour) = &self.detour else {
             return Ok(gate);
         };

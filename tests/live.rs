@@ -10,7 +10,8 @@ use ilc::live::{
     parse_script, plot_timeline, run_live, run_script,
 };
 use ilc::stack::{DEFAULT_BEHAVIOR, DEFAULT_POLICY, GateArgs, LoadedStack};
-use ilc_language::Embedder;
+use ilc_interrupt::classifier::Detector;
+use ilc_language::{Embedder, Pooling};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -282,4 +283,96 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
     };
     assert!(format!("{error:#}").contains("train_detector"), "{error:#}");
     Ok(())
+}
+
+#[test]
+fn a_mean_pooled_detector_gates_an_order_aware_transformer() -> anyhow::Result<()> {
+    let order_aware = LoadedStack::load(
+        &root().join(DEFAULT_POLICY),
+        &root().join("assets/behavior/distilled31_dagger"),
+        None,
+    )?;
+    let mean_pooled = ilc::stack::load_embedder(None, None)?;
+    assert_ne!(order_aware.embedder.model_id(), mean_pooled.model_id());
+    let gate_args = GateArgs {
+        detector: root().join("assets/detector/adversarial"),
+        threshold: Some(0.0),
+        release_ticks: 1,
+        detour: None,
+    };
+    let (config, _) = gate_args.config(&order_aware.embedder)?;
+    assert_eq!(config.embedder_id, mean_pooled.model_id());
+
+    // The detector reads the order-aware embedding's mean block as the mean-pooled embedding.
+    let detector = Detector::load(&gate_args.detector)?;
+    let state: Vec<f32> = (0..config.state_dim).map(|i| i as f32 * 0.01).collect();
+    for text in [
+        "walk forward then turn left",
+        "run forward",
+        "stop for 2 seconds",
+    ] {
+        let block = Pooling::mean_block(&order_aware.embedder.embed(text)?);
+        let from_block = detector.probability(&block, &state)?;
+        let from_mean = detector.probability(&mean_pooled.embed(text)?, &state)?;
+        assert!(
+            (from_block - from_mean).abs() < 1e-4,
+            "{text}: {from_block} {from_mean}"
+        );
+    }
+
+    // Threshold 0: a detector that judges defers the instruction for good (one that failed to
+    // read the embedding would let it through).
+    let check = InstructionCheck::new(&order_aware.embedder)?;
+    let gate = gate_args.gate(&order_aware.embedder)?;
+    let mut session = LiveSession::new(
+        &order_aware,
+        &check,
+        Some(("detector".into(), Box::new(gate))),
+        1,
+    )?;
+    let script = parse_script("0.0 walk forward\n")?;
+    run_script(
+        &mut session,
+        &order_aware.embedder,
+        &script,
+        0.5,
+        |_| {},
+        |_| {},
+    )?;
+    assert_eq!(
+        session.finish().interruptions[0].decision,
+        Decision::Pending
+    );
+
+    // A detector of another model is refused, naming both.
+    let Err(error) = gate_args.gate(&OtherModel) else {
+        anyhow::bail!("a detector of another embedder must be an error");
+    };
+    assert!(
+        format!("{error:#}").contains("other-model@0")
+            && format!("{error:#}").contains(&config.embedder_id),
+        "{error:#}"
+    );
+    Ok(())
+}
+
+/// An embedder of another model, for the refusal.
+struct OtherModel;
+
+impl Embedder for OtherModel {
+    fn dim(&self) -> usize {
+        384
+    }
+
+    fn model_id(&self) -> &str {
+        "other-model@0"
+    }
+
+    fn embed(&self, _: &str) -> Result<Vec<f32>, ilc_language::LanguageError> {
+        Ok(vec![0.0; 384])
+    }
+
+    fn embed_batch(&self, texts: &[&str]) -> Result<Vec<Vec<f32>>, ilc_language::LanguageError> {
+        Ok(vec![vec![0.0; 384]; texts.len()])
+    }
 }

@@ -15,14 +15,25 @@
 
 use ilc_behavior::demonstrations::{ROBOT_STATE_DIM, push_robot_state};
 use ilc_eval::{Gate, GateDecision};
+use ilc_language::Pooling;
 use ilc_sim::CassieState;
 
 use crate::classifier::Detector;
 
-/// The detector-gated switch.
-pub struct DetectorGate {
+/// The detector and how it decides.
+struct Judge {
     detector: Detector,
     threshold: f32,
+    /// The detector was trained on mean-pooled embeddings and is given order-aware ones: it
+    /// reads their mean block ([`Pooling::mean_block`]).
+    reads_mean_blocks: bool,
+    /// The state features.
+    scratch: Vec<f32>,
+}
+
+/// The detector-gated switch.
+pub struct DetectorGate {
+    judge: Judge,
     release_ticks: u32,
     /// The embedding of the detour instruction, if any.
     detour: Option<Vec<f32>>,
@@ -31,21 +42,31 @@ pub struct DetectorGate {
     detour_proposed: bool,
     /// Consecutive ticks the pending, deferred instruction has been judged stable.
     stable_streak: u32,
-    scratch: Vec<f32>,
 }
 
 impl DetectorGate {
     /// A gate deferring while `P(unstable) >= threshold`, as in the paper.
     pub fn new(detector: Detector, threshold: f32) -> Self {
         Self {
-            detector,
-            threshold,
+            judge: Judge {
+                detector,
+                threshold,
+                reads_mean_blocks: false,
+                scratch: Vec::with_capacity(ROBOT_STATE_DIM),
+            },
             release_ticks: 1,
             detour: None,
             detour_proposed: false,
             stable_streak: 0,
-            scratch: Vec::with_capacity(ROBOT_STATE_DIM),
         }
+    }
+
+    /// The same gate for instruction embeddings of order-aware pooling
+    /// ([`Pooling::MeanAndHalfDifference`]) when the detector was trained on the same model's
+    /// mean pooling: it judges each instruction by the embedding's mean block.
+    pub fn reading_mean_blocks(mut self) -> Self {
+        self.judge.reads_mean_blocks = true;
+        self
     }
 
     /// The same gate releasing a deferred instruction only after `release_ticks` consecutive
@@ -72,17 +93,7 @@ impl DetectorGate {
     fn defer(&mut self, state: &CassieState, phase: f64) -> GateDecision {
         self.stable_streak = 0;
         match &self.detour {
-            Some(detour)
-                if !self.detour_proposed
-                    && judged_stable(
-                        &self.detector,
-                        self.threshold,
-                        &mut self.scratch,
-                        state,
-                        phase,
-                        detour,
-                    ) =>
-            {
+            Some(detour) if !self.detour_proposed && self.judge.stable(state, phase, detour) => {
                 self.detour_proposed = true;
                 GateDecision::Detour(detour.clone())
             }
@@ -91,22 +102,23 @@ impl DetectorGate {
     }
 }
 
-/// Whether `detector` judges switching to the instruction with `embedding` stable
-/// (`P(unstable) < threshold`) in `state` at gait `phase`; `scratch` holds the state features.
-fn judged_stable(
-    detector: &Detector,
-    threshold: f32,
-    scratch: &mut Vec<f32>,
-    state: &CassieState,
-    phase: f64,
-    embedding: &[f32],
-) -> bool {
-    scratch.clear();
-    push_robot_state(scratch, state, phase);
-    match detector.probability(embedding, scratch) {
-        Ok(p) => p < threshold,
-        // A detector that cannot judge must not block commands forever.
-        Err(_) => true,
+impl Judge {
+    /// Whether the detector judges switching to the instruction with `embedding` stable
+    /// (`P(unstable) < threshold`) in `state` at gait `phase`.
+    fn stable(&mut self, state: &CassieState, phase: f64, embedding: &[f32]) -> bool {
+        self.scratch.clear();
+        push_robot_state(&mut self.scratch, state, phase);
+        let probability = if self.reads_mean_blocks {
+            self.detector
+                .probability(&Pooling::mean_block(embedding), &self.scratch)
+        } else {
+            self.detector.probability(embedding, &self.scratch)
+        };
+        match probability {
+            Ok(p) => p < self.threshold,
+            // A detector that cannot judge must not block commands forever.
+            Err(_) => true,
+        }
     }
 }
 
@@ -122,14 +134,7 @@ impl Gate for DetectorGate {
             self.stable_streak = 0;
             self.detour_proposed = false;
         }
-        let stable = judged_stable(
-            &self.detector,
-            self.threshold,
-            &mut self.scratch,
-            state,
-            phase,
-            embedding,
-        );
+        let stable = self.judge.stable(state, phase, embedding);
         if !stable {
             return self.defer(state, phase);
         }

@@ -62,6 +62,19 @@ impl Pooling {
     /// What a [`BertEmbedder`] with [`Pooling::MeanAndHalfDifference`] appends to its model id.
     pub const ORDER_AWARE_ID_SUFFIX: &'static str = " pooling=MeanAndHalfDifference";
 
+    /// The embedding of the model's own mean pooling inside an order-aware one
+    /// ([`Pooling::MeanAndHalfDifference`]): its first half, scaled back to unit norm. It
+    /// equals, up to float rounding, what a [`Pooling::Mean`] embedder of the same model gives
+    /// (the id [`Embedder::mean_block_model_id`] names), so that a consumer trained on that
+    /// one (the interruption detector) reads order-aware embeddings.
+    pub fn mean_block(order_aware: &[f32]) -> Vec<f32> {
+        let scale = std::f32::consts::SQRT_2;
+        order_aware[..order_aware.len() / 2]
+            .iter()
+            .map(|x| x * scale)
+            .collect()
+    }
+
     /// Vectors of `hidden` in one embedding.
     fn blocks(self) -> usize {
         match self {
@@ -164,6 +177,9 @@ pub struct BertEmbedder {
     /// The embedding's length: `hidden` times the pooling's blocks.
     dim: usize,
     model_id: String,
+    /// With order-aware pooling, the id of the same model with mean pooling (see
+    /// [`Pooling::mean_block`]).
+    mean_block_model_id: Option<String>,
     device: Device,
 }
 
@@ -269,11 +285,16 @@ impl BertEmbedder {
         } else {
             ""
         };
-        let mut model_id = dir.model_id(&format!(
-            "bert pooling={pooling:?} max_tokens={max_tokens}{precision}"
-        ))?;
+        let id_of = |pooling: Pooling| {
+            dir.model_id(&format!(
+                "bert pooling={pooling:?} max_tokens={max_tokens}{precision}"
+            ))
+        };
+        let mut model_id = id_of(pooling)?;
+        let mut mean_block_model_id = None;
         if pooling == Pooling::MeanAndHalfDifference {
             model_id.push_str(Pooling::ORDER_AWARE_ID_SUFFIX);
+            mean_block_model_id = Some(id_of(Pooling::Mean)?);
         }
         Ok(Self {
             encoder,
@@ -285,6 +306,7 @@ impl BertEmbedder {
             hidden: config.hidden_size,
             dim: config.hidden_size * pooling.blocks(),
             model_id,
+            mean_block_model_id,
             device: device.clone(),
         })
     }
@@ -440,6 +462,10 @@ impl Embedder for BertEmbedder {
 
     fn model_id(&self) -> &str {
         &self.model_id
+    }
+
+    fn mean_block_model_id(&self) -> Option<&str> {
+        self.mean_block_model_id.as_deref()
     }
 
     fn embed(&self, text: &str) -> Result<Vec<f32>, LanguageError> {

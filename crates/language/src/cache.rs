@@ -242,6 +242,10 @@ impl<E: Embedder> Embedder for CachedEmbedder<E> {
         self.inner.model_id()
     }
 
+    fn mean_block_model_id(&self) -> Option<&str> {
+        self.inner.mean_block_model_id()
+    }
+
     fn embed(&self, text: &str) -> Result<Vec<f32>, LanguageError> {
         if let Some(hit) = self.get(text) {
             return Ok(hit.to_vec());

@@ -54,6 +54,12 @@ pub trait Embedder: Send + Sync {
     /// Identifies the model and every option that changes its output; caches key on it.
     fn model_id(&self) -> &str;
 
+    /// The model id of the embeddings that [`Pooling::mean_block`] recovers from this
+    /// embedder's, when they hold one (order-aware pooling); `None` otherwise.
+    fn mean_block_model_id(&self) -> Option<&str> {
+        None
+    }
+
     /// Embeds one text into a unit-norm vector of length [`Embedder::dim`].
     ///
     /// # Errors
@@ -77,6 +83,10 @@ impl<E: Embedder + ?Sized> Embedder for &E {
         (**self).model_id()
     }
 
+    fn mean_block_model_id(&self) -> Option<&str> {
+        (**self).mean_block_model_id()
+    }
+
     fn embed(&self, text: &str) -> Result<Vec<f32>, LanguageError> {
         (**self).embed(text)
     }
@@ -95,6 +105,10 @@ impl<E: Embedder + ?Sized> Embedder for Box<E> {
         (**self).model_id()
     }
 
+    fn mean_block_model_id(&self) -> Option<&str> {
+        (**self).mean_block_model_id()
+    }
+
     fn embed(&self, text: &str) -> Result<Vec<f32>, LanguageError> {
         (**self).embed(text)
     }
@@ -111,6 +125,10 @@ impl<E: Embedder + ?Sized> Embedder for std::sync::Arc<E> {
 
     fn model_id(&self) -> &str {
         (**self).model_id()
+    }
+
+    fn mean_block_model_id(&self) -> Option<&str> {
+        (**self).mean_block_model_id()
     }
 
     fn embed(&self, text: &str) -> Result<Vec<f32>, LanguageError> {

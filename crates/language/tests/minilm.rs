@@ -314,6 +314,8 @@ fn order_aware_pooling_keeps_each_count_with_its_part() {
         Some(Pooling::MeanAndHalfDifference)
     );
     assert_eq!(Pooling::in_model_id(model().model_id()), None);
+    assert_eq!(order_aware.mean_block_model_id(), Some(model().model_id()));
+    assert_eq!(model().mean_block_model_id(), None);
     let loaded = ilc_language::load_pooled(
         &ModelSource::default_model().unwrap(),
         Some(Pooling::MeanAndHalfDifference),
@@ -339,8 +341,10 @@ fn order_aware_pooling_keeps_each_count_with_its_part() {
         assert!((norm - 1.0).abs() < 1e-5, "{text:?}: norm {norm}");
         // The first block is the model's own embedding, scaled.
         let mean = model().embed(text).unwrap();
-        let first: Vec<f32> = embedding[..384].iter().map(|x| x * 2f32.sqrt()).collect();
-        assert!(max_abs_diff(&first, &mean) < 1e-5, "{text:?}");
+        assert!(
+            max_abs_diff(&Pooling::mean_block(&embedding), &mean) < 1e-5,
+            "{text:?}"
+        );
         let mean_cosine = cosine(&mean, &model().embed(swap).unwrap());
         let order_aware_cosine = cosine(&embedding, &order_aware.embed(swap).unwrap());
         // Measured: 0.9997 / 0.9614, 0.9982 / 0.9233, 0.9868 / 0.3303.
