@@ -22,10 +22,11 @@ pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 /// [`DEFAULT_POLICY`] with order-aware instruction embeddings
 /// (`ilc_language::Pooling::MeanAndHalfDifference`, `assets/behavior/order30`), continued by one
 /// DAgger iteration on compositions it executed itself (`assets/behavior/dagger31`), then its
-/// instruction encoder taught wide paraphrases without physics (`distill_instructions`).
+/// instruction encoder taught wide paraphrases without physics by three distillations
+/// (`distill_instructions`, seeds 4, 5 and 2), whose instruction encoders it averages.
 /// The shipped detectors, trained on mean-pooled embeddings, read its embeddings' mean block
 /// ([`GateArgs::config`]).
-pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/distilled31_dagger";
+pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ensemble32";
 
 /// The command-line options that pick the stack, shared by the protocol examples.
 #[derive(Debug, Clone, clap::Args)]
