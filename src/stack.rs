@@ -218,47 +218,36 @@ pub struct GateArgs {
 }
 
 impl GateArgs {
-    /// Loads the detector, checks that it reads `embedder`'s embeddings (see
-    /// [`GateArgs::reads_mean_blocks`]), and returns its configuration and the threshold in use.
+    /// Loads the detector, checks that it reads `embedder`'s embeddings, and returns its
+    /// configuration and the threshold in use. A detector reads them when it was trained with
+    /// `embedder`, or with the same model's mean pooling when `embedder` pools order-aware (it
+    /// then reads their mean block, [`ilc_language::Pooling::mean_block`]).
     ///
     /// # Errors
     /// A missing or corrupt detector, or one trained with another embedder.
     pub fn config(&self, embedder: &dyn Embedder) -> anyhow::Result<(DetectorConfig, f32)> {
+        let (detector, threshold, _) = self.load(embedder)?;
+        Ok((detector.config().clone(), threshold))
+    }
+
+    /// As [`GateArgs::config`], with the detector itself and whether it reads mean blocks.
+    fn load(&self, embedder: &dyn Embedder) -> anyhow::Result<(Detector, f32, bool)> {
         let detector = Detector::load(&self.detector).with_context(|| {
             format!(
                 "loading the detector from {} (train one with `cargo run --release --example train_detector`, or run without the gate)",
                 self.detector.display()
             )
         })?;
-        let config = detector.config().clone();
-        self.reads_mean_blocks(&config, embedder)?;
-        let threshold = self.threshold.unwrap_or(config.threshold);
-        Ok((config, threshold))
-    }
-
-    /// Whether the detector of `config` reads the mean block of `embedder`'s embeddings
-    /// ([`ilc_language::Pooling::mean_block`]): it was trained with the same model's mean
-    /// pooling and the transformer's embedder pools order-aware. `false` when it was trained
-    /// with `embedder` itself.
-    ///
-    /// # Errors
-    /// A detector trained with another embedder.
-    fn reads_mean_blocks(
-        &self,
-        config: &DetectorConfig,
-        embedder: &dyn Embedder,
-    ) -> anyhow::Result<bool> {
-        if config.embedder_id == embedder.model_id() {
-            return Ok(false);
-        }
+        let trained_with = detector.config().embedder_id.as_str();
+        let reads_mean_blocks = trained_with != embedder.model_id();
         anyhow::ensure!(
-            embedder.mean_block_model_id() == Some(config.embedder_id.as_str()),
-            "the detector in {} was trained with embedder {}, not {} (train one for this transformer's embedder with `train_detector`)",
+            !reads_mean_blocks || embedder.mean_block_model_id() == Some(trained_with),
+            "the detector in {} was trained with embedder {trained_with}, not {} (train one for this transformer's embedder with `train_detector`)",
             self.detector.display(),
-            config.embedder_id,
             embedder.model_id()
         );
-        Ok(true)
+        let threshold = self.threshold.unwrap_or(detector.config().threshold);
+        Ok((detector, threshold, reads_mean_blocks))
     }
 
     /// A fresh gate (one per robot); `embedder` embeds the detour instruction.
@@ -267,10 +256,10 @@ impl GateArgs {
     /// As [`GateArgs::config`]; a detour that is not an instruction of the grammar, or that
     /// cannot be embedded.
     pub fn gate(&self, embedder: &dyn Embedder) -> anyhow::Result<DetectorGate> {
-        let (config, threshold) = self.config(embedder)?;
-        let mut gate = DetectorGate::new(Detector::load(&self.detector)?, threshold)
-            .with_release_ticks(self.release_ticks);
-        if self.reads_mean_blocks(&config, embedder)? {
+        let (detector, threshold, reads_mean_blocks) = self.load(embedder)?;
+        let mut gate =
+            DetectorGate::new(detector, threshold).with_release_ticks(self.release_ticks);
+        if reads_mean_blocks {
             gate = gate.reading_mean_blocks();
         }
         let Some(detour) = &self.detour else {
