@@ -201,6 +201,10 @@ fn summarize(timeline: &Timeline, out: &Path) {
                 r.deferred_ticks,
                 r.switch_time.unwrap_or(r.time)
             ),
+            Decision::Switched if r.gentle => format!(
+                "switched gently at {:.2} s",
+                r.switch_time.unwrap_or(r.time)
+            ),
             Decision::Switched => format!("switched at {:.2} s", r.switch_time.unwrap_or(r.time)),
             other => {
                 format!("{other:?} {}", r.message.as_deref().unwrap_or_default()).to_lowercase()

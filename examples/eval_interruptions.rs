@@ -369,12 +369,12 @@ fn compare(
     let (base_cells, grid) = load_run(baseline)?;
     let base = distributions.map(|d| GateTotals::of(&base_cells, d));
     println!(
-        "| run | distribution | episodes | falls | reduction | ignored | mean delay (ticks) |"
+        "| run | distribution | episodes | falls | reduction | ignored | mean delay (ticks) | switched gently | gentle ticks per gentle switch |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for (d, t) in distributions.iter().zip(&base) {
         println!(
-            "| no gate | {} | {} | {} ({:.2} %) | | | |",
+            "| no gate | {} | {} | {} ({:.2} %) | | | | | |",
             d.name(),
             t.episodes,
             t.failures,
@@ -398,20 +398,23 @@ fn compare(
         for ((d, t), b) in distributions.iter().zip(&totals).zip(&base) {
             let reduction = t.failure_reduction_pct(b);
             println!(
-                "| {name} | {} | {} | {} ({:.2} %) | {} | {:.2} % | {:.2} |",
+                "| {name} | {} | {} | {} ({:.2} %) | {} | {:.2} % | {:.2} | {:.2} % | {:.1} |",
                 d.name(),
                 t.episodes,
                 t.failures,
                 t.failure_pct(),
                 reduction.map_or("n/a".into(), |r| format!("{r:.1} %")),
                 t.ignored_pct(),
-                t.mean_delay_ticks()
+                t.mean_delay_ticks(),
+                t.gentle_pct(),
+                t.mean_gentle_ticks()
             );
             figures.push(serde_json::json!({
                 "run": name, "distribution": d.name(), "episodes": t.episodes,
                 "failures": t.failures, "baseline_failures": b.failures,
                 "failure_reduction_pct": reduction, "ignored_pct": t.ignored_pct(),
-                "mean_delay_ticks": t.mean_delay_ticks(),
+                "mean_delay_ticks": t.mean_delay_ticks(), "gentle_pct": t.gentle_pct(),
+                "mean_gentle_ticks": t.mean_gentle_ticks(),
             }));
         }
         let (series_name, point) = name.split_once(':').unwrap_or((name, ""));
@@ -579,7 +582,7 @@ fn main() -> anyhow::Result<()> {
         "threads": threads,
         "lanes": stack.lanes,
         "gate": match detector {
-            Some((c, threshold)) => serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "release_ticks": args.detector.release_ticks, "detour": args.detector.detour, "provenance": c.provenance }),
+            Some((c, threshold)) => serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "release_ticks": args.detector.release_ticks, "detour": args.detector.detour, "gentle_acceleration": args.detector.gentle_acceleration, "provenance": c.provenance }),
             None if args.gate == GateKind::DropAll => serde_json::json!("drop-all"),
             None => serde_json::Value::Null,
         },

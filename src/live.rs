@@ -172,6 +172,9 @@ pub struct InstructionRecord {
     pub deferred_ticks: u32,
     /// When the controller switched to it (s).
     pub switch_time: Option<f64>,
+    /// It switched gently (the gate judged it risky; see `--gentle-acceleration`).
+    #[serde(default)]
+    pub gentle: bool,
     /// Embedding latency (ms), as measured by the caller.
     pub embedding_ms: Option<f64>,
     /// The refusal or the reason it was ignored.
@@ -373,6 +376,7 @@ impl<'a> LiveSession<'a> {
             decision: Decision::Pending,
             deferred_ticks: 0,
             switch_time: None,
+            gentle: false,
             embedding_ms: None,
             message: None,
         });
@@ -440,14 +444,19 @@ impl<'a> LiveSession<'a> {
                 .policy()
                 .config()
                 .phase_at(self.sim.state().time),
-            |embedding| self.controller.set_instruction(embedding),
+            |embedding, transition| self.controller.switch_instruction(embedding, transition),
         )? {
-            Some(Resolution::Switched { index, waited }) => {
+            Some(Resolution::Switched {
+                index,
+                waited,
+                gentle,
+            }) => {
                 let time = self.time();
                 let record = &mut self.timeline.interruptions[index];
                 record.decision = Decision::Switched;
                 record.deferred_ticks = waited;
                 record.switch_time = Some(time);
+                record.gentle = gentle;
                 self.active = Some(index);
                 self.event(EventKind::Switched, Some(index));
             }

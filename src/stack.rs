@@ -213,8 +213,14 @@ pub struct GateArgs {
     /// While a risky instruction waits, run this instruction instead of the previous one when
     /// the detector judges switching to it stable (beyond the paper; e.g. "stop": step in
     /// place until the switch is safe). Default: keep the previous one, the paper's rule.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "gentle_acceleration")]
     pub detour: Option<String>,
+    /// Switch a risky instruction at once, gently, instead of deferring it (beyond the paper):
+    /// the command sent to the policy approaches the new instruction's at most at this
+    /// acceleration (m/s² forward and sideways, rad/s² turning; the default policy's own command
+    /// ramp is 0.5). Default: defer, the paper's rule.
+    #[arg(long)]
+    pub gentle_acceleration: Option<f64>,
 }
 
 impl GateArgs {
@@ -253,14 +259,21 @@ impl GateArgs {
     /// A fresh gate (one per robot); `embedder` embeds the detour instruction.
     ///
     /// # Errors
-    /// As [`GateArgs::config`]; a detour that is not an instruction of the grammar, or that
-    /// cannot be embedded.
+    /// As [`GateArgs::config`]; a gentle acceleration that is not positive and finite; a detour
+    /// that is not an instruction of the grammar, or that cannot be embedded.
     pub fn gate(&self, embedder: &dyn Embedder) -> anyhow::Result<DetectorGate> {
         let (detector, threshold, reads_mean_blocks) = self.load(embedder)?;
         let mut gate =
             DetectorGate::new(detector, threshold).with_release_ticks(self.release_ticks);
         if reads_mean_blocks {
             gate = gate.reading_mean_blocks();
+        }
+        if let Some(acceleration) = self.gentle_acceleration {
+            anyhow::ensure!(
+                acceleration.is_finite() && acceleration > 0.0,
+                "--gentle-acceleration {acceleration} must be a positive number (m/s² and rad/s²)"
+            );
+            gate = gate.with_gentle_switch([acceleration; 3]);
         }
         let Some(detour) = &self.detour else {
             return Ok(gate);

@@ -218,6 +218,7 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         threshold: Some(0.0),
         release_ticks: 1,
         detour: None,
+        gentle_acceleration: None,
     };
     // Threshold 0: every instruction looks unstable, so the gate defers it for good.
     let gate = gate_args.gate(&stack.embedder)?;
@@ -261,6 +262,47 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         timeline.ticks.len()
     );
 
+    // Gently: every instruction looks unstable, so it switches at once and its command is
+    // approached at the bound.
+    let gentle = GateArgs {
+        gentle_acceleration: Some(0.5),
+        ..gate_args.clone()
+    };
+    let mut session = LiveSession::new(
+        &stack,
+        &check,
+        Some(("detector".into(), Box::new(gentle.gate(&stack.embedder)?))),
+        1,
+    )?;
+    run_script(&mut session, &stack.embedder, &script, 1.0, |_| {}, |_| {})?;
+    let timeline = session.finish();
+    let record = &timeline.interruptions[0];
+    assert_eq!(record.decision, Decision::Switched);
+    assert!(record.gentle);
+    assert_eq!(record.deferred_ticks, 0);
+    let forward: Vec<f64> = timeline.ticks.iter().map(|t| t.command[0]).collect();
+    assert!(
+        forward
+            .windows(2)
+            .all(|w| (w[1] - w[0]).abs() <= 0.5 * 0.02 + 1e-9),
+        "{forward:?}"
+    );
+    assert!(
+        forward[forward.len() - 1] > 0.3,
+        "the command moves towards walking: {forward:?}"
+    );
+    let bad = GateArgs {
+        gentle_acceleration: Some(0.0),
+        ..gate_args.clone()
+    };
+    let Err(error) = bad.gate(&stack.embedder) else {
+        anyhow::bail!("a zero acceleration must be an error");
+    };
+    assert!(
+        format!("{error:#}").contains("--gentle-acceleration"),
+        "{error:#}"
+    );
+
     // A detour must be an instruction of the grammar.
     let detour = |text: &str| GateArgs {
         detour: Some(text.into()),
@@ -277,6 +319,7 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         threshold: None,
         release_ticks: 1,
         detour: None,
+        gentle_acceleration: None,
     };
     let Err(error) = missing.gate(&stack.embedder) else {
         anyhow::bail!("a missing detector must be an error");
@@ -299,6 +342,7 @@ fn a_mean_pooled_detector_gates_an_order_aware_transformer() -> anyhow::Result<(
         threshold: Some(0.0),
         release_ticks: 1,
         detour: None,
+        gentle_acceleration: None,
     };
     let (config, _) = gate_args.config(&order_aware.embedder)?;
     assert_eq!(config.embedder_id, mean_pooled.model_id());

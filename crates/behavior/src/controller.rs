@@ -10,6 +10,7 @@
 //! [`LanguageLanes`] runs many robots in lockstep, one simulator each, with every network call
 //! batched over them (highest throughput: the evaluations).
 
+use ilc_policy::command::CommandRamp;
 use ilc_policy::{GruPolicy, LocomotionPolicy, PolicyError, VelocityCommand};
 use ilc_sim::constants::NUM_MOTORS;
 use ilc_sim::{CassieSim, RobotSim, SimError};
@@ -41,6 +42,9 @@ pub struct TickReport {
     pub prediction: Option<Prediction>,
     /// The velocity command sent to the policy.
     pub command: VelocityCommand,
+    /// The command sent was a gentle transition's, still short of the transformer's
+    /// ([`Transition::Gentle`]).
+    pub gentle: bool,
     /// The robot has fallen, or the physics diverged (which ends an episode the same way).
     pub fell: bool,
 }
@@ -57,6 +61,60 @@ pub(crate) fn command_of(classes: [u8; 3], stop: bool) -> VelocityCommand {
     }
     .velocities();
     VelocityCommand::new(x, y, turn)
+}
+
+/// How the command sent to the policy takes up a new instruction.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Transition {
+    /// At once: the policy gets the transformer's command from the first tick.
+    #[default]
+    Immediate,
+    /// Gently: the command sent moves from the one sent before the switch towards the
+    /// transformer's at bounded acceleration, one tick at a time, and follows it at once again
+    /// after catching up. A mitigation beyond the paper's for a switch judged risky: the
+    /// instruction takes effect now, its command is approached slowly.
+    Gentle {
+        /// Bounds: x, y (m/s²), turn (rad/s²).
+        max_acceleration: [f64; 3],
+    },
+}
+
+/// The command a robot's policy was last sent, and the gentle transition in progress, if any.
+#[derive(Debug, Clone, Copy, Default)]
+struct SentCommand {
+    last: VelocityCommand,
+    gentle: Option<CommandRamp>,
+}
+
+impl SentCommand {
+    /// Starts `transition` from the last command sent.
+    fn start(&mut self, transition: Transition) {
+        self.gentle = match transition {
+            Transition::Immediate => None,
+            Transition::Gentle { max_acceleration } => Some(CommandRamp {
+                limits: (
+                    (f64::NEG_INFINITY, f64::INFINITY),
+                    f64::INFINITY,
+                    f64::INFINITY,
+                ),
+                max_acceleration,
+            }),
+        };
+    }
+
+    /// The command to send this tick of `dt` seconds when the transformer says `command`, and
+    /// whether a gentle transition held it back.
+    fn next(&mut self, command: VelocityCommand, dt: f64) -> (VelocityCommand, bool) {
+        let Some(ramp) = self.gentle else {
+            self.last = command;
+            return (command, false);
+        };
+        ramp.advance(&mut self.last, &command, dt);
+        if self.last == command {
+            self.gentle = None;
+        }
+        (self.last, true)
+    }
 }
 
 /// Steps `sim` with `setpoints`; whether the robot fell (an unstable simulation counts).
@@ -133,6 +191,7 @@ pub struct LanguageController<'a> {
     policy: GruPolicy,
     session: Option<InstructionSession<'a>>,
     footsteps_since_instruction: u32,
+    sent: SentCommand,
     scratch: Vec<f32>,
 }
 
@@ -144,6 +203,7 @@ impl<'a> LanguageController<'a> {
             policy,
             session: None,
             footsteps_since_instruction: 0,
+            sent: SentCommand::default(),
             scratch: Vec::with_capacity(64),
         }
     }
@@ -156,6 +216,7 @@ impl<'a> LanguageController<'a> {
     /// Starts a new episode: no instruction, fresh policy memory.
     pub fn reset(&mut self) {
         self.session = None;
+        self.sent = SentCommand::default();
         self.policy.reset();
     }
 
@@ -164,8 +225,22 @@ impl<'a> LanguageController<'a> {
     /// # Errors
     /// [`BehaviorError::Candle`] for an embedding of the wrong size.
     pub fn set_instruction(&mut self, embedding: &[f32]) -> Result<(), ControlError> {
+        self.switch_instruction(embedding, Transition::Immediate)
+    }
+
+    /// Switches to a new instruction given its embedding, its commands taken up by
+    /// `transition`; the history restarts.
+    ///
+    /// # Errors
+    /// [`BehaviorError::Candle`] for an embedding of the wrong size.
+    pub fn switch_instruction(
+        &mut self,
+        embedding: &[f32],
+        transition: Transition,
+    ) -> Result<(), ControlError> {
         self.session = Some(InstructionSession::new(self.behavior, embedding)?);
         self.footsteps_since_instruction = 0;
+        self.sent.start(transition);
         Ok(())
     }
 
@@ -199,8 +274,8 @@ impl<'a> LanguageController<'a> {
         ))
     }
 
-    /// One 50 Hz tick with `command` given directly (bypassing the transformer), e.g. the
-    /// random warm-up commands before an instruction.
+    /// One 50 Hz tick with `command` given directly (bypassing the transformer and any gentle
+    /// transition), e.g. the random warm-up commands before an instruction.
     ///
     /// # Errors
     /// Policy or simulator errors (falls are reported in [`TickReport::fell`]).
@@ -209,13 +284,27 @@ impl<'a> LanguageController<'a> {
         sim: &mut CassieSim,
         command: VelocityCommand,
     ) -> Result<TickReport, ControlError> {
-        let phase = self.policy.config().phase_at(sim.state().time);
+        self.sent.start(Transition::Immediate);
+        self.send(sim, command, None)
+    }
+
+    /// One tick sending `command` through the gentle transition in progress, if any.
+    fn send(
+        &mut self,
+        sim: &mut CassieSim,
+        command: VelocityCommand,
+        prediction: Option<Prediction>,
+    ) -> Result<TickReport, ControlError> {
+        let config = self.policy.config();
+        let phase = config.phase_at(sim.state().time);
+        let (command, gentle) = self.sent.next(command, 1.0 / config.sim.control_rate_hz);
         let setpoints = self.policy.act(sim.measured_state(), phase, &command)?;
         let fell = step_sim(sim, &setpoints)?;
         self.footsteps_since_instruction += touchdowns(sim);
         Ok(TickReport {
-            prediction: None,
+            prediction,
             command,
+            gentle,
             fell,
         })
     }
@@ -227,11 +316,7 @@ impl<'a> LanguageController<'a> {
     /// [`TickReport::fell`] instead).
     pub fn tick(&mut self, sim: &mut CassieSim) -> Result<TickReport, ControlError> {
         let (prediction, command) = self.predict(sim)?;
-        let report = self.tick_with_command(sim, command)?;
-        Ok(TickReport {
-            prediction,
-            ..report
-        })
+        self.send(sim, command, prediction)
     }
 }
 
@@ -244,6 +329,7 @@ pub struct LanguageLanes<'a> {
     lanes: BehaviorLanes<'a>,
     footsteps_since_instruction: Vec<u32>,
     segment_clocks: Vec<SegmentClock>,
+    sent: Vec<SentCommand>,
     scratch: Vec<f32>,
 }
 
@@ -265,6 +351,7 @@ impl<'a> LanguageLanes<'a> {
             lanes: batch,
             footsteps_since_instruction: vec![0; lanes],
             segment_clocks: vec![SegmentClock::default(); lanes],
+            sent: vec![SentCommand::default(); lanes],
             scratch: Vec::new(),
         })
     }
@@ -291,6 +378,9 @@ impl<'a> LanguageLanes<'a> {
     pub fn reset(&mut self, lane: usize) -> Result<(), ControlError> {
         self.lanes.clear(lane);
         self.policy.reset_index(lane)?;
+        if let Some(sent) = self.sent.get_mut(lane) {
+            *sent = SentCommand::default();
+        }
         Ok(())
     }
 
@@ -299,6 +389,20 @@ impl<'a> LanguageLanes<'a> {
     /// # Errors
     /// [`BehaviorError::Candle`] for an embedding of the wrong size or a lane out of range.
     pub fn set_instruction(&mut self, lane: usize, embedding: &[f32]) -> Result<(), ControlError> {
+        self.switch_instruction(lane, embedding, Transition::Immediate)
+    }
+
+    /// Switches lane `lane` to a new instruction given its embedding, its commands taken up
+    /// by `transition`; its history restarts.
+    ///
+    /// # Errors
+    /// [`BehaviorError::Candle`] for an embedding of the wrong size or a lane out of range.
+    pub fn switch_instruction(
+        &mut self,
+        lane: usize,
+        embedding: &[f32],
+        transition: Transition,
+    ) -> Result<(), ControlError> {
         let embedding = self.behavior.config.normalize_embedding(embedding);
         self.lanes
             .set_instruction(lane, &embedding)
@@ -308,6 +412,9 @@ impl<'a> LanguageLanes<'a> {
         }
         if let Some(clock) = self.segment_clocks.get_mut(lane) {
             *clock = SegmentClock::default();
+        }
+        if let Some(sent) = self.sent.get_mut(lane) {
+            sent.start(transition);
         }
         Ok(())
     }
@@ -362,10 +469,15 @@ impl<'a> LanguageLanes<'a> {
                 clock.observe(prediction.head_classes());
             }
         }
-        let commands: Vec<VelocityCommand> = predictions
+        let dt = 1.0 / self.policy.config().sim.control_rate_hz;
+        let (commands, gentle): (Vec<VelocityCommand>, Vec<bool>) = predictions
             .iter()
-            .map(|p| p.map_or(VelocityCommand::STOP, |p| command_of(p.classes, p.stop)))
-            .collect();
+            .zip(&mut self.sent)
+            .map(|(p, sent)| {
+                let command = p.map_or(VelocityCommand::STOP, |p| command_of(p.classes, p.stop));
+                sent.next(command, dt)
+            })
+            .unzip();
         let inputs: Vec<_> = sims
             .iter()
             .zip(&phases)
@@ -385,9 +497,47 @@ impl<'a> LanguageLanes<'a> {
             reports.push(TickReport {
                 prediction: predictions[lane],
                 command: commands[lane],
+                gentle: gentle[lane],
                 fell,
             });
         }
         Ok(reports)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_gentle_transition_approaches_at_its_bound_then_follows_at_once() {
+        let dt = 0.02;
+        let mut sent = SentCommand::default();
+        let run = VelocityCommand::new(2.0, 0.0, 0.0);
+        assert_eq!(sent.next(run, dt), (run, false), "immediate by default");
+        sent.start(Transition::Gentle {
+            max_acceleration: [0.5, 0.5, 0.5],
+        });
+        let back = VelocityCommand::new(-0.8, 0.0, 0.2);
+        let mut ticks = 0;
+        let mut previous = run;
+        loop {
+            let (command, gentle) = sent.next(back, dt);
+            assert!(gentle);
+            assert!((command.x_velocity - previous.x_velocity).abs() <= 0.5 * dt + 1e-12);
+            assert!((command.turn_rate - previous.turn_rate).abs() <= 0.5 * dt + 1e-12);
+            previous = command;
+            ticks += 1;
+            if command == back {
+                break;
+            }
+            assert!(ticks < 1000, "it catches up");
+        }
+        assert!(
+            (280..=281).contains(&ticks),
+            "2.8 m/s at 0.5 m/s² is 5.6 s, 280 ticks of 20 ms (one more for rounding): {ticks}"
+        );
+        let walk = VelocityCommand::new(0.8, 0.0, 0.0);
+        assert_eq!(sent.next(walk, dt), (walk, false), "then at once again");
     }
 }

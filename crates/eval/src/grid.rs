@@ -68,6 +68,12 @@ pub struct CellResult {
     pub interruptions_ignored: usize,
     /// Sum of delays of switched interruptions (ticks).
     pub delay_ticks_sum: u64,
+    /// Interruptions switched gently ([`crate::GateDecision::SwitchGently`]).
+    #[serde(default)]
+    pub interruptions_gentle: usize,
+    /// Ticks their gentle transitions held the command short of the transformer's, summed.
+    #[serde(default)]
+    pub gentle_ticks_sum: u64,
     /// Simulated time of all its episodes (ms, an integer so that merged shards sum exactly),
     /// for throughput figures.
     #[serde(default)]
@@ -239,7 +245,9 @@ fn run_lanes(
                     phase,
                     stack.embedder,
                     gates[lane].as_deref_mut(),
-                    |embedding| controller.set_instruction(lane, embedding),
+                    |embedding, transition| {
+                        controller.switch_instruction(lane, embedding, transition)
+                    },
                 )?;
             }
         }
@@ -325,6 +333,8 @@ pub fn run_grid(
                 Some(d) => r.delay_ticks_sum += d as u64,
                 None => r.interruptions_ignored += 1,
             }
+            r.interruptions_gentle += usize::from(i.gentle);
+            r.gentle_ticks_sum += u64::from(i.gentle_ticks);
         }
     }
     for r in &mut results {
@@ -348,6 +358,8 @@ fn empty_cell(c: &Cell) -> CellResult {
         interruptions_issued: 0,
         interruptions_ignored: 0,
         delay_ticks_sum: 0,
+        interruptions_gentle: 0,
+        gentle_ticks_sum: 0,
         simulated_ms: 0,
     }
 }
@@ -383,6 +395,10 @@ pub struct GateTotals {
     pub ignored: usize,
     /// Ticks switched interruptions waited, summed.
     pub delay_ticks: u64,
+    /// Interruptions switched gently.
+    pub gentle: usize,
+    /// Ticks gentle transitions held the command short of the transformer's, summed.
+    pub gentle_ticks: u64,
 }
 
 impl GateTotals {
@@ -397,6 +413,8 @@ impl GateTotals {
                 issued: t.issued + c.interruptions_issued,
                 ignored: t.ignored + c.interruptions_ignored,
                 delay_ticks: t.delay_ticks + c.delay_ticks_sum,
+                gentle: t.gentle + c.interruptions_gentle,
+                gentle_ticks: t.gentle_ticks + c.gentle_ticks_sum,
             })
     }
 
@@ -413,6 +431,16 @@ impl GateTotals {
     /// Mean command delay per interruption issued (ticks), as the paper reports it.
     pub fn mean_delay_ticks(&self) -> f64 {
         self.delay_ticks as f64 / self.issued.max(1) as f64
+    }
+
+    /// Interruptions switched gently (%).
+    pub fn gentle_pct(&self) -> f64 {
+        100.0 * self.gentle as f64 / self.issued.max(1) as f64
+    }
+
+    /// Mean ticks a gentle transition held the command short of the transformer's.
+    pub fn mean_gentle_ticks(&self) -> f64 {
+        self.gentle_ticks as f64 / self.gentle.max(1) as f64
     }
 
     /// The share of `baseline`'s falls these avoid (%); `None` when the baseline has none.
@@ -461,6 +489,8 @@ pub fn merge(shards: &[Vec<CellResult>]) -> Result<Vec<CellResult>, EvalError> {
             m.interruptions_issued += c.interruptions_issued;
             m.interruptions_ignored += c.interruptions_ignored;
             m.delay_ticks_sum += c.delay_ticks_sum;
+            m.interruptions_gentle += c.interruptions_gentle;
+            m.gentle_ticks_sum += c.gentle_ticks_sum;
             m.simulated_ms += c.simulated_ms;
         }
     }

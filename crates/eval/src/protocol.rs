@@ -1,6 +1,6 @@
 //! One interruption episode.
 
-use ilc_behavior::controller::{ControlError, TickReport};
+use ilc_behavior::controller::{ControlError, TickReport, Transition};
 use ilc_behavior::demonstrations::{ROBOT_STATE_DIM, push_robot_state};
 use ilc_behavior::{Oracle, generator, parse};
 use ilc_language::Embedder;
@@ -42,6 +42,9 @@ impl Distribution {
 pub enum GateDecision {
     /// Switch to it now.
     Switch,
+    /// Switch to it now, its commands approached gently ([`Transition::Gentle`] with these
+    /// acceleration bounds: x, y in m/s², turn in rad/s²). Beyond the paper.
+    SwitchGently([f64; 3]),
     /// Keep the current command and ask again next tick.
     Wait,
     /// Keep it pending and ask again next tick, but meanwhile run the instruction with this
@@ -98,6 +101,12 @@ pub struct InterruptionRecord {
     pub text: String,
     /// Ticks it waited before switching; `None` if it was ignored.
     pub delay_ticks: Option<u32>,
+    /// It switched gently ([`GateDecision::SwitchGently`]).
+    #[serde(default)]
+    pub gentle: bool,
+    /// Ticks its gentle transition held the command sent short of the transformer's.
+    #[serde(default)]
+    pub gentle_ticks: u32,
 }
 
 /// One tick of a recorded episode.
@@ -141,6 +150,8 @@ pub enum Resolution {
         index: usize,
         /// Ticks it was deferred.
         waited: u32,
+        /// Its commands are approached gently ([`GateDecision::SwitchGently`]).
+        gentle: bool,
     },
     /// Instruction `index` is still deferred, `waited` ticks so far.
     Deferred {
@@ -188,8 +199,8 @@ impl Interrupter {
 
     /// Asks `gate` about the pending instruction (before this tick's step) in the measured
     /// `state` at gait `phase`, and when allowed switches the robot to it through `switch`
-    /// (given the instruction's embedding), or to the gate's detour while it waits. `None` when
-    /// nothing is pending.
+    /// (given the instruction's embedding and how to take it up), or to the gate's detour while
+    /// it waits. `None` when nothing is pending.
     ///
     /// # Errors
     /// What `switch` returns (e.g. an embedding that does not fit the transformer).
@@ -198,7 +209,7 @@ impl Interrupter {
         gate: Option<&mut (dyn Gate + '_)>,
         state: &CassieState,
         phase: f64,
-        switch: impl FnOnce(&[f32]) -> Result<(), ControlError>,
+        switch: impl FnOnce(&[f32], Transition) -> Result<(), ControlError>,
     ) -> Result<Option<Resolution>, EvalError> {
         let Some((index, embedding, waited)) = self.pending.take() else {
             return Ok(None);
@@ -209,12 +220,25 @@ impl Interrupter {
         };
         Ok(Some(match decision {
             GateDecision::Switch => {
-                switch(&embedding)?;
+                switch(&embedding, Transition::Immediate)?;
                 self.detouring = false;
-                Resolution::Switched { index, waited }
+                Resolution::Switched {
+                    index,
+                    waited,
+                    gentle: false,
+                }
+            }
+            GateDecision::SwitchGently(max_acceleration) => {
+                switch(&embedding, Transition::Gentle { max_acceleration })?;
+                self.detouring = false;
+                Resolution::Switched {
+                    index,
+                    waited,
+                    gentle: true,
+                }
             }
             GateDecision::Detour(detour) if !self.detouring => {
-                switch(&detour)?;
+                switch(&detour, Transition::Immediate)?;
                 self.detouring = true;
                 self.pending = Some((index, embedding, waited + 1));
                 Resolution::Deferred {
@@ -330,7 +354,7 @@ impl Episode {
     /// Before this tick's step: issues the interruption due now, offers the pending one to
     /// `gate` (every interruption switches at once without one) and records the state. `sim`
     /// is the episode's robot, at gait `phase`; `switch` gives the robot a new instruction's
-    /// embedding.
+    /// embedding and how to take it up.
     ///
     /// # Errors
     /// Embedding errors, and what `switch` returns.
@@ -340,7 +364,7 @@ impl Episode {
         phase: f64,
         embedder: &dyn Embedder,
         gate: Option<&mut (dyn Gate + '_)>,
-        switch: impl FnOnce(&[f32]) -> Result<(), ControlError>,
+        switch: impl FnOnce(&[f32], Transition) -> Result<(), ControlError>,
     ) -> Result<(), EvalError> {
         let tick = self.tick;
         if self.arrival.contains(&tick) {
@@ -354,16 +378,23 @@ impl Episode {
                 time: tick as f64 * self.dt,
                 text,
                 delay_ticks: None,
+                gentle: false,
+                gentle_ticks: 0,
             });
             self.interrupter
                 .offer(self.interruptions.len() - 1, embedding);
         }
-        if let Some(Resolution::Switched { index, waited }) =
-            self.interrupter
-                .resolve(gate, sim.measured_state(), phase, switch)?
+        if let Some(Resolution::Switched {
+            index,
+            waited,
+            gentle,
+        }) = self
+            .interrupter
+            .resolve(gate, sim.measured_state(), phase, switch)?
         {
             self.oracle = Oracle::new(parse_program(&self.interruptions[index].text)?);
             self.interruptions[index].delay_ticks = Some(waited);
+            self.interruptions[index].gentle = gentle;
             self.active = index + 1;
             self.onset = tick;
         }
@@ -381,6 +412,14 @@ impl Episode {
         let tick = self.tick;
         self.oracle
             .advance(sim.state().touchdown.iter().filter(|&&t| t).count() as u32);
+        if report.gentle
+            && let Some(record) = self
+                .active
+                .checked_sub(1)
+                .map(|i| &mut self.interruptions[i])
+        {
+            record.gentle_ticks += 1;
+        }
         if let Some(state) = self.pending_state.take() {
             let c = report.command;
             self.ticks.push(TickRecord {

@@ -171,6 +171,8 @@ fn gate_totals_sum_a_distributions_cells_and_pair_them_with_a_baseline() {
         interruptions_issued: 20,
         interruptions_ignored: ignored,
         delay_ticks_sum: delay,
+        interruptions_gentle: 2,
+        gentle_ticks_sum: 50,
         simulated_ms: 0,
     };
     let gated = [
@@ -187,8 +189,12 @@ fn gate_totals_sum_a_distributions_cells_and_pair_them_with_a_baseline() {
             issued: 40,
             ignored: 3,
             delay_ticks: 40,
+            gentle: 4,
+            gentle_ticks: 100,
         }
     );
+    assert!((random.gentle_pct() - 10.0).abs() < 1e-12);
+    assert!((random.mean_gentle_ticks() - 25.0).abs() < 1e-12);
     assert!((random.failure_pct() - 5.0).abs() < 1e-12);
     assert!((random.ignored_pct() - 7.5).abs() < 1e-12);
     assert!((random.mean_delay_ticks() - 1.0).abs() < 1e-12);

@@ -3,7 +3,7 @@
 //! command and re-classify at every tick with the current state. (An instruction that arrives
 //! while one is pending replaces it; the protocol counts the replaced one as ignored.)
 //!
-//! Two options beyond the paper:
+//! Three options beyond the paper:
 //! - a deferred instruction switches only once the detector has judged it stable on several
 //!   consecutive ticks: re-classifying a risky switch at every tick otherwise lets it through at
 //!   the first tick whose score happens to dip below the threshold;
@@ -11,7 +11,10 @@
 //!   "stop", stepping in place) when the detector judges switching to that one stable. Keeping
 //!   the previous command keeps the robot in the state that made the switch risky (running
 //!   when told to walk backward); stepping in place leaves it, so the pending instruction
-//!   becomes safe sooner instead of waiting to be replaced.
+//!   becomes safe sooner instead of waiting to be replaced;
+//! - a gentle switch: a risky instruction switches at once, but the command sent to the policy
+//!   approaches its commands at bounded acceleration ([`GateDecision::SwitchGently`]). Nothing
+//!   waits, so nothing is ignored; a risky switch is made slowly instead of later.
 
 use ilc_behavior::demonstrations::{ROBOT_STATE_DIM, push_robot_state};
 use ilc_eval::{Gate, GateDecision};
@@ -42,6 +45,9 @@ pub struct DetectorGate {
     detour_proposed: bool,
     /// Consecutive ticks the pending, deferred instruction has been judged stable.
     stable_streak: u32,
+    /// Acceleration bounds of a gentle switch (x, y in m/s², turn in rad/s²), if risky
+    /// instructions switch gently instead of waiting.
+    gentle: Option<[f64; 3]>,
 }
 
 impl DetectorGate {
@@ -58,6 +64,7 @@ impl DetectorGate {
             detour: None,
             detour_proposed: false,
             stable_streak: 0,
+            gentle: None,
         }
     }
 
@@ -88,10 +95,23 @@ impl DetectorGate {
         }
     }
 
-    /// What a risky instruction does: wait, on the detour when switching to it is judged
-    /// stable.
+    /// The same gate switching a risky instruction at once but gently, its commands approached
+    /// at most at `max_acceleration` (x, y in m/s², turn in rad/s²), instead of deferring it.
+    /// Release ticks and detour then never apply: no instruction waits.
+    pub fn with_gentle_switch(self, max_acceleration: [f64; 3]) -> Self {
+        Self {
+            gentle: Some(max_acceleration),
+            ..self
+        }
+    }
+
+    /// What a risky instruction does: switch gently, or wait, on the detour when switching to
+    /// it is judged stable.
     fn defer(&mut self, state: &CassieState, phase: f64) -> GateDecision {
         self.stable_streak = 0;
+        if let Some(max_acceleration) = self.gentle {
+            return GateDecision::SwitchGently(max_acceleration);
+        }
         match &self.detour {
             Some(detour) if !self.detour_proposed && self.judge.stable(state, phase, detour) => {
                 self.detour_proposed = true;

@@ -31,11 +31,15 @@ fn episode(failed: bool) -> EpisodeOutcome {
                 time: 0.04,
                 text: "walk forward".into(),
                 delay_ticks: Some(0),
+                gentle: false,
+                gentle_ticks: 0,
             },
             InterruptionRecord {
                 time: 0.08,
                 text: "run forward".into(),
                 delay_ticks: Some(0),
+                gentle: false,
+                gentle_ticks: 0,
             },
         ],
         ticks: vec![
@@ -323,7 +327,8 @@ fn the_gate_defers_risky_switches_and_releases_after_its_streak() -> anyhow::Res
 }
 
 #[test]
-fn the_detour_gate_steps_aside_while_a_risky_switch_waits() -> anyhow::Result<()> {
+fn the_detour_and_gentle_gates_step_aside_or_switch_slowly() -> anyhow::Result<()> {
+    use ilc_behavior::controller::Transition;
     use ilc_behavior::demonstrations::push_robot_state;
     use ilc_eval::{Gate, GateDecision, Interrupter, Resolution};
     use ilc_interrupt::gate::DetectorGate;
@@ -382,7 +387,7 @@ fn the_detour_gate_steps_aside_while_a_risky_switch_waits() -> anyhow::Result<()
     interrupter.offer(0, turn.clone());
     let mut resolutions = Vec::new();
     for phase in [risky, risky, safe] {
-        let resolution = interrupter.resolve(Some(&mut gate), &state, phase, |e| {
+        let resolution = interrupter.resolve(Some(&mut gate), &state, phase, |e, _| {
             switched_to.push(e.to_vec());
             Ok(())
         })?;
@@ -401,10 +406,45 @@ fn the_detour_gate_steps_aside_while_a_risky_switch_waits() -> anyhow::Result<()
             }),
             Some(Resolution::Switched {
                 index: 0,
-                waited: 2
+                waited: 2,
+                gentle: false,
             }),
         ]
     );
     assert_eq!(switched_to, [stop.clone(), turn.clone()]);
+
+    // Gently: a risky instruction switches at once, slowly; a stable one at once, at full rate.
+    let bounds = [0.5, 0.5, 0.5];
+    let mut gentle = DetectorGate::new(Detector::load(&dir)?, 0.5).with_gentle_switch(bounds);
+    assert_eq!(
+        gentle.decide(&state, risky, &turn, 0),
+        GateDecision::SwitchGently(bounds)
+    );
+    assert_eq!(gentle.decide(&state, safe, &turn, 0), GateDecision::Switch);
+    let mut transitions = Vec::new();
+    for phase in [risky, safe] {
+        interrupter.offer(1, turn.clone());
+        let resolution = interrupter.resolve(Some(&mut gentle), &state, phase, |_, t| {
+            transitions.push(t);
+            Ok(())
+        })?;
+        assert_eq!(
+            resolution,
+            Some(Resolution::Switched {
+                index: 1,
+                waited: 0,
+                gentle: phase == risky,
+            })
+        );
+    }
+    assert_eq!(
+        transitions,
+        [
+            Transition::Gentle {
+                max_acceleration: bounds
+            },
+            Transition::Immediate
+        ]
+    );
     Ok(())
 }
