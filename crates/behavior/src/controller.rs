@@ -33,6 +33,14 @@ pub enum ControlError {
     /// The simulator failed for another reason than a fall or instability.
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// A gentle transition with bounds that are not all positive and finite.
+    #[error(
+        "a gentle transition's acceleration bounds {max_acceleration:?} must be positive and finite (m/s², m/s², rad/s²)"
+    )]
+    InvalidTransition {
+        /// The bounds given.
+        max_acceleration: [f64; 3],
+    },
 }
 
 /// What one tick did.
@@ -42,8 +50,8 @@ pub struct TickReport {
     pub prediction: Option<Prediction>,
     /// The velocity command sent to the policy.
     pub command: VelocityCommand,
-    /// The command sent was a gentle transition's, still short of the transformer's
-    /// ([`Transition::Gentle`]).
+    /// A gentle transition ([`Transition::Gentle`]) set the command sent: it lagged the
+    /// transformer's, up to the tick it caught up.
     pub gentle: bool,
     /// The robot has fallen, or the physics diverged (which ends an episode the same way).
     pub fell: bool,
@@ -87,19 +95,27 @@ struct SentCommand {
 }
 
 impl SentCommand {
-    /// Starts `transition` from the last command sent.
-    fn start(&mut self, transition: Transition) {
-        self.gentle = match transition {
-            Transition::Immediate => None,
-            Transition::Gentle { max_acceleration } => Some(CommandRamp {
+    /// The ramp of `transition` (none when immediate).
+    ///
+    /// # Errors
+    /// [`ControlError::InvalidTransition`] for bounds that are not all positive and finite.
+    fn ramp_of(transition: Transition) -> Result<Option<CommandRamp>, ControlError> {
+        match transition {
+            Transition::Immediate => Ok(None),
+            Transition::Gentle { max_acceleration }
+                if !max_acceleration.iter().all(|a| a.is_finite() && *a > 0.0) =>
+            {
+                Err(ControlError::InvalidTransition { max_acceleration })
+            }
+            Transition::Gentle { max_acceleration } => Ok(Some(CommandRamp {
                 limits: (
                     (f64::NEG_INFINITY, f64::INFINITY),
                     f64::INFINITY,
                     f64::INFINITY,
                 ),
                 max_acceleration,
-            }),
-        };
+            })),
+        }
     }
 
     /// The command to send this tick of `dt` seconds when the transformer says `command`, and
@@ -238,9 +254,10 @@ impl<'a> LanguageController<'a> {
         embedding: &[f32],
         transition: Transition,
     ) -> Result<(), ControlError> {
+        let gentle = SentCommand::ramp_of(transition)?;
         self.session = Some(InstructionSession::new(self.behavior, embedding)?);
         self.footsteps_since_instruction = 0;
-        self.sent.start(transition);
+        self.sent.gentle = gentle;
         Ok(())
     }
 
@@ -284,7 +301,7 @@ impl<'a> LanguageController<'a> {
         sim: &mut CassieSim,
         command: VelocityCommand,
     ) -> Result<TickReport, ControlError> {
-        self.sent.start(Transition::Immediate);
+        self.sent.gentle = None;
         self.send(sim, command, None)
     }
 
@@ -403,6 +420,7 @@ impl<'a> LanguageLanes<'a> {
         embedding: &[f32],
         transition: Transition,
     ) -> Result<(), ControlError> {
+        let gentle = SentCommand::ramp_of(transition)?;
         let embedding = self.behavior.config.normalize_embedding(embedding);
         self.lanes
             .set_instruction(lane, &embedding)
@@ -414,7 +432,7 @@ impl<'a> LanguageLanes<'a> {
             *clock = SegmentClock::default();
         }
         if let Some(sent) = self.sent.get_mut(lane) {
-            sent.start(transition);
+            sent.gentle = gentle;
         }
         Ok(())
     }
@@ -515,9 +533,18 @@ mod tests {
         let mut sent = SentCommand::default();
         let run = VelocityCommand::new(2.0, 0.0, 0.0);
         assert_eq!(sent.next(run, dt), (run, false), "immediate by default");
-        sent.start(Transition::Gentle {
+        sent.gentle = SentCommand::ramp_of(Transition::Gentle {
             max_acceleration: [0.5, 0.5, 0.5],
-        });
+        })
+        .expect("positive bounds");
+        for bad in [[0.5, 0.0, 0.5], [0.5, f64::NAN, 0.5], [-1.0, 0.5, 0.5]] {
+            assert!(matches!(
+                SentCommand::ramp_of(Transition::Gentle {
+                    max_acceleration: bad
+                }),
+                Err(ControlError::InvalidTransition { .. })
+            ));
+        }
         let back = VelocityCommand::new(-0.8, 0.0, 0.2);
         let mut ticks = 0;
         let mut previous = run;

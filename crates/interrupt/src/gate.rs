@@ -97,7 +97,9 @@ impl DetectorGate {
 
     /// The same gate switching a risky instruction at once but gently, its commands approached
     /// at most at `max_acceleration` (x, y in m/s², turn in rad/s²), instead of deferring it.
-    /// Release ticks and detour then never apply: no instruction waits.
+    /// Release ticks and detour then never apply: no instruction waits. Bounds that are not
+    /// all positive and finite make the controller refuse the switch
+    /// (`ControlError::InvalidTransition`).
     pub fn with_gentle_switch(self, max_acceleration: [f64; 3]) -> Self {
         Self {
             gentle: Some(max_acceleration),
