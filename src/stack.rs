@@ -269,11 +269,11 @@ impl GateArgs {
             gate = gate.reading_mean_blocks();
         }
         if let Some(acceleration) = self.gentle_acceleration {
-            anyhow::ensure!(
-                acceleration.is_finite() && acceleration > 0.0,
-                "--gentle-acceleration {acceleration} must be a positive number (m/s² and rad/s²)"
-            );
-            gate = gate.with_gentle_switch([acceleration; 3]);
+            let max_acceleration = [acceleration; 3];
+            ilc_behavior::controller::Transition::Gentle { max_acceleration }
+                .check()
+                .context("--gentle-acceleration must be a positive number (m/s² and rad/s²)")?;
+            gate = gate.with_gentle_switch(max_acceleration);
         }
         let Some(detour) = &self.detour else {
             return Ok(gate);

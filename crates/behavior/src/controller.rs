@@ -87,6 +87,24 @@ pub enum Transition {
     },
 }
 
+impl Transition {
+    /// Whether the controller can take it up: a gentle one's bounds must all be positive and
+    /// finite.
+    ///
+    /// # Errors
+    /// [`ControlError::InvalidTransition`] naming the bounds.
+    pub fn check(&self) -> Result<(), ControlError> {
+        match *self {
+            Self::Gentle { max_acceleration }
+                if !max_acceleration.iter().all(|a| a.is_finite() && *a > 0.0) =>
+            {
+                Err(ControlError::InvalidTransition { max_acceleration })
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 /// The command a robot's policy was last sent, and the gentle transition in progress, if any.
 #[derive(Debug, Clone, Copy, Default)]
 struct SentCommand {
@@ -100,22 +118,18 @@ impl SentCommand {
     /// # Errors
     /// [`ControlError::InvalidTransition`] for bounds that are not all positive and finite.
     fn ramp_of(transition: Transition) -> Result<Option<CommandRamp>, ControlError> {
-        match transition {
-            Transition::Immediate => Ok(None),
-            Transition::Gentle { max_acceleration }
-                if !max_acceleration.iter().all(|a| a.is_finite() && *a > 0.0) =>
-            {
-                Err(ControlError::InvalidTransition { max_acceleration })
-            }
-            Transition::Gentle { max_acceleration } => Ok(Some(CommandRamp {
+        transition.check()?;
+        Ok(match transition {
+            Transition::Immediate => None,
+            Transition::Gentle { max_acceleration } => Some(CommandRamp {
                 limits: (
                     (f64::NEG_INFINITY, f64::INFINITY),
                     f64::INFINITY,
                     f64::INFINITY,
                 ),
                 max_acceleration,
-            })),
-        }
+            }),
+        })
     }
 
     /// The command to send this tick of `dt` seconds when the transformer says `command`, and
