@@ -8,19 +8,20 @@
 //! costs in the batched evaluations.
 //!
 //! `default_stack/{as_trained,f32_kernel,f16_kernel,int8_kernel}` is the same full tick for the
-//! default stack as the robot runs it (`assets/behavior/ppo_finetune_averaged`: one-tick
-//! attention, no layer norms, the progress code; `assets/policy/ppo_finetune_averaged`: the
-//! mirror-averaged GRU): the transformer as trained (candle), and its weights on the few-row
+//! default stack as the robot runs it (`assets/behavior/ensemble32`: one-tick attention, no
+//! layer norms, the progress code, 768-d order-aware embeddings; `assets/policy/ppo_finetune_averaged`:
+//! the mirror-averaged GRU): the transformer as trained (candle), and its weights on the few-row
 //! kernel in f32, f16 and int8 (`BehaviorTransformer::rounded`).
 //!
 //! `policy_step/{network_alone,mirror_averaged}` is the GRU policy's step alone for the mirror
 //! fine-tune's weights, as they are and with `mirror_averaged` (the network run on the robot's
 //! observation and on its mirror image in one batch of two): what the symmetric policy costs.
 //!
-//! `new_command/{one_encoder,ensemble_of_6}` is what a new command costs before its first tick
-//! (the session's start: the instruction encoder's pass with a distilled student's adapter
-//! [1024]), for one instruction encoder and for an ensemble of six (the default transformer's)
-//! (`BehaviorConfig::instruction_encoders`); it is paid once per command, not per tick.
+//! `new_command/{one_encoder,default_ensemble_of_3}` is what a new command costs before its first
+//! tick (the session's start: the instruction encoders' pass with a distilled student's adapter
+//! [1024]), for one instruction encoder of the default's sizes (random weights) and for the
+//! default transformer itself, an ensemble of three (`BehaviorConfig::instruction_encoders`);
+//! it is paid once per command, not per tick.
 //!
 //! `memory_floor/read_transformer_weights` reads as many f32 values as the transformer has
 //! parameters, once per iteration: a batch-1 step multiplies every weight once, so no
@@ -116,8 +117,7 @@ fn full_tick(c: &mut Criterion) {
     }
     let mut default_policy =
         GruPolicy::load(&assets.join("policy/ppo_finetune_averaged")).expect("default policy");
-    let default_behavior = TrainedBehavior::load(&assets.join("behavior/ppo_finetune_averaged"))
-        .expect("default transformer");
+    let default_behavior = default_transformer();
     let features = vec![0.1f32; default_behavior.model.config().state_dim];
     bench_full_tick(
         c,
@@ -164,23 +164,29 @@ fn policy_step(c: &mut Criterion) {
     }
 }
 
+/// The default stack's transformer, as shipped.
+fn default_transformer() -> TrainedBehavior {
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+    TrainedBehavior::load(&assets.join("behavior/ensemble32")).expect("default transformer")
+}
+
 fn new_command(c: &mut Criterion) {
-    for (name, members) in [
-        ("new_command/one_encoder", 1),
-        ("new_command/ensemble_of_6", 6),
+    let default_behavior = default_transformer();
+    let default_config = default_behavior.model.config().clone();
+    let varmap = VarMap::new();
+    let one_encoder = BehaviorTransformer::new(
+        BehaviorConfig {
+            instruction_encoders: 1,
+            ..default_config.clone()
+        },
+        VarBuilder::from_varmap(&varmap, DType::F32, &Device::Cpu),
+    )
+    .expect("transformer");
+    let embedding = vec![0.05f32; default_config.embedding_dim];
+    for (name, transformer) in [
+        ("new_command/one_encoder", &one_encoder),
+        ("new_command/default_ensemble_of_3", &default_behavior.model),
     ] {
-        let varmap = VarMap::new();
-        let config = BehaviorConfig {
-            embedding_adapter: 1024,
-            instruction_encoders: members,
-            ..BehaviorConfig::paper(384, "sentence-transformers/all-MiniLM-L6-v2", STATE_DIM)
-        };
-        let transformer = BehaviorTransformer::new(
-            config,
-            VarBuilder::from_varmap(&varmap, DType::F32, &Device::Cpu),
-        )
-        .expect("transformer");
-        let embedding = vec![0.05f32; 384];
         c.bench_function(name, |b| {
             b.iter(|| black_box(transformer.session(black_box(&embedding)).expect("session")))
         });
