@@ -219,22 +219,19 @@ impl Interrupter {
             Some(g) => g.decide(state, phase, &embedding, waited),
         };
         Ok(Some(match decision {
-            GateDecision::Switch => {
-                switch(&embedding, Transition::Immediate)?;
+            GateDecision::Switch | GateDecision::SwitchGently(_) => {
+                let transition = match decision {
+                    GateDecision::SwitchGently(max_acceleration) => {
+                        Transition::Gentle { max_acceleration }
+                    }
+                    _ => Transition::Immediate,
+                };
+                switch(&embedding, transition)?;
                 self.detouring = false;
                 Resolution::Switched {
                     index,
                     waited,
-                    gentle: false,
-                }
-            }
-            GateDecision::SwitchGently(max_acceleration) => {
-                switch(&embedding, Transition::Gentle { max_acceleration })?;
-                self.detouring = false;
-                Resolution::Switched {
-                    index,
-                    waited,
-                    gentle: true,
+                    gentle: transition != Transition::Immediate,
                 }
             }
             GateDecision::Detour(detour) if !self.detouring => {
