@@ -3,9 +3,9 @@
 //!
 //! `cargo run --release --example distill_instructions -- --behavior assets/behavior/dagger23 --out runs/distilled [--compositions 6000 --wordings 12 --epochs 20]`
 //!
-//! Every primitive and constrained grammar instruction and `--compositions` sampled
-//! compositions, each in `--wordings` wordings from `ilc_behavior::paraphrase` (the instruction
-//! itself first), are embedded, with `--anchors` more sampled compositions in their own wording
+//! Every primitive and constrained grammar instruction, `--compositions` sampled compositions
+//! and `--parallel-compositions` sampled parallel ones, each in `--wordings` wordings from
+//! `ilc_behavior::paraphrase` (the instruction itself first), are embedded, with `--anchors` more sampled compositions in their own wording
 //! only; the encoder learns to give each wording its instruction's code.
 //!
 //! Writes `taught.txt` and `anchors.txt` (the instructions, one per line), `distillation.csv`
@@ -42,6 +42,12 @@ struct Args {
     /// Sampled composition instructions (beside every primitive and constrained one).
     #[arg(long, default_value_t = 6000)]
     compositions: usize,
+    /// Sampled parallel compositions ("T while G") beside `--compositions`, each in
+    /// `--wordings` wordings too: a uniform draw of compositions is parallel 1.3 % of the time.
+    /// They are drawn from a random stream of their own, so every other instruction and
+    /// wording is the same as without them (and their embeddings stay cached).
+    #[arg(long, default_value_t = 0)]
+    parallel_compositions: usize,
     /// More sampled composition instructions in their own wording only, anchors that keep the
     /// codes of the grammar where the teacher had them.
     #[arg(long, default_value_t = 0)]
@@ -118,6 +124,25 @@ fn main() -> anyhow::Result<()> {
         .collect();
     anchors.sort_unstable();
     anchors.dedup();
+    let mut parallel_rng = ChaCha8Rng::seed_from_u64(args.seed);
+    parallel_rng.set_stream(1);
+    let mut parallel: Vec<String> = (0..args.parallel_compositions)
+        .map(|_| generator::sample_parallel(&mut parallel_rng).to_string())
+        .filter(|i| !paraphrased.contains(i))
+        .collect();
+    parallel.sort_unstable();
+    parallel.dedup();
+    let parallel_count = parallel.len();
+    for instruction in &parallel {
+        wordings.push(paraphrase::wide_wordings(
+            instruction,
+            args.wordings.max(1),
+            &mut parallel_rng,
+        )?);
+    }
+    let taught_parallel: std::collections::HashSet<&String> = parallel.iter().collect();
+    anchors.retain(|a| !taught_parallel.contains(a));
+    instructions.extend(parallel);
     wordings.extend(anchors.iter().map(|a| vec![a.clone()]));
     let anchor_count = anchors.len();
     instructions.extend(anchors);
@@ -207,9 +232,10 @@ fn main() -> anyhow::Result<()> {
         "{elapsed_precise} [{bar:30}] epoch {pos}/{len} {msg}",
     )?);
     let provenance = format!(
-        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions sampled) in {} wide wordings each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, seed {}",
+        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, seed {}",
         instructions.len() - anchor_count,
         args.compositions,
+        args.parallel_compositions,
         args.wordings,
         anchor_count,
         args.own_repeats.max(1),

@@ -79,16 +79,36 @@ fn build(category: Category) -> Vec<String> {
                     }
                 }
             }
-            for t in parts.iter().filter(|p| p.primitive.is_translation()) {
-                for turn in [Primitive::TurnLeft, Primitive::TurnRight] {
-                    for g in turn.gerunds() {
-                        out.push(format!("{} while {g}", t.text));
-                    }
-                }
-            }
+            out.extend(parallel_compositions().iter().cloned());
             out
         }
     }
+}
+
+fn build_parallel() -> Vec<String> {
+    let mut out = Vec::new();
+    for t in parts().iter().filter(|p| p.primitive.is_translation()) {
+        for turn in [Primitive::TurnLeft, Primitive::TurnRight] {
+            for g in turn.gerunds() {
+                out.push(format!("{} while {g}", t.text));
+            }
+        }
+    }
+    out
+}
+
+/// The parallel compositions ("T while G"), the last of [`instructions`]`(Composition)` in the
+/// same order: 2,600 of the 196,200 compositions (1.3 %), so a uniform draw of compositions is
+/// rarely one of them.
+pub fn parallel_compositions() -> &'static [String] {
+    static CACHE: OnceLock<Vec<String>> = OnceLock::new();
+    CACHE.get_or_init(build_parallel)
+}
+
+/// A parallel composition, uniformly at random among them.
+pub fn sample_parallel(rng: &mut impl Rng) -> &'static str {
+    let all = parallel_compositions();
+    &all[rng.random_range(0..all.len())]
 }
 
 /// Every instruction of `category`, in a fixed order (built once).

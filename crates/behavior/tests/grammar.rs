@@ -1,7 +1,7 @@
 //! Every generated instruction parses to its own category and fits the context; sampling is
 //! reproducible from a seed.
 
-use ilc_behavior::generator::{instructions, sample};
+use ilc_behavior::generator::{instructions, parallel_compositions, sample, sample_parallel};
 use ilc_behavior::grammar::{Category, Primitive};
 use ilc_behavior::parse;
 use rand::SeedableRng;
@@ -20,6 +20,30 @@ fn every_instruction_of_every_category_parses_to_that_category() {
     }
     assert_eq!(instructions(Category::Primitive).len(), 40);
     assert_eq!(instructions(Category::Constrained).len(), 480);
+}
+
+#[test]
+fn the_parallel_compositions_are_the_compositions_said_with_while() {
+    let compositions = instructions(Category::Composition);
+    let parallel = parallel_compositions();
+    let with_while: Vec<&String> = compositions
+        .iter()
+        .filter(|c| c.contains(" while "))
+        .collect();
+    assert_eq!(with_while.len(), parallel.len());
+    assert!(with_while.into_iter().eq(parallel.iter()));
+    // 5 translations x 5 phrasings x 13 (unconstrained, 6 seconds, 6 steps) x 2 turns x 4 gerunds.
+    assert_eq!(parallel.len(), 2600);
+    assert!(
+        parallel.len() * 20 < compositions.len(),
+        "{}",
+        compositions.len()
+    );
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    for _ in 0..50 {
+        let drawn = sample_parallel(&mut rng);
+        assert!(parallel.iter().any(|p| p == drawn), "'{drawn}'");
+    }
 }
 
 #[test]
