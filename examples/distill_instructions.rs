@@ -5,8 +5,9 @@
 //!
 //! Every primitive and constrained grammar instruction, `--compositions` sampled compositions
 //! and `--parallel-compositions` sampled parallel ones, each in `--wordings` wordings from
-//! `ilc_behavior::paraphrase` (the instruction itself first), are embedded, with `--anchors` more sampled compositions in their own wording
-//! only; the encoder learns to give each wording its instruction's code.
+//! `ilc_behavior::paraphrase` (the instruction itself first), are embedded, with `--anchors`
+//! more sampled compositions in their own wording only; the encoder learns to give each
+//! wording its instruction's code.
 //!
 //! Writes `taught.txt` and `anchors.txt` (the instructions, one per line), `distillation.csv`
 //! (per epoch: training loss; held-out loss and program-probe accuracy, over all wordings and
