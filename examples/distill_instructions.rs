@@ -101,6 +101,20 @@ struct Args {
     order_aware_pooling: bool,
 }
 
+/// The `draws` not in `taken`, sorted, each once.
+fn new_distinct<'a>(
+    draws: impl Iterator<Item = &'a str>,
+    taken: &std::collections::HashSet<String>,
+) -> Vec<String> {
+    let mut out: Vec<String> = draws
+        .filter(|i| !taken.contains(*i))
+        .map(str::to_string)
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
@@ -119,20 +133,16 @@ fn main() -> anyhow::Result<()> {
         .map(|i| paraphrase::wide_wordings(i, args.wordings.max(1), &mut rng))
         .collect::<Result<Vec<_>, _>>()?;
     let paraphrased: std::collections::HashSet<String> = instructions.iter().cloned().collect();
-    let mut anchors: Vec<String> = (0..args.anchors)
-        .map(|_| generator::sample(Category::Composition, &mut rng).to_string())
-        .filter(|i| !paraphrased.contains(i))
-        .collect();
-    anchors.sort_unstable();
-    anchors.dedup();
+    let mut anchors = new_distinct(
+        (0..args.anchors).map(|_| generator::sample(Category::Composition, &mut rng)),
+        &paraphrased,
+    );
     let mut parallel_rng = ChaCha8Rng::seed_from_u64(args.seed);
     parallel_rng.set_stream(1);
-    let mut parallel: Vec<String> = (0..args.parallel_compositions)
-        .map(|_| generator::sample_parallel(&mut parallel_rng).to_string())
-        .filter(|i| !paraphrased.contains(i))
-        .collect();
-    parallel.sort_unstable();
-    parallel.dedup();
+    let parallel = new_distinct(
+        (0..args.parallel_compositions).map(|_| generator::sample_parallel(&mut parallel_rng)),
+        &paraphrased,
+    );
     let parallel_count = parallel.len();
     for instruction in &parallel {
         wordings.push(paraphrase::wide_wordings(
