@@ -53,6 +53,12 @@ struct Args {
     /// codes of the grammar where the teacher had them.
     #[arg(long, default_value_t = 0)]
     anchors: usize,
+    /// Share of a primitive or constrained instruction's wordings that say it as a gerund in a
+    /// frame ("continue rotating right for 3 seconds"), so that a turn's gerund is not only ever
+    /// heard beside a translation. Those instructions' wordings are then drawn from a random
+    /// stream of their own, so every other instruction and wording is as without the option.
+    #[arg(long, default_value_t = 0.0)]
+    single_gerunds: f64,
     /// Wordings per instruction, the instruction itself included.
     #[arg(long, default_value_t = 12)]
     wordings: usize,
@@ -117,6 +123,11 @@ fn new_distinct<'a>(
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
+    anyhow::ensure!(
+        (0.0..=1.0).contains(&args.single_gerunds),
+        "--single-gerunds is a share: give a number from 0 to 1, not {}",
+        args.single_gerunds
+    );
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let short: std::collections::HashSet<&str> = [Category::Primitive, Category::Constrained]
         .iter()
@@ -130,8 +141,22 @@ fn main() -> anyhow::Result<()> {
     instructions.dedup();
     let mut wordings = instructions
         .iter()
-        .map(|i| paraphrase::wide_wordings(i, args.wordings.max(1), &mut rng))
+        .map(|i| paraphrase::wide_wordings(i, args.wordings.max(1), 0.0, &mut rng))
         .collect::<Result<Vec<_>, _>>()?;
+    if args.single_gerunds > 0.0 {
+        let mut gerund_rng = ChaCha8Rng::seed_from_u64(args.seed);
+        gerund_rng.set_stream(2);
+        for (instruction, said) in instructions.iter().zip(&mut wordings) {
+            if short.contains(instruction.as_str()) {
+                *said = paraphrase::wide_wordings(
+                    instruction,
+                    args.wordings.max(1),
+                    args.single_gerunds,
+                    &mut gerund_rng,
+                )?;
+            }
+        }
+    }
     let paraphrased: std::collections::HashSet<String> = instructions.iter().cloned().collect();
     let mut anchors = new_distinct(
         (0..args.anchors).map(|_| generator::sample(Category::Composition, &mut rng)),
@@ -148,6 +173,7 @@ fn main() -> anyhow::Result<()> {
         wordings.push(paraphrase::wide_wordings(
             instruction,
             args.wordings.max(1),
+            0.0,
             &mut parallel_rng,
         )?);
     }
@@ -243,13 +269,14 @@ fn main() -> anyhow::Result<()> {
         "{elapsed_precise} [{bar:30}] epoch {pos}/{len} {msg}",
     )?);
     let provenance = format!(
-        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, seed {}",
+        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, seed {}",
         instructions.len() - anchor_count,
         args.compositions,
         args.parallel_compositions,
         args.wordings,
         anchor_count,
         args.own_repeats.max(1),
+        args.single_gerunds,
         embedder.model_id(),
         args.adapter,
         args.epochs,

@@ -12,7 +12,9 @@ use clap::{Parser, Subcommand, ValueEnum};
 use ilc::plot::heatmap;
 use ilc::stack::{GateArgs, StackArgs};
 use ilc_eval::Distribution;
-use ilc_eval::grid::{COUNTS, CellResult, FREQUENCIES, GridConfig, merge, run_grid};
+use ilc_eval::grid::{
+    COUNTS, CellResult, FREQUENCIES, Fall, GridConfig, falls_not_in, merge, run_grid,
+};
 use ilc_language::Embedder;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -41,10 +43,13 @@ enum Command {
         inputs: Vec<PathBuf>,
     },
     /// Paired gate figures: runs of the same episodes (grid, seed and shards) with a gate
-    /// against the run without one. Prints per run and distribution the falls, the failure
-    /// reduction, the interruptions ignored and the mean delay per interruption.
+    /// against the run without one. Prints per run and distribution the falls, the falls new
+    /// against the baseline (episodes that fell here and not there; against a `--gate
+    /// drop-all` baseline, the falls the interruptions caused), the failure reduction, the
+    /// interruptions ignored and the mean delay per interruption; the JSON lists the new falls.
     Compare {
-        /// The run without a gate: result files, comma-separated (shards are summed).
+        /// The run without a gate (or any reference run of the same episodes): result files,
+        /// comma-separated (shards are summed).
         #[arg(long)]
         baseline: String,
         /// Where to write the figures (JSON).
@@ -222,6 +227,7 @@ fn run_identity(report: &serde_json::Value) -> serde_json::Value {
 /// shard is a uniform sample of every cell) and says how many it holds.
 fn merge_shards(json: &Path, plot: Option<&Path>, inputs: &[PathBuf]) -> anyhow::Result<()> {
     let mut shards = Vec::new();
+    let mut falls: Option<Vec<Fall>> = Some(Vec::new());
     let mut identity = None;
     let mut seen = std::collections::BTreeSet::new();
     let mut total_shards = None;
@@ -278,12 +284,29 @@ fn merge_shards(json: &Path, plot: Option<&Path>, inputs: &[PathBuf]) -> anyhow:
             code_versions.insert(v.to_string());
         }
         wall_seconds += report["wall_seconds"].as_f64().unwrap_or(0.0);
+        falls = match (falls, shard_falls(&report, path)?) {
+            (Some(mut all), Some(these)) => {
+                all.extend(these);
+                Some(all)
+            }
+            _ => None,
+        };
         shards.push(
             serde_json::from_value::<Vec<CellResult>>(report["cells"].clone())
                 .with_context(|| format!("{} has no valid 'cells'", path.display()))?,
         );
     }
     let cells = merge(&shards)?;
+    if let Some(falls) = &mut falls {
+        let position = |fall: &Fall| {
+            cells.iter().position(|c| {
+                (c.distribution, c.interruptions)
+                    == (fall.cell.distribution, fall.cell.interruptions)
+                    && (c.frequency - fall.cell.frequency).abs() < 1e-9
+            })
+        };
+        falls.sort_by_key(|f| (position(f), f.index));
+    }
     let total_shards = total_shards.unwrap_or(0);
     if seen.len() < total_shards {
         eprintln!(
@@ -295,6 +318,7 @@ fn merge_shards(json: &Path, plot: Option<&Path>, inputs: &[PathBuf]) -> anyhow:
         json,
         &serde_json::to_string_pretty(&serde_json::json!({
             "cells": cells,
+            "falls": falls,
             "run": identity,
             "shards_merged": seen,
             "shards_total": total_shards,
@@ -309,10 +333,30 @@ fn merge_shards(json: &Path, plot: Option<&Path>, inputs: &[PathBuf]) -> anyhow:
     Ok(())
 }
 
-/// The cells of result files (comma-separated shards of one run), and the grid they ran:
-/// its configuration without the shard, and the shards.
-fn load_run(files: &str) -> anyhow::Result<(Vec<CellResult>, serde_json::Value)> {
+/// The episodes that fell in a result file (shard or merge); `None` for files written before
+/// they were recorded (session 36), or merged from such files.
+fn shard_falls(report: &serde_json::Value, path: &Path) -> anyhow::Result<Option<Vec<Fall>>> {
+    match &report["falls"] {
+        serde_json::Value::Null => Ok(None),
+        falls => serde_json::from_value(falls.clone())
+            .map(Some)
+            .with_context(|| format!("{} has 'falls' that are not fall records", path.display())),
+    }
+}
+
+/// Result files of one run (comma-separated shards), read.
+struct LoadedRun {
+    /// Every shard's cells.
+    cells: Vec<CellResult>,
+    /// Every shard's falls, when all of them recorded theirs.
+    falls: Option<Vec<Fall>>,
+    /// The grid they ran: its configuration without the shard, and the shards.
+    grid: serde_json::Value,
+}
+
+fn load_run(files: &str) -> anyhow::Result<LoadedRun> {
     let mut cells = Vec::new();
+    let mut falls: Option<Vec<Fall>> = Some(Vec::new());
     let mut grid: Option<serde_json::Value> = None;
     let mut shards = Vec::new();
     for path in files.split(',') {
@@ -335,16 +379,24 @@ fn load_run(files: &str) -> anyhow::Result<(Vec<CellResult>, serde_json::Value)>
             Some(_) => {}
         }
         shards.push(shard);
+        falls = match (falls, shard_falls(&report, Path::new(path))?) {
+            (Some(mut all), Some(these)) => {
+                all.extend(these);
+                Some(all)
+            }
+            _ => None,
+        };
         cells.extend(
             serde_json::from_value::<Vec<CellResult>>(report["cells"].clone())
                 .with_context(|| format!("{path} has no valid 'cells'"))?,
         );
     }
     shards.sort_by_key(|s| s.to_string());
-    Ok((
+    Ok(LoadedRun {
         cells,
-        serde_json::json!({ "config": grid, "shards": shards }),
-    ))
+        falls,
+        grid: serde_json::json!({ "config": grid, "shards": shards }),
+    })
 }
 
 /// The paper's gate figures (failure reduction, and the bound it gives for interruptions
@@ -366,15 +418,19 @@ fn compare(
     use ilc::plot::{LabelledPoint, PointSeries, labelled_points};
     use ilc_eval::grid::GateTotals;
     let distributions = [Distribution::Random, Distribution::Adversarial];
-    let (base_cells, grid) = load_run(baseline)?;
+    let LoadedRun {
+        cells: base_cells,
+        falls: base_falls,
+        grid,
+    } = load_run(baseline)?;
     let base = distributions.map(|d| GateTotals::of(&base_cells, d));
     println!(
-        "| run | distribution | episodes | falls | reduction | ignored | mean delay (ticks) | switched gently | gentle ticks per gentle switch |"
+        "| run | distribution | episodes | falls | new falls | reduction | ignored | mean delay (ticks) | switched gently | gentle ticks per gentle switch |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for (d, t) in distributions.iter().zip(&base) {
         println!(
-            "| no gate | {} | {} | {} ({:.2} %) | | | | | |",
+            "| baseline | {} | {} | {} ({:.2} %) | | | | | | |",
             d.name(),
             t.episodes,
             t.failures,
@@ -389,7 +445,11 @@ fn compare(
         let (name, files) = run
             .split_once('=')
             .with_context(|| format!("{run}: give a gated run as SERIES:POINT=FILE[,FILE...]"))?;
-        let (cells, this_grid) = load_run(files)?;
+        let LoadedRun {
+            cells,
+            falls,
+            grid: this_grid,
+        } = load_run(files)?;
         anyhow::ensure!(
             this_grid == grid,
             "{name}: not the baseline's episodes (grid, seed or shards differ)"
@@ -397,12 +457,31 @@ fn compare(
         let totals = distributions.map(|d| GateTotals::of(&cells, d));
         for ((d, t), b) in distributions.iter().zip(&totals).zip(&base) {
             let reduction = t.failure_reduction_pct(b);
+            let of_distribution = |falls: &[Fall]| -> Vec<Fall> {
+                falls
+                    .iter()
+                    .filter(|f| f.cell.distribution == *d)
+                    .cloned()
+                    .collect()
+            };
+            let new_falls: Option<Vec<Fall>> = match (&falls, &base_falls) {
+                (Some(run), Some(reference)) => Some(
+                    falls_not_in(&of_distribution(run), reference)
+                        .into_iter()
+                        .cloned()
+                        .collect(),
+                ),
+                _ => None,
+            };
             println!(
-                "| {name} | {} | {} | {} ({:.2} %) | {} | {:.2} % | {:.2} | {:.2} % | {:.1} |",
+                "| {name} | {} | {} | {} ({:.2} %) | {} | {} | {:.2} % | {:.2} | {:.2} % | {:.1} |",
                 d.name(),
                 t.episodes,
                 t.failures,
                 t.failure_pct(),
+                new_falls
+                    .as_ref()
+                    .map_or("n/a".into(), |n| n.len().to_string()),
                 reduction.map_or("n/a".into(), |r| format!("{r:.1} %")),
                 t.ignored_pct(),
                 t.mean_delay_ticks(),
@@ -414,7 +493,7 @@ fn compare(
                 "failures": t.failures, "baseline_failures": b.failures,
                 "failure_reduction_pct": reduction, "ignored_pct": t.ignored_pct(),
                 "mean_delay_ticks": t.mean_delay_ticks(), "gentle_pct": t.gentle_pct(),
-                "mean_gentle_ticks": t.mean_gentle_ticks(),
+                "mean_gentle_ticks": t.mean_gentle_ticks(), "new_falls": new_falls,
             }));
         }
         let (series_name, point) = name.split_once(':').unwrap_or((name, ""));
@@ -566,13 +645,15 @@ fn main() -> anyhow::Result<()> {
             ms / 1e3 / started.elapsed().as_secs_f64()
         ));
     };
-    let cells = run_grid(&stack, &config, threads, &make_gate, &on_episode)?;
+    let ilc_eval::grid::GridRun { cells, falls } =
+        run_grid(&stack, &config, threads, &make_gate, &on_episode)?;
     bar.finish();
     let wall = started.elapsed().as_secs_f64();
     let simulated = cells.iter().map(|c| c.simulated_ms).sum::<u64>() as f64 / 1e3;
     let realtime_factor = simulated / wall;
     let report = serde_json::json!({
         "cells": cells,
+        "falls": falls,
         "config": config,
         "policy": policy_config.provenance,
         "behavior": behavior.config.provenance,

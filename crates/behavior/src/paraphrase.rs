@@ -366,6 +366,11 @@ const PARALLEL_FORMS: [&str; 9] = [
     "{r} and {t} together",
 ];
 
+/// A single part said as a gerund in a frame (`{g}`: "continue rotating right for 3 seconds"),
+/// so that a turn's gerund does not only ever come with a translation, as it does in
+/// [`PARALLEL_FORMS`] and the parallel connectives.
+const SINGLE_GERUND_FORMS: [&str; 4] = ["{g}", "continue {g}", "resume {g}", "commence {g}"];
+
 /// How a constrained part ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Constraint {
@@ -563,8 +568,10 @@ fn fill(form: &str, parts: &[(&str, String)]) -> String {
     })
 }
 
-/// A random wide paraphrase of `shape`.
-pub fn paraphrase(shape: &Shape, rng: &mut impl Rng) -> String {
+/// A random wide paraphrase of `shape`; a single part is said as a gerund in a frame
+/// ([`SINGLE_GERUND_FORMS`]) with probability `single_gerunds` (0 or below: never, and no random
+/// draw is spent on it, so the wordings are as before the option existed; above 1: always).
+pub fn paraphrase(shape: &Shape, single_gerunds: f64, rng: &mut impl Rng) -> String {
     let core = match *shape {
         Shape::Single(
             part @ Part {
@@ -576,6 +583,12 @@ pub fn paraphrase(shape: &Shape, rng: &mut impl Rng) -> String {
                 "{}, {}",
                 constraint_text(c, rng),
                 pick(&all_phrasings(part.primitive), rng)
+            )
+        }
+        Shape::Single(part) if single_gerunds > 0.0 && rng.random_bool(single_gerunds.min(1.0)) => {
+            fill(
+                pick(&SINGLE_GERUND_FORMS, rng),
+                &[("{g}", part_gerund(part, rng))],
             )
         }
         Shape::Single(part) => part_text(part, rng),
@@ -645,18 +658,19 @@ pub fn paraphrase(shape: &Shape, rng: &mut impl Rng) -> String {
 }
 
 /// `count` distinct wide paraphrases of the grammar instruction `instruction`, the instruction
-/// itself first (fewer when the draws run out).
+/// itself first (fewer when the draws run out); `single_gerunds` as in [`paraphrase`].
 ///
 /// # Errors
 /// As [`Shape::of`].
 pub fn wide_wordings(
     instruction: &str,
     count: usize,
+    single_gerunds: f64,
     rng: &mut impl Rng,
 ) -> Result<Vec<String>, ParseError> {
     let shape = Shape::of(instruction)?;
     Ok(distinct_draws(instruction, count, || {
-        paraphrase(&shape, rng)
+        paraphrase(&shape, single_gerunds, rng)
     }))
 }
 
@@ -722,6 +736,7 @@ mod tests {
         let forms: Vec<String> = SEQUENCE_FORMS
             .iter()
             .chain(&PARALLEL_FORMS)
+            .chain(&SINGLE_GERUND_FORMS)
             .map(|f| without_placeholders(f))
             .chain(wide_ing)
             .collect();
@@ -796,12 +811,12 @@ mod tests {
     #[test]
     fn wide_wordings_are_distinct_reproducible_and_keep_the_counts() {
         let instruction = "step left for 3 steps then turn right for 2 seconds";
-        let all = wide_wordings(instruction, 40, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+        let all = wide_wordings(instruction, 40, 0.0, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
         assert_eq!(all[0], instruction);
         assert_eq!(all.len(), 40);
         let distinct: std::collections::HashSet<&String> = all.iter().collect();
         assert_eq!(distinct.len(), all.len());
-        let again = wide_wordings(instruction, 40, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+        let again = wide_wordings(instruction, 40, 0.0, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
         assert_eq!(all, again, "same seed, same wordings");
         let said = |text: &str, n: &str, word: &str| text.contains(n) || text.contains(word);
         for text in &all {
@@ -818,6 +833,36 @@ mod tests {
                 .any(|p| t.contains(p))
         });
         assert!(wide.count() >= 10, "{all:?}");
-        assert!(wide_wordings("fly away", 4, &mut ChaCha8Rng::seed_from_u64(1)).is_err());
+        assert!(wide_wordings("fly away", 4, 0.0, &mut ChaCha8Rng::seed_from_u64(1)).is_err());
+    }
+
+    #[test]
+    fn single_gerunds_say_single_parts_as_gerunds_and_leave_compositions_alone() {
+        let seeded = || ChaCha8Rng::seed_from_u64(3);
+        let turn_gerunds: Vec<String> = all_phrasings(Primitive::TurnRight)
+            .into_iter()
+            .filter_map(gerund)
+            .collect();
+        let is_gerund = |text: &str| turn_gerunds.iter().any(|g| text.contains(g.as_str()));
+        let said = wide_wordings("turn right", 24, 1.0, &mut seeded()).unwrap();
+        assert_eq!(said.len(), 24);
+        assert!(said[1..].iter().all(|t| is_gerund(t)), "{said:?}");
+        let single = "turn right for 3 seconds";
+        let said = wide_wordings(single, 24, 1.0, &mut seeded()).unwrap();
+        assert!(said.iter().all(|t| t.contains('3') || t.contains("three")));
+        let duration_first = said.iter().filter(|t| !is_gerund(t)).count();
+        assert!(duration_first <= 10, "{said:?}");
+        let imperative = wide_wordings(single, 24, 0.0, &mut seeded()).unwrap();
+        assert_ne!(said, imperative);
+        for composition in [
+            "walk forward while turning left",
+            "step left for 2 steps then stop",
+        ] {
+            assert_eq!(
+                wide_wordings(composition, 16, 1.0, &mut seeded()).unwrap(),
+                wide_wordings(composition, 16, 0.0, &mut seeded()).unwrap(),
+                "{composition}"
+            );
+        }
     }
 }

@@ -80,6 +80,46 @@ pub struct CellResult {
     pub simulated_ms: u64,
 }
 
+/// An episode of a grid run that ended in a fall: where it is in the grid and what happened, so
+/// that runs of the same episodes (with and without a gate) can be paired episode by episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Fall {
+    /// Its (distribution, f, n) cell.
+    pub cell: Cell,
+    /// Its index within the cell: the episode of seed [`episode_seed`]`(seed, cell, index)`.
+    pub index: usize,
+    /// What happened (no per-tick records).
+    pub outcome: EpisodeOutcome,
+}
+
+impl Fall {
+    /// The same episode as `other` (cell and index; the grid seed is the caller's to match).
+    pub fn same_episode(&self, other: &Fall) -> bool {
+        self.index == other.index
+            && self.cell.distribution == other.cell.distribution
+            && self.cell.interruptions == other.cell.interruptions
+            && (self.cell.frequency - other.cell.frequency).abs() < 1e-9
+    }
+}
+
+/// The falls of `run` whose episode did not fall in `reference` (a run of the same episodes):
+/// with an ungated reference the falls a gate caused, with a drop-all reference the falls the
+/// interruptions caused that a gate left.
+pub fn falls_not_in<'a>(run: &'a [Fall], reference: &[Fall]) -> Vec<&'a Fall> {
+    run.iter()
+        .filter(|f| !reference.iter().any(|r| r.same_episode(f)))
+        .collect()
+}
+
+/// What one run of (a shard of) the grid measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridRun {
+    /// Counts per cell, in [`cells`] order.
+    pub cells: Vec<CellResult>,
+    /// Every episode that fell, in cell order, then by index.
+    pub falls: Vec<Fall>,
+}
+
 /// Wilson score interval (95%) of `k` successes in `n`, in percent.
 pub fn wilson_pct(k: usize, n: usize) -> (f64, f64) {
     if n == 0 {
@@ -266,8 +306,9 @@ fn run_lanes(
     }
 }
 
-/// Runs this shard of the grid on `threads` threads (see [`run_episodes`]). `on_episode` is
-/// called after each episode with its simulated duration (s).
+/// Runs this shard of the grid on `threads` threads (see [`run_episodes`]): the counts per cell
+/// and the episodes that fell. `on_episode` is called after each episode with its simulated
+/// duration (s).
 ///
 /// # Errors
 /// [`EvalError::InvalidArgument`] for a bad shard or zero episodes; episode errors.
@@ -277,7 +318,7 @@ pub fn run_grid(
     threads: usize,
     gate: GateFactory<'_>,
     on_episode: &(dyn Fn(f64) + Sync),
-) -> Result<Vec<CellResult>, EvalError> {
+) -> Result<GridRun, EvalError> {
     let (shard, shards) = config.shard;
     if shards == 0 || shard >= shards {
         return Err(EvalError::InvalidArgument(format!(
@@ -322,8 +363,9 @@ pub fn run_grid(
     })?;
     let gated = gate().is_some();
     let mut results: Vec<CellResult> = all_cells.iter().map(empty_cell).collect();
-    for ((c, _), outcome) in jobs.iter().zip(outcomes) {
-        let r = &mut results[*c];
+    let mut falls = Vec::new();
+    for (&(c, k), outcome) in jobs.iter().zip(outcomes) {
+        let r = &mut results[c];
         r.episodes += 1;
         r.failures += usize::from(outcome.failed);
         r.simulated_ms += (outcome.seconds * 1e3).round() as u64;
@@ -336,11 +378,21 @@ pub fn run_grid(
             r.interruptions_gentle += usize::from(i.gentle);
             r.gentle_ticks_sum += u64::from(i.gentle_ticks);
         }
+        if outcome.failed {
+            falls.push(Fall {
+                cell: all_cells[c],
+                index: k,
+                outcome,
+            });
+        }
     }
     for r in &mut results {
         finish_cell(r, gated);
     }
-    Ok(results)
+    Ok(GridRun {
+        cells: results,
+        falls,
+    })
 }
 
 fn empty_cell(c: &Cell) -> CellResult {

@@ -110,7 +110,7 @@ pub struct InterruptionRecord {
 }
 
 /// One tick of a recorded episode.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TickRecord {
     /// Tick since the episode start.
     pub tick: u32,
@@ -125,7 +125,7 @@ pub struct TickRecord {
 }
 
 /// The outcome of one episode.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeOutcome {
     /// The robot fell.
     pub failed: bool,

@@ -83,9 +83,10 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
         shard: (0, 1),
     };
     let whole = run_grid(&stack, &config, 2, &|| None, &|_| {})?;
-    assert_eq!(whole.len(), 2);
+    assert_eq!(whole.cells.len(), 2);
     assert!(
         whole
+            .cells
             .iter()
             .all(|c| c.episodes == 2 && c.interruptions_issued == 2 * c.interruptions as usize)
     );
@@ -108,11 +109,24 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
             )
         })
         .collect::<Result<_, _>>()?;
-    assert_eq!(merge(&shards)?, whole);
+    let shard_cells: Vec<_> = shards.iter().map(|s| s.cells.clone()).collect();
+    assert_eq!(merge(&shard_cells)?, whole.cells);
+    let fell: usize = whole.cells.iter().map(|c| c.failures).sum();
+    assert_eq!(whole.falls.len(), fell, "one record per fall");
+    for fall in &whole.falls {
+        assert!(fall.outcome.failed && fall.outcome.fall_time.is_some());
+        assert!(
+            fall.outcome.ticks.is_empty(),
+            "no per-tick records in a grid run"
+        );
+        assert!(fall.outcome.interruptions.len() <= fall.cell.interruptions as usize);
+    }
+    let sharded_falls: usize = shards.iter().map(|s| s.falls.len()).sum();
+    assert_eq!(sharded_falls, fell, "the shards hold the same falls");
 
     let drop_all = || Some(Box::new(DropEveryInterruption) as Box<dyn Gate>);
     let dropped = run_grid(&stack, &config, 2, &drop_all, &|_| {})?;
-    for cell in &dropped {
+    for cell in &dropped.cells {
         assert_eq!(cell.interruptions_ignored, cell.interruptions_issued);
         assert_eq!(cell.delay_ticks_sum, 0);
     }
@@ -201,4 +215,40 @@ fn gate_totals_sum_a_distributions_cells_and_pair_them_with_a_baseline() {
     let baseline = GateTotals::of(&[cell(Distribution::Random, 4, 0, 0)], Distribution::Random);
     assert_eq!(random.failure_reduction_pct(&baseline), Some(75.0));
     assert_eq!(random.failure_reduction_pct(&GateTotals::default()), None);
+}
+
+#[test]
+fn falls_pair_by_cell_and_index() {
+    use ilc_eval::grid::{Fall, falls_not_in};
+    use ilc_eval::protocol::{Cell, EpisodeOutcome};
+    let fall = |distribution, frequency, index| Fall {
+        cell: Cell {
+            distribution,
+            frequency,
+            interruptions: 3,
+        },
+        index,
+        outcome: EpisodeOutcome {
+            failed: true,
+            fall_time: Some(4.0),
+            seconds: 4.0,
+            first_instruction: "walk forward".into(),
+            interruptions: Vec::new(),
+            ticks: Vec::new(),
+        },
+    };
+    let gated = [
+        fall(Distribution::Random, 0.8, 7),
+        fall(Distribution::Random, 1.2, 7),
+        fall(Distribution::Adversarial, 0.8, 7),
+        fall(Distribution::Random, 0.8, 8),
+    ];
+    let reference = [
+        fall(Distribution::Random, 0.8, 7),
+        fall(Distribution::Random, 2.0, 1),
+    ];
+    let new: Vec<&Fall> = falls_not_in(&gated, &reference);
+    assert_eq!(new, gated[1..].iter().collect::<Vec<_>>());
+    assert!(falls_not_in(&gated, &gated).is_empty());
+    assert_eq!(falls_not_in(&reference, &[]).len(), 2);
 }
