@@ -284,13 +284,7 @@ fn merge_shards(json: &Path, plot: Option<&Path>, inputs: &[PathBuf]) -> anyhow:
             code_versions.insert(v.to_string());
         }
         wall_seconds += report["wall_seconds"].as_f64().unwrap_or(0.0);
-        falls = match (falls, shard_falls(&report, path)?) {
-            (Some(mut all), Some(these)) => {
-                all.extend(these);
-                Some(all)
-            }
-            _ => None,
-        };
+        falls = with_falls(falls, shard_falls(&report, path)?);
         shards.push(
             serde_json::from_value::<Vec<CellResult>>(report["cells"].clone())
                 .with_context(|| format!("{} has no valid 'cells'", path.display()))?,
@@ -344,6 +338,13 @@ fn shard_falls(report: &serde_json::Value, path: &Path) -> anyhow::Result<Option
     }
 }
 
+/// The falls gathered so far with one more shard's; `None` once a shard lacks them.
+fn with_falls(gathered: Option<Vec<Fall>>, shard: Option<Vec<Fall>>) -> Option<Vec<Fall>> {
+    let (mut gathered, shard) = (gathered?, shard?);
+    gathered.extend(shard);
+    Some(gathered)
+}
+
 /// Result files of one run (comma-separated shards), read.
 struct LoadedRun {
     /// Every shard's cells.
@@ -379,13 +380,7 @@ fn load_run(files: &str) -> anyhow::Result<LoadedRun> {
             Some(_) => {}
         }
         shards.push(shard);
-        falls = match (falls, shard_falls(&report, Path::new(path))?) {
-            (Some(mut all), Some(these)) => {
-                all.extend(these);
-                Some(all)
-            }
-            _ => None,
-        };
+        falls = with_falls(falls, shard_falls(&report, Path::new(path))?);
         cells.extend(
             serde_json::from_value::<Vec<CellResult>>(report["cells"].clone())
                 .with_context(|| format!("{path} has no valid 'cells'"))?,
