@@ -292,13 +292,7 @@ fn merge_shards(json: &Path, plot: Option<&Path>, inputs: &[PathBuf]) -> anyhow:
     }
     let cells = merge(&shards)?;
     if let Some(falls) = &mut falls {
-        let position = |fall: &Fall| {
-            cells.iter().position(|c| {
-                (c.distribution, c.interruptions)
-                    == (fall.cell.distribution, fall.cell.interruptions)
-                    && (c.frequency - fall.cell.frequency).abs() < 1e-9
-            })
-        };
+        let position = |fall: &Fall| cells.iter().position(|c| c.cell().same_as(&fall.cell));
         falls.sort_by_key(|f| (position(f), f.index));
     }
     let total_shards = total_shards.unwrap_or(0);

@@ -95,10 +95,7 @@ pub struct Fall {
 impl Fall {
     /// The same episode as `other` (cell and index; the grid seed is the caller's to match).
     pub fn same_episode(&self, other: &Fall) -> bool {
-        self.index == other.index
-            && self.cell.distribution == other.cell.distribution
-            && self.cell.interruptions == other.cell.interruptions
-            && (self.cell.frequency - other.cell.frequency).abs() < 1e-9
+        self.index == other.index && self.cell.same_as(&other.cell)
     }
 }
 
@@ -118,6 +115,17 @@ pub struct GridRun {
     pub cells: Vec<CellResult>,
     /// Every episode that fell, in cell order, then by index.
     pub falls: Vec<Fall>,
+}
+
+impl CellResult {
+    /// The cell these counts are of.
+    pub fn cell(&self) -> Cell {
+        Cell {
+            distribution: self.distribution,
+            frequency: self.frequency,
+            interruptions: self.interruptions,
+        }
+    }
 }
 
 /// Wilson score interval (95%) of `k` successes in `n`, in percent.
@@ -512,16 +520,7 @@ pub fn merge(shards: &[Vec<CellResult>]) -> Result<Vec<CellResult>, EvalError> {
         return Err(EvalError::InvalidArgument("nothing to merge".into()));
     };
     let gated = first.iter().any(|c| c.ignored_pct.is_some());
-    let mut merged: Vec<CellResult> = first
-        .iter()
-        .map(|c| {
-            empty_cell(&Cell {
-                distribution: c.distribution,
-                frequency: c.frequency,
-                interruptions: c.interruptions,
-            })
-        })
-        .collect();
+    let mut merged: Vec<CellResult> = first.iter().map(|c| empty_cell(&c.cell())).collect();
     for shard in shards {
         if shard.len() != merged.len() {
             return Err(EvalError::InvalidArgument(
@@ -529,9 +528,7 @@ pub fn merge(shards: &[Vec<CellResult>]) -> Result<Vec<CellResult>, EvalError> {
             ));
         }
         for (m, c) in merged.iter_mut().zip(shard) {
-            if (m.distribution, m.interruptions) != (c.distribution, c.interruptions)
-                || (m.frequency - c.frequency).abs() > 1e-9
-            {
+            if !m.cell().same_as(&c.cell()) {
                 return Err(EvalError::InvalidArgument(
                     "shards list cells in different orders".into(),
                 ));

@@ -92,6 +92,14 @@ pub struct Cell {
     pub interruptions: u32,
 }
 
+impl Cell {
+    /// The same setting as `other` (frequencies equal to 1e-9, as read back from JSON).
+    pub fn same_as(&self, other: &Cell) -> bool {
+        (self.distribution, self.interruptions) == (other.distribution, other.interruptions)
+            && (self.frequency - other.frequency).abs() < 1e-9
+    }
+}
+
 /// What happened to one interruption.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct InterruptionRecord {
