@@ -19,7 +19,7 @@ use ilc::stack::{DEFAULT_BEHAVIOR, DEFAULT_POLICY, LoadedStack, WeightPrecision}
 use ilc_behavior::controller::LanguageController;
 use ilc_behavior::generalization::{JudgedTick, run_trial};
 use ilc_behavior::{Category, generator, parse};
-use ilc_language::Embedder;
+use ilc_language::embed_in_framings;
 use ilc_policy::GruPolicy;
 use ilc_sim::CassieSim;
 use rand::SeedableRng;
@@ -68,6 +68,11 @@ struct Args {
     /// (`BehaviorTransformer::rounded`). Default: as trained, in candle.
     #[arg(long, value_enum)]
     transformer_weights: Option<WeightPrecision>,
+    /// Prompt ensembling: also embed each text in this framing (a template with one `{}`, e.g.
+    /// "robot, {}"; repeat it for several) and drive the transformer with the average
+    /// (`ilc_language::embed_in_framings`). Default: the text alone.
+    #[arg(long)]
+    framing: Vec<String>,
 }
 
 fn mean_and_spread(v: &[f64]) -> (f64, f64) {
@@ -138,7 +143,7 @@ fn main() -> anyhow::Result<()> {
             LanguageController::new(&loaded.behavior, GruPolicy::load(&args.policy)?);
         let mut model_scores = Vec::new();
         for (k, (text, _, program)) in lines.iter().enumerate() {
-            let embedding = loaded.embedder.embed(text)?;
+            let embedding = embed_in_framings(&loaded.embedder, text, &args.framing)?;
             for trial in 0..args.trials {
                 let seed = args
                     .seed

@@ -83,6 +83,7 @@ fn the_paraphrase_sets_are_new_language_with_canonical_meanings() {
         "paraphrases_heldout.jsonl",
         "paraphrases_dev2.jsonl",
         "paraphrases_fresh34.jsonl",
+        "paraphrases_dev3.jsonl",
     ] {
         check_paraphrase_set(file);
     }

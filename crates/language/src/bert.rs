@@ -83,6 +83,22 @@ impl Pooling {
         }
     }
 
+    /// `pooled` (of length a multiple of [`Pooling::blocks`]) with each block scaled to unit
+    /// norm and then by 1/sqrt(blocks), so the whole is of unit norm; `None` if it is not finite.
+    pub(crate) fn normalised(self, pooled: Vec<f32>) -> Option<Vec<f32>> {
+        let blocks = self.blocks();
+        if blocks == 1 {
+            return l2_normalised(pooled);
+        }
+        let scale = 1.0 / (blocks as f32).sqrt();
+        let mut out = Vec::with_capacity(pooled.len());
+        for block in pooled.chunks_exact((pooled.len() / blocks).max(1)) {
+            let block = l2_normalised(block.to_vec())?;
+            out.extend(block.iter().map(|x| x * scale));
+        }
+        Some(out)
+    }
+
     /// Pools one text's token states (`tokens * hidden`, row-major), un-normalised.
     fn pool(self, rows: &[f32], hidden: usize) -> Vec<f32> {
         let mean = |rows: &[f32]| {
@@ -441,17 +457,7 @@ impl BertEmbedder {
             model_id: self.model_id.clone(),
             text: excerpt(text),
         };
-        let blocks = self.pooling.blocks();
-        if blocks == 1 {
-            return l2_normalised(pooled).ok_or_else(non_finite);
-        }
-        let scale = 1.0 / (blocks as f32).sqrt();
-        let mut out = Vec::with_capacity(pooled.len());
-        for block in pooled.chunks_exact(self.hidden) {
-            let block = l2_normalised(block.to_vec()).ok_or_else(non_finite)?;
-            out.extend(block.iter().map(|x| x * scale));
-        }
-        Ok(out)
+        self.pooling.normalised(pooled).ok_or_else(non_finite)
     }
 }
 

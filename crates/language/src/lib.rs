@@ -16,6 +16,8 @@
 //! - [`ModelSource`] / [`load`]: pick a model by directory or hub id and load the right embedder.
 //! - [`embed_jsonl`] / [`run_embed_tool`]: the JSON Lines tool behind `examples/embed.rs`.
 //! - [`embed_in_parallel`]: a large batch on several threads (training sets' wordings).
+//! - [`embed_in_framings`]: prompt ensembling, a command's embedding averaged over framings of
+//!   it ("robot, {}").
 //!
 //! Guarantees: any `&str` (empty, whitespace only, very long, any script, control characters)
 //! embeds or returns a typed [`LanguageError`]; nothing here panics on user input. Batch
@@ -25,6 +27,7 @@ mod bert;
 mod cache;
 mod e5_mistral;
 mod error;
+mod framing;
 mod jsonl;
 mod native_bert;
 mod parallel;
@@ -34,6 +37,7 @@ pub use bert::{BertEmbedder, BertEngine, BertOptions, Pooling};
 pub use cache::{CacheFileProblem, CacheFileStatus, CachedEmbedder};
 pub use e5_mistral::{DEFAULT_E5_TASK, E5MistralEmbedder, E5Options};
 pub use error::LanguageError;
+pub use framing::{FRAMING_PLACEHOLDER, embed_in_framings};
 pub use jsonl::{EmbedToolOptions, JsonlSummary, LineError, embed_jsonl, run_embed_tool};
 pub use parallel::{PARALLEL_CHUNK, embed_in_parallel};
 pub use source::{

@@ -20,8 +20,8 @@ use std::sync::OnceLock;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ilc_language::{
-    BertEmbedder, BertEngine, BertOptions, CachedEmbedder, Device, Embedder, ModelSource,
-    PARALLEL_CHUNK, Pooling, default_model_dir, embed_in_parallel,
+    BertEmbedder, BertEngine, BertOptions, CachedEmbedder, Device, Embedder, LanguageError,
+    ModelSource, PARALLEL_CHUNK, Pooling, default_model_dir, embed_in_framings, embed_in_parallel,
 };
 
 const GOLDEN: &str = concat!(
@@ -364,5 +364,72 @@ fn order_aware_pooling_keeps_each_count_with_its_part() {
         .unwrap();
     for ((text, a), b) in texts.iter().zip(&native).zip(&candle) {
         assert!(max_abs_diff(a, b) < 1e-5, "{text:?}");
+    }
+}
+
+#[test]
+fn framings_average_each_block_and_refuse_templates_without_one_placeholder() {
+    let text = "walk forward then turn left";
+    let framings = ["robot, {}".to_string(), "{} when ready".to_string()];
+    assert_eq!(
+        embed_in_framings(model(), text, &[]).unwrap(),
+        model().embed(text).unwrap()
+    );
+    // Mean pooling: the normalised mean of the three embeddings.
+    let framed = embed_in_framings(model(), text, &framings).unwrap();
+    assert_unit(&framed);
+    let texts = [
+        text,
+        "robot, walk forward then turn left",
+        "walk forward then turn left when ready",
+    ];
+    let mut sum = vec![0f32; 384];
+    for embedding in model().embed_batch(&texts).unwrap() {
+        sum.iter_mut().zip(&embedding).for_each(|(s, x)| *s += x);
+    }
+    assert!(cosine(&framed, &sum) > 1.0 - 1e-9);
+    let plain_cosine = cosine(&framed, &model().embed(text).unwrap());
+    assert!(
+        plain_cosine > 0.9 && plain_cosine < 1.0 - 1e-6,
+        "{plain_cosine}"
+    );
+
+    // Order-aware pooling: each block keeps its share of the unit norm.
+    let dir = ModelSource::default_model().unwrap().resolve().unwrap();
+    let options = BertOptions {
+        pooling: Some(Pooling::MeanAndHalfDifference),
+        ..BertOptions::default()
+    };
+    let order_aware = BertEmbedder::load(&dir, &options, &Device::Cpu).unwrap();
+    let framed = embed_in_framings(&order_aware, text, &framings).unwrap();
+    assert_eq!(framed.len(), 2 * 384);
+    for block in framed.chunks_exact(384) {
+        let norm = block
+            .iter()
+            .map(|&x| f64::from(x).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            (norm - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-5,
+            "norm {norm}"
+        );
+    }
+    // Its mean block is the mean-pooled framed embedding.
+    let mean_framed = embed_in_framings(model(), text, &framings).unwrap();
+    assert!(max_abs_diff(&Pooling::mean_block(&framed), &mean_framed) < 1e-5);
+
+    for bad in ["robot, go", "{} and {}"] {
+        let err = embed_in_framings(model(), text, &[bad.to_string()]).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                LanguageError::InvalidOption {
+                    option: "framing",
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        assert!(err.to_string().contains("exactly one {}"), "{err}");
     }
 }
