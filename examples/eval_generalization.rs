@@ -185,6 +185,7 @@ fn main() -> anyhow::Result<()> {
         "categories": categories.iter().map(|(c, v)| (c.clone(), serde_json::json!(mean_and_spread(v).0))).collect::<serde_json::Map<_, _>>(),
         "trials": args.trials,
         "transformer_weights": args.transformer_weights,
+        "framings": args.framing,
         "behavior": args.behavior,
         "commands": args.commands,
         "grammar_sample": args.grammar_sample.map(|n| serde_json::json!({ "count": n, "category": format!("{:?}", args.grammar_category), "seed": args.seed })),
