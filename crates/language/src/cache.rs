@@ -30,7 +30,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, PoisonError, RwLock};
 
 use crate::source::Fnv1a;
-use crate::{Embedder, LanguageError};
+use crate::{Embedder, LanguageError, embed_batch_checked};
 
 const MAGIC: &[u8; 8] = b"ILCEMBC\0";
 const VERSION: u32 = 1;
@@ -274,14 +274,7 @@ impl<E: Embedder> Embedder for CachedEmbedder<E> {
             }
         }
         if !missing.is_empty() {
-            let computed = self.inner.embed_batch(&missing)?;
-            if computed.len() != missing.len() {
-                return Err(LanguageError::CountMismatch {
-                    model_id: self.inner.model_id().to_owned(),
-                    expected: missing.len(),
-                    got: computed.len(),
-                });
-            }
+            let computed = embed_batch_checked(&self.inner, &missing)?;
             for (text, embedding) in missing.into_iter().zip(computed) {
                 found.insert(text, self.insert(text, embedding)?);
             }

@@ -1,7 +1,7 @@
 //! Prompt ensembling: a command embedded in several framings and averaged.
 
 use crate::error::excerpt;
-use crate::{Embedder, LanguageError, Pooling};
+use crate::{Embedder, LanguageError, Pooling, embed_batch_checked};
 
 /// Where the text goes in a framing.
 pub const FRAMING_PLACEHOLDER: &str = "{}";
@@ -42,27 +42,11 @@ pub fn embed_in_framings<E: Embedder + ?Sized>(
         texts.push(framing.replace(FRAMING_PLACEHOLDER, text));
     }
     let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
-    let embeddings = embedder.embed_batch(&refs)?;
+    let mut sum = vec![0f32; embedder.dim()];
+    for embedding in embed_batch_checked(embedder, &refs)? {
+        sum.iter_mut().zip(&embedding).for_each(|(s, x)| *s += x);
+    }
     let model_id = embedder.model_id();
-    if embeddings.len() != texts.len() {
-        return Err(LanguageError::CountMismatch {
-            model_id: model_id.to_string(),
-            expected: texts.len(),
-            got: embeddings.len(),
-        });
-    }
-    let dim = embedder.dim();
-    let mut sum = vec![0f32; dim];
-    for embedding in &embeddings {
-        if embedding.len() != dim {
-            return Err(LanguageError::DimensionMismatch {
-                model_id: model_id.to_string(),
-                expected: dim,
-                got: embedding.len(),
-            });
-        }
-        sum.iter_mut().zip(embedding).for_each(|(s, x)| *s += x);
-    }
     Pooling::in_model_id(model_id)
         .unwrap_or(Pooling::Mean)
         .normalised(sum)

@@ -194,6 +194,34 @@ pub fn load_pooled(
     }
 }
 
+/// `embedder.embed_batch(texts)`, checked against the trait's contract: one embedding per text,
+/// each of length [`Embedder::dim`].
+///
+/// # Errors
+/// The embedder's own errors, [`LanguageError::CountMismatch`] or
+/// [`LanguageError::DimensionMismatch`].
+pub(crate) fn embed_batch_checked<E: Embedder + ?Sized>(
+    embedder: &E,
+    texts: &[&str],
+) -> Result<Vec<Vec<f32>>, LanguageError> {
+    let embeddings = embedder.embed_batch(texts)?;
+    if embeddings.len() != texts.len() {
+        return Err(LanguageError::CountMismatch {
+            model_id: embedder.model_id().to_owned(),
+            expected: texts.len(),
+            got: embeddings.len(),
+        });
+    }
+    if let Some(wrong) = embeddings.iter().find(|e| e.len() != embedder.dim()) {
+        return Err(LanguageError::DimensionMismatch {
+            model_id: embedder.model_id().to_owned(),
+            expected: embedder.dim(),
+            got: wrong.len(),
+        });
+    }
+    Ok(embeddings)
+}
+
 /// `v / max(|v|, 1e-12)` (PyTorch's `F.normalize`), or `None` if `v` has a NaN or an infinity.
 pub(crate) fn l2_normalised(mut v: Vec<f32>) -> Option<Vec<f32>> {
     if !v.iter().all(|x| x.is_finite()) {
