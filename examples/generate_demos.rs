@@ -11,13 +11,19 @@
 //! `--executed-by DIR`: a trained transformer executes the instructions (its commands drive the
 //! policy) and the oracle only labels each tick with the command it should have given (DAgger):
 //! `generate_demos --executed-by assets/behavior/ppo_finetune_averaged --seed 9 --category composition --count 9000 --out runs/dagger9`.
+//!
+//! `--parallel`: every demonstration a parallel composition, which a uniform draw of
+//! compositions rarely gives (`generate_demos --parallel --seed 38 --count 1500 --out runs/parallel38`);
+//! `--unconstrained-parallel`: only those whose translation has no constraint.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
 
 use clap::Parser;
 use ilc::stack::{DEFAULT_POLICY, LoadedStack};
-use ilc_behavior::demonstrations::{TransformerExecutor, generate, instruction_of};
+use ilc_behavior::demonstrations::{
+    InstructionDraw, TransformerExecutor, generate, instruction_of,
+};
 use ilc_behavior::grammar::Category;
 use ilc_language::Embedder;
 use ilc_policy::PolicyConfig;
@@ -40,6 +46,15 @@ struct Args {
     /// Only the numbers of this category (primitive, constrained or composition).
     #[arg(long)]
     category: Option<Category>,
+    /// Every demonstration a parallel composition ("T while G", drawn uniformly among them)
+    /// instead of a third per category: a uniform draw of compositions is parallel 1.3 % of
+    /// the time.
+    #[arg(long, conflicts_with = "category")]
+    parallel: bool,
+    /// Every demonstration an unconstrained parallel composition ("walk forward while turning
+    /// left"), which runs for the whole context: 1 in 13 parallel compositions.
+    #[arg(long, conflicts_with_all = ["category", "parallel"])]
+    unconstrained_parallel: bool,
     /// Output folder (states.bin, targets.bin, index.json).
     #[arg(long, default_value = "runs/demos")]
     out: PathBuf,
@@ -60,6 +75,11 @@ struct Args {
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
+    let draw = match (args.parallel, args.unconstrained_parallel) {
+        (true, _) => InstructionDraw::Parallel,
+        (_, true) => InstructionDraw::UnconstrainedParallel,
+        _ => InstructionDraw::Grammar,
+    };
     let numbers: Vec<usize> = (args.first..args.count)
         .filter(|&k| args.category.is_none_or(|c| Category::ALL[k % 3] == c))
         .collect();
@@ -83,7 +103,7 @@ fn main() -> anyhow::Result<()> {
     if let Some(stack) = &stack {
         let mut instructions: Vec<String> = numbers
             .iter()
-            .map(|&k| instruction_of(k, args.seed))
+            .map(|&k| instruction_of(k, args.seed, draw))
             .collect();
         instructions.sort();
         instructions.dedup();
@@ -118,6 +138,7 @@ fn main() -> anyhow::Result<()> {
         executor.as_ref(),
         &numbers,
         args.seed,
+        draw,
         threads,
         &|| bar.inc(1),
     )?;

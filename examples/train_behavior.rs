@@ -136,6 +136,11 @@ struct Args {
     /// No layer norm anywhere in the transformer.
     #[arg(long)]
     no_layer_norm: bool,
+    /// Keep `--init`'s instruction encoders (and adapters) as they are and train only the body
+    /// after them: e.g. more demonstrations for an ensemble of distilled students, whose
+    /// encoders keep what they learnt of paraphrases.
+    #[arg(long, requires = "init")]
+    freeze_instruction_encoders: bool,
     /// Seed of the split, batch order and wordings.
     #[arg(long, default_value_t = 3)]
     seed: u64,
@@ -242,6 +247,7 @@ fn main() -> anyhow::Result<()> {
         window_ticks: args.window_ticks,
         progress_code: args.progress_code,
         segment_code: args.segment_code,
+        freeze_instruction_encoders: args.freeze_instruction_encoders,
         ..BehaviorTrainConfig::default()
     };
     let mut trainer = BehaviorTrainer::new(config, model, dataset, embeddings)?;
@@ -308,7 +314,7 @@ fn main() -> anyhow::Result<()> {
             stats.train_loss, stats.train_accuracy, stats.test_accuracy
         ));
         let provenance = format!(
-            "train_behavior on {} (category {}, containing {:?}: {demos} demonstrations, {train} train / {test} test, policy: {policy}), embedder {}, progress code {}, segment code {}, position code {}, layer norms {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), windows of {} ticks (0: the default), {} wordings per instruction (extra phrasings {}, extra connectives {}), program probe on {} instructions at weight {}, switch weight {}, started from {}, seed {}",
+            "train_behavior on {} (category {}, containing {:?}: {demos} demonstrations, {train} train / {test} test, policy: {policy}), embedder {}, progress code {}, segment code {}, position code {}, layer norms {}, epoch {}, lr {} falling linearly to {} of it, batch {}, attention span {} ticks (0: every tick since the command), windows of {} ticks (0: the default), {} wordings per instruction (extra phrasings {}, extra connectives {}), program probe on {} instructions at weight {}, switch weight {}, started from {} (instruction encoders frozen: {}), seed {}",
             demos_display,
             args.category
                 .map_or("any".to_string(), |c| format!("{c:?}")),
@@ -339,6 +345,7 @@ fn main() -> anyhow::Result<()> {
                 .map_or("a fresh initialisation".to_string(), |p| p
                     .display()
                     .to_string()),
+            args.freeze_instruction_encoders,
             args.seed
         );
         trainer.save(&args.out, &provenance)?;

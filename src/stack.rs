@@ -18,15 +18,18 @@ use ilc_sim::{CassieModel, SimConfig};
 /// locomotion issue (`assets/README.md`).
 pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 
-/// The default behavior transformer (since session 32): trained on the demonstrations of
+/// The default behavior transformer (since session 38): trained on the demonstrations of
 /// [`DEFAULT_POLICY`] with order-aware instruction embeddings
 /// (`ilc_language::Pooling::MeanAndHalfDifference`, `assets/behavior/order30`), continued by one
 /// DAgger iteration on compositions it executed itself (`assets/behavior/dagger31`), then its
-/// instruction encoder taught wide paraphrases without physics by three distillations
-/// (`distill_instructions`, seeds 4, 5 and 2), whose instruction encoders it averages.
+/// instruction encoder taught wide paraphrases without physics by nine distillations
+/// (`distill_instructions`: session 32's three, session 35's three with more parallel commands,
+/// session 36's three with single gerunds too), whose instruction encoders it averages; then
+/// the body after the encoders (encoders frozen) taught 2,100 more demonstrations of parallel
+/// commands, which the grammar's uniform draw had almost never shown it running past 3 s.
 /// The shipped detectors, trained on mean-pooled embeddings, read its embeddings' mean block
 /// ([`GateArgs::config`]).
-pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ensemble32";
+pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ensemble38";
 
 /// The command-line options that pick the stack, shared by the protocol examples.
 #[derive(Debug, Clone, clap::Args)]

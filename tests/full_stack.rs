@@ -10,8 +10,8 @@ use ilc::stack::{DEFAULT_POLICY, LoadedStack, load_embedder};
 use ilc_behavior::Oracle;
 use ilc_behavior::controller::{ControlError, LanguageController, LanguageLanes};
 use ilc_behavior::demonstrations::{
-    Dataset, DatasetIndex, DemoEntry, FOOTSTEP_COUNT_CAP, STATE_DIM, TransformerExecutor, generate,
-    instruction_of,
+    Dataset, DatasetIndex, DemoEntry, FOOTSTEP_COUNT_CAP, InstructionDraw, STATE_DIM,
+    TransformerExecutor, generate, instruction_of,
 };
 use ilc_behavior::grammar::Category;
 use ilc_behavior::training::{
@@ -238,7 +238,7 @@ fn a_transformer_executes_demonstrations_that_the_oracle_labels() -> anyhow::Res
     let (numbers, seed) = ([2, 5], 11);
     let mut embeddings = HashMap::new();
     for k in numbers {
-        let instruction = instruction_of(k, seed);
+        let instruction = instruction_of(k, seed, InstructionDraw::Grammar);
         let embedding = embedder.embed(&instruction)?;
         embeddings.insert(instruction, embedding);
     }
@@ -248,7 +248,17 @@ fn a_transformer_executes_demonstrations_that_the_oracle_labels() -> anyhow::Res
         name: "untrained".into(),
     };
     let policy = policy_dir();
-    let by_oracle = generate(&model, &sim, &policy, None, &numbers, seed, 1, &|| {})?;
+    let by_oracle = generate(
+        &model,
+        &sim,
+        &policy,
+        None,
+        &numbers,
+        seed,
+        InstructionDraw::Grammar,
+        1,
+        &|| {},
+    )?;
     let by_transformer = generate(
         &model,
         &sim,
@@ -256,6 +266,7 @@ fn a_transformer_executes_demonstrations_that_the_oracle_labels() -> anyhow::Res
         Some(&executor),
         &numbers,
         seed,
+        InstructionDraw::Grammar,
         2,
         &|| {},
     )?;
@@ -331,6 +342,7 @@ fn a_transformer_executes_demonstrations_that_the_oracle_labels() -> anyhow::Res
             Some(&missing),
             &numbers,
             seed,
+            InstructionDraw::Grammar,
             1,
             &|| {}
         ),

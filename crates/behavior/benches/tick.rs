@@ -8,7 +8,7 @@
 //! costs in the batched evaluations.
 //!
 //! `default_stack/{as_trained,f32_kernel,f16_kernel,int8_kernel}` is the same full tick for the
-//! default stack as the robot runs it (`assets/behavior/ensemble32`: one-tick attention, no
+//! default stack as the robot runs it (`assets/behavior/ensemble38`: one-tick attention, no
 //! layer norms, the progress code, 768-d order-aware embeddings; `assets/policy/ppo_finetune_averaged`:
 //! the mirror-averaged GRU): the transformer as trained (candle), and its weights on the few-row
 //! kernel in f32, f16 and int8 (`BehaviorTransformer::rounded`).
@@ -17,10 +17,10 @@
 //! fine-tune's weights, as they are and with `mirror_averaged` (the network run on the robot's
 //! observation and on its mirror image in one batch of two): what the symmetric policy costs.
 //!
-//! `new_command/{one_encoder,default_ensemble_of_3}` is what a new command costs before its first
+//! `new_command/{one_encoder,default_ensemble_of_9}` is what a new command costs before its first
 //! tick (the session's start: the instruction encoders' pass with a distilled student's adapter
 //! [1024]), for one instruction encoder of the default's sizes (random weights) and for the
-//! default transformer itself, an ensemble of three (`BehaviorConfig::instruction_encoders`);
+//! default transformer itself, an ensemble of nine (`BehaviorConfig::instruction_encoders`);
 //! it is paid once per command, not per tick.
 //!
 //! `memory_floor/read_transformer_weights` reads as many f32 values as the transformer has
@@ -167,7 +167,7 @@ fn policy_step(c: &mut Criterion) {
 /// The default stack's transformer, as shipped.
 fn default_transformer() -> TrainedBehavior {
     let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
-    TrainedBehavior::load(&assets.join("behavior/ensemble32")).expect("default transformer")
+    TrainedBehavior::load(&assets.join("behavior/ensemble38")).expect("default transformer")
 }
 
 fn new_command(c: &mut Criterion) {
@@ -185,7 +185,7 @@ fn new_command(c: &mut Criterion) {
     let embedding = vec![0.05f32; default_config.embedding_dim];
     for (name, transformer) in [
         ("new_command/one_encoder", &one_encoder),
-        ("new_command/default_ensemble_of_3", &default_behavior.model),
+        ("new_command/default_ensemble_of_9", &default_behavior.model),
     ] {
         c.bench_function(name, |b| {
             b.iter(|| black_box(transformer.session(black_box(&embedding)).expect("session")))

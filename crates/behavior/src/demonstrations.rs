@@ -231,20 +231,54 @@ pub struct TransformerExecutor<'a> {
     pub name: String,
 }
 
+/// Which instructions a set of demonstrations gives.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum InstructionDraw {
+    /// Demonstration `k` an instruction of `Category::ALL[k % 3]`, uniformly within it: a
+    /// third per category.
+    #[default]
+    Grammar,
+    /// Every demonstration a parallel composition ([`generator::sample_parallel`]), which a
+    /// uniform draw of compositions gives 1.3 % of the time: unconstrained ones, which run
+    /// for the whole context, are 1 in 13 of them.
+    Parallel,
+    /// Every demonstration an unconstrained parallel composition
+    /// ([`generator::unconstrained_parallel_compositions`]), uniformly among them.
+    UnconstrainedParallel,
+}
+
+impl InstructionDraw {
+    /// The category of demonstration `k`'s instruction.
+    pub fn category(self, k: usize) -> Category {
+        match self {
+            Self::Grammar => Category::ALL[k % 3],
+            Self::Parallel | Self::UnconstrainedParallel => Category::Composition,
+        }
+    }
+}
+
 /// The seed of demonstration `k` of `seed`, its random stream after the instruction was
-/// drawn, and the instruction (of category `Category::ALL[k % 3]`).
-fn demonstration_start(k: usize, seed: u64) -> (u64, ChaCha8Rng, String) {
+/// drawn, and the instruction (as `draw` says).
+fn demonstration_start(k: usize, seed: u64, draw: InstructionDraw) -> (u64, ChaCha8Rng, String) {
     let demo_seed = seed
         .wrapping_mul(0x2545_f491_4f6c_dd1d)
         .wrapping_add(k as u64);
     let mut rng = ChaCha8Rng::seed_from_u64(demo_seed);
-    let instruction = generator::sample(Category::ALL[k % 3], &mut rng).to_string();
-    (demo_seed, rng, instruction)
+    let instruction = match draw {
+        InstructionDraw::Grammar => generator::sample(draw.category(k), &mut rng),
+        InstructionDraw::Parallel => generator::sample_parallel(&mut rng),
+        InstructionDraw::UnconstrainedParallel => {
+            let all = generator::unconstrained_parallel_compositions();
+            all[rng.random_range(0..all.len())].as_str()
+        }
+    };
+    (demo_seed, rng, instruction.to_string())
 }
 
-/// The instruction of demonstration `k` of `seed` (what [`generate`] will give it).
-pub fn instruction_of(k: usize, seed: u64) -> String {
-    demonstration_start(k, seed).2
+/// The instruction of demonstration `k` of `seed` drawn as `draw` says (what [`generate`] will
+/// give it).
+pub fn instruction_of(k: usize, seed: u64, draw: InstructionDraw) -> String {
+    demonstration_start(k, seed, draw).2
 }
 
 fn record_one(
@@ -253,9 +287,10 @@ fn record_one(
     executor: Option<&TransformerExecutor<'_>>,
     k: usize,
     seed: u64,
+    draw: InstructionDraw,
 ) -> Result<Recording, ControlError> {
-    let (demo_seed, mut rng, instruction) = demonstration_start(k, seed);
-    let category = Category::ALL[k % 3];
+    let (demo_seed, mut rng, instruction) = demonstration_start(k, seed, draw);
+    let category = draw.category(k);
     let program = parse(&instruction).map_err(|e| {
         ControlError::Policy(ilc_policy::PolicyError::InvalidTrainConfig(e.to_string()))
     })?;
@@ -348,9 +383,10 @@ fn step_fell(sim: &mut CassieSim, setpoints: &[f64; 10]) -> Result<bool, Control
 }
 
 /// Generates the demonstrations numbered `numbers` with the policy in `policy_dir`, in that
-/// order. Demonstration `k` depends only on `(seed, k)`, and its category is
-/// `Category::ALL[k % 3]`: numbers `0..n` give a third per category, and a later range of one
-/// category's numbers adds demonstrations that a larger run with the same seed would hold.
+/// order. Demonstration `k` depends only on `(seed, k, draw)`; with
+/// [`InstructionDraw::Grammar`] its category is `Category::ALL[k % 3]`: numbers `0..n` give a
+/// third per category, and a later range of one category's numbers adds demonstrations that a
+/// larger run with the same seed would hold.
 /// The oracle executes the instructions, or `executor`'s transformer does (the start, warm-up
 /// and labels are the same; the states are those its commands lead to).
 ///
@@ -365,6 +401,7 @@ pub fn generate(
     executor: Option<&TransformerExecutor<'_>>,
     numbers: &[usize],
     seed: u64,
+    draw: InstructionDraw,
     threads: usize,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<Dataset, ControlError> {
@@ -379,7 +416,7 @@ pub fn generate(
             ))
         },
         |(sim, policy), i| {
-            let recording = record_one(sim, policy, executor, numbers[i], seed)?;
+            let recording = record_one(sim, policy, executor, numbers[i], seed, draw)?;
             on_done();
             Ok(recording)
         },

@@ -30,10 +30,8 @@ use crate::probe::{self, ProgramProbe};
 use crate::training::{
     BehaviorError, BehaviorWeightsConfig, is_held_out_instruction, save_weights,
 };
-use crate::transformer::BehaviorTransformer;
+use crate::transformer::{BehaviorTransformer, is_instruction_encoder_tensor};
 
-/// Name prefix of the instruction encoder's tensors, trained with the adapter's.
-const ENCODER_PREFIX: &str = "embedding_encoder.";
 /// Name prefix of the instruction adapter's tensors
 /// ([`crate::transformer::BehaviorConfig::embedding_adapter`]).
 const ADAPTER_PREFIX: &str = "embedding_adapter";
@@ -259,9 +257,7 @@ impl InstructionDistiller {
                 built - expected
             )));
         }
-        let encoder = ilc_policy::optim::sorted_vars_where(&varmap, |n| {
-            n.starts_with(ENCODER_PREFIX) || n.starts_with(ADAPTER_PREFIX)
-        })?;
+        let encoder = ilc_policy::optim::sorted_vars_where(&varmap, is_instruction_encoder_tensor)?;
         let optimizer = ilc_policy::optim::adam_over(encoder.clone(), config.learning_rate)?;
         let (train, held_out): (Vec<_>, Vec<_>) = examples
             .iter()

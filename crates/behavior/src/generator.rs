@@ -111,6 +111,19 @@ pub fn sample_parallel(rng: &mut impl Rng) -> &'static str {
     &all[rng.random_range(0..all.len())]
 }
 
+/// The parallel compositions whose translation has no constraint (200 of the 2,600): they run
+/// until the next command, the whole context, as an unconstrained primitive does.
+pub fn unconstrained_parallel_compositions() -> &'static [String] {
+    static CACHE: OnceLock<Vec<String>> = OnceLock::new();
+    CACHE.get_or_init(|| {
+        parallel_compositions()
+            .iter()
+            .filter(|p| !p.contains(" for "))
+            .cloned()
+            .collect()
+    })
+}
+
 /// Every instruction of `category`, in a fixed order (built once).
 pub fn instructions(category: Category) -> &'static [String] {
     static CACHE: [OnceLock<Vec<String>>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];

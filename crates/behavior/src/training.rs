@@ -16,7 +16,7 @@ use std::path::Path;
 
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{AdamW, Optimizer, VarBuilder, VarMap};
-use ilc_policy::optim::{SeededVarMap, sorted_vars};
+use ilc_policy::optim::SeededVarMap;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -28,7 +28,8 @@ use crate::demonstrations::{
 use crate::grammar::{Category, Program};
 use crate::probe::{self, ProgramProbe};
 use crate::transformer::{
-    BehaviorConfig, BehaviorTransformer, Precision, all_correct, heads_correct, loss,
+    BehaviorConfig, BehaviorTransformer, Precision, all_correct, heads_correct,
+    is_instruction_encoder_tensor, loss,
 };
 
 /// Errors of training and loading the behavior transformer.
@@ -158,6 +159,10 @@ pub struct BehaviorTrainConfig {
     /// Whether the transformer reads the segment code (see
     /// [`BehaviorWeightsConfig::segment_code`]).
     pub segment_code: bool,
+    /// Whether the instruction encoders (and their adapters) stay as they are, only the body
+    /// after them training: e.g. to teach distilled students' shared body more demonstrations
+    /// without touching what their encoders learnt of paraphrases.
+    pub freeze_instruction_encoders: bool,
 }
 
 impl Default for BehaviorTrainConfig {
@@ -176,6 +181,7 @@ impl Default for BehaviorTrainConfig {
             window_ticks: 0,
             progress_code: false,
             segment_code: false,
+            freeze_instruction_encoders: false,
         }
     }
 }
@@ -479,6 +485,10 @@ pub struct BehaviorTrainer {
     test: Vec<usize>,
     dataset: Dataset,
     embeddings: WordingEmbeddings,
+    /// With [`BehaviorTrainConfig::freeze_instruction_encoders`]: the language part
+    /// (`part_dim` values) of each instruction's wordings, computed at the first epoch (after
+    /// [`Self::init_from`]) so that training runs the encoders once per wording, not per row.
+    frozen_parts: Option<WordingEmbeddings>,
     rng: ChaCha8Rng,
     epoch: usize,
 }
@@ -539,7 +549,10 @@ impl BehaviorTrainer {
         let vb = SeededVarMap::var_builder(&varmap, config.seed ^ 0x1417, DType::F32, &device);
         let model = BehaviorTransformer::new(model_config.clone(), vb.clone())?;
         let probe = ProgramProbe::new(model_config.part_dim, vb.pp("program_probe"))?;
-        let optimizer = ilc_policy::optim::adam(&varmap, config.learning_rate)?;
+        let optimizer = ilc_policy::optim::adam_over(
+            trained_vars(&varmap, config.freeze_instruction_encoders)?,
+            config.learning_rate,
+        )?;
         Ok(Self {
             weights: BehaviorWeightsConfig {
                 model: model_config,
@@ -563,6 +576,7 @@ impl BehaviorTrainer {
             test,
             dataset,
             embeddings,
+            frozen_parts: None,
             rng,
             epoch: 0,
         })
@@ -845,7 +859,10 @@ impl BehaviorTrainer {
     pub fn epoch(&mut self) -> Result<EpochStats, BehaviorError> {
         let started = std::time::Instant::now();
         let order = self.epoch_pieces();
-        let vars = sorted_vars(&self.varmap)?;
+        let vars = trained_vars(&self.varmap, self.config.freeze_instruction_encoders)?;
+        if self.config.freeze_instruction_encoders && self.frozen_parts.is_none() {
+            self.frozen_parts = Some(self.language_parts()?);
+        }
         let (mut loss_sum, mut batches) = (0.0, 0.0);
         let batch_size = self.config.batch_size.max(1);
         let batches_per_epoch = order.len().div_ceil(batch_size) as f64;
@@ -863,9 +880,25 @@ impl BehaviorTrainer {
                 })
                 .collect();
             let batch = self.batch(chunk, &wordings, self.config.switch_weight as f32)?;
-            let logits =
-                self.model
-                    .forward_at(&batch.embedding, &batch.states, &batch.positions)?;
+            let logits = match &self.frozen_parts {
+                Some(parts) => {
+                    let rows: Vec<f32> = chunk
+                        .iter()
+                        .zip(&wordings)
+                        .flat_map(|(piece, &w)| {
+                            let instruction = &self.dataset.index.demos[piece.demo].instruction;
+                            parts[instruction][w].iter().copied()
+                        })
+                        .collect();
+                    let part_dim = self.weights.model.part_dim;
+                    let encoded = Tensor::from_vec(rows, (chunk.len(), part_dim), &Device::Cpu)?;
+                    self.model
+                        .forward_encoded_at(&encoded, &batch.states, &batch.positions)?
+                }
+                None => self
+                    .model
+                    .forward_at(&batch.embedding, &batch.states, &batch.positions)?,
+            };
             let mut l = loss(&logits, &batch.targets, &batch.weights)?;
             if self.probe_train.len() > 0 && self.config.probe_weight > 0.0 {
                 let rows: Vec<usize> = (0..self.config.probe_batch.max(1))
@@ -889,6 +922,25 @@ impl BehaviorTrainer {
         stats.train_loss = loss_sum / batches;
         stats.seconds = started.elapsed().as_secs_f64();
         Ok(stats)
+    }
+
+    /// The language part of every wording of every instruction, by the current encoders.
+    fn language_parts(&self) -> Result<WordingEmbeddings, BehaviorError> {
+        let mut parts = WordingEmbeddings::new();
+        for (instruction, wordings) in &self.embeddings {
+            let normalised: Vec<f32> = wordings
+                .iter()
+                .flat_map(|w| self.weights.normalize_embedding(w))
+                .collect();
+            let dim = self.weights.model.embedding_dim;
+            let embedding = Tensor::from_vec(normalised, (wordings.len(), dim), &Device::Cpu)?;
+            let encoded = self
+                .model
+                .encode_instruction(&embedding)?
+                .to_vec2::<f32>()?;
+            parts.insert(instruction.clone(), encoded);
+        }
+        Ok(parts)
     }
 
     /// Train and test accuracy (and the probe's) of the current weights, without training:
@@ -934,6 +986,17 @@ impl BehaviorTrainer {
 ///
 /// # Errors
 /// [`BehaviorError::StateSize`] when `buffer` holds another number of values from `start`.
+/// The variables of `varmap` the optimiser trains, by name: all, or all but the instruction
+/// encoders' when `freeze_instruction_encoders`.
+fn trained_vars(
+    varmap: &VarMap,
+    freeze_instruction_encoders: bool,
+) -> candle_core::Result<Vec<candle_core::Var>> {
+    ilc_policy::optim::sorted_vars_where(varmap, |name| {
+        !(freeze_instruction_encoders && is_instruction_encoder_tensor(name))
+    })
+}
+
 /// Writes `varmap` as `dir/behavior.safetensors` and `config` as `dir/behavior.json`, each
 /// atomically (a temporary file, then a rename), creating `dir`.
 ///

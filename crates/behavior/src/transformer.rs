@@ -395,6 +395,17 @@ impl Block {
     }
 }
 
+/// Whether the tensor named `name` belongs to an instruction encoder (its adapter included):
+/// the first encoder's `embedding_encoder.*` and `embedding_adapter.*`, another member's
+/// `instruction{j}.*`. The rest is the body the encoders' language parts feed.
+pub fn is_instruction_encoder_tensor(name: &str) -> bool {
+    let member = name
+        .strip_prefix("instruction")
+        .and_then(|rest| rest.split_once('.'))
+        .is_some_and(|(j, _)| !j.is_empty() && j.bytes().all(|b| b.is_ascii_digit()));
+    member || name.starts_with("embedding_encoder.") || name.starts_with("embedding_adapter.")
+}
+
 /// One instruction encoder: the standardised embedding `[B, embedding_dim]`, through the
 /// residual adapter when there is one, to the language part `[B, part_dim]`.
 #[derive(Clone)]
@@ -655,9 +666,23 @@ impl BehaviorTransformer {
         states: &Tensor,
         positions: &Tensor,
     ) -> candle_core::Result<HeadLogits> {
+        self.forward_encoded_at(&self.encode_instruction(embedding)?, states, positions)
+    }
+
+    /// [`Self::forward_at`] from the language parts `[B, part_dim]` the instruction encoders
+    /// gave ([`Self::encode_instruction`]): e.g. parts computed once per wording while the
+    /// encoders are frozen.
+    ///
+    /// # Errors
+    /// candle shape errors, or a position beyond the context.
+    pub fn forward_encoded_at(
+        &self,
+        encoded: &Tensor,
+        states: &Tensor,
+        positions: &Tensor,
+    ) -> candle_core::Result<HeadLogits> {
         let t = states.dim(1)?;
-        let encoded = self.encode_instruction(embedding)?;
-        let mut x = self.tokens(&encoded, states, positions)?;
+        let mut x = self.tokens(encoded, states, positions)?;
         let span = self.config.attention_span();
         let mask = (span > 1)
             .then(|| causal_mask(t, span, &self.device))

@@ -2,7 +2,9 @@
 //! oracle, a footstep count that follows the touchdowns and a clock since the instruction,
 //! reproducibility, and a save/load round trip that detects inconsistent files.
 
-use ilc_behavior::demonstrations::{Dataset, DemoEntry, STATE_DIM, generate};
+use ilc_behavior::demonstrations::{
+    Dataset, DemoEntry, InstructionDraw, STATE_DIM, generate, instruction_of,
+};
 use ilc_behavior::grammar::Category;
 use ilc_sim::{CassieModel, SimConfig};
 
@@ -28,6 +30,7 @@ fn demonstrations_are_balanced_labelled_and_reproducible() -> anyhow::Result<()>
             None,
             numbers,
             11,
+            InstructionDraw::Grammar,
             threads,
             &|| {},
         )
@@ -137,5 +140,55 @@ fn demonstrations_are_balanced_labelled_and_reproducible() -> anyhow::Result<()>
         Dataset::load(&dir.join("data")).is_err(),
         "inconsistent files are detected"
     );
+    Ok(())
+}
+
+#[test]
+fn a_parallel_draw_demonstrates_parallel_compositions_with_both_targets() -> anyhow::Result<()> {
+    let model = CassieModel::embedded()?;
+    let sim = SimConfig {
+        physics_rate_hz: 1000.0,
+        ..SimConfig::default()
+    };
+    let numbers = [0, 1, 2];
+    let data = generate(
+        &model,
+        &sim,
+        &shipped_policy(),
+        None,
+        &numbers,
+        11,
+        InstructionDraw::Parallel,
+        2,
+        &|| {},
+    )?;
+    for (demo, k) in data.index.demos.iter().zip(numbers) {
+        assert_eq!(
+            demo.instruction,
+            instruction_of(k, 11, InstructionDraw::Parallel)
+        );
+        assert!(demo.instruction.contains(" while "), "{}", demo.instruction);
+        assert_eq!(demo.category, Category::Composition);
+        if demo.length > 0 {
+            let first = &data.targets[demo.offset * 4..demo.offset * 4 + 4];
+            let zero = 1;
+            assert!(
+                first[0] != zero || first[1] != zero,
+                "a translation: {first:?}"
+            );
+            assert_ne!(first[2], zero, "and a turn: {first:?}");
+        }
+    }
+    assert_ne!(
+        instruction_of(2, 11, InstructionDraw::Parallel),
+        instruction_of(2, 11, InstructionDraw::Grammar)
+    );
+    for k in 0..20 {
+        let free = instruction_of(k, 11, InstructionDraw::UnconstrainedParallel);
+        assert!(
+            free.contains(" while ") && !free.contains(" for "),
+            "{free}"
+        );
+    }
     Ok(())
 }

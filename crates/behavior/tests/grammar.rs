@@ -1,7 +1,10 @@
 //! Every generated instruction parses to its own category and fits the context; sampling is
 //! reproducible from a seed.
 
-use ilc_behavior::generator::{instructions, parallel_compositions, sample, sample_parallel};
+use ilc_behavior::generator::{
+    instructions, parallel_compositions, sample, sample_parallel,
+    unconstrained_parallel_compositions,
+};
 use ilc_behavior::grammar::{Category, Primitive};
 use ilc_behavior::parse;
 use rand::SeedableRng;
@@ -39,6 +42,15 @@ fn the_parallel_compositions_are_the_compositions_said_with_while() {
         "{}",
         compositions.len()
     );
+    let unconstrained = unconstrained_parallel_compositions();
+    assert_eq!(
+        unconstrained.len(),
+        200,
+        "5 x 5 phrasings x 2 turns x 4 gerunds"
+    );
+    for free in unconstrained {
+        assert!(parse(free).is_ok_and(|p| !p.is_finite()), "{free} runs on");
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     for _ in 0..50 {
         let drawn = sample_parallel(&mut rng);
@@ -84,6 +96,7 @@ fn the_paraphrase_sets_are_new_language_with_canonical_meanings() {
         "paraphrases_dev2.jsonl",
         "paraphrases_fresh34.jsonl",
         "paraphrases_dev3.jsonl",
+        "paraphrases_dev4.jsonl",
     ] {
         check_paraphrase_set(file);
     }

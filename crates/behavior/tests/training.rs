@@ -13,7 +13,7 @@ use ilc_behavior::training::{
     BehaviorError, BehaviorTrainConfig, BehaviorTrainer, BehaviorWeightsConfig, EpochStats,
     ProbeExample, ProgramPart, TrainedBehavior, WordingEmbeddings, model_state_dim,
 };
-use ilc_behavior::transformer::BehaviorConfig;
+use ilc_behavior::transformer::{BehaviorConfig, is_instruction_encoder_tensor};
 
 /// Two instructions: "walk forward" (x class 2) and "walk backward" (x class 0); the stop flag
 /// turns on after tick 8 of each 12-tick demonstration, which state feature 0 signals (as the
@@ -225,13 +225,64 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
     windowed.init_from(&dir)?;
     let wider = BehaviorConfig {
         feed_forward: 48,
-        ..model
+        ..model.clone()
     };
-    let mut other = BehaviorTrainer::new(config, wider, dataset, embeddings)?;
+    let mut other =
+        BehaviorTrainer::new(config.clone(), wider, dataset.clone(), embeddings.clone())?;
     assert!(matches!(
         other.init_from(&dir),
         Err(BehaviorError::Config { .. })
     ));
+    // Frozen instruction encoders: the language parts computed once per wording give the
+    // loss the encoders give row by row; an epoch moves the body's tensors and none of theirs.
+    let body_only = BehaviorTrainConfig {
+        freeze_instruction_encoders: true,
+        ..config
+    };
+    let still = |c: &BehaviorTrainConfig| -> anyhow::Result<f64> {
+        let still = BehaviorTrainConfig {
+            learning_rate: 0.0,
+            ..c.clone()
+        };
+        let mut trainer =
+            BehaviorTrainer::new(still, model.clone(), dataset.clone(), embeddings.clone())?;
+        trainer.init_from(&dir)?;
+        Ok(trainer.epoch()?.train_loss)
+    };
+    let (row_by_row, cached) = (still(&config)?, still(&body_only)?);
+    assert!(
+        (row_by_row - cached).abs() < 1e-5 * row_by_row.abs().max(1.0),
+        "{row_by_row} vs {cached}"
+    );
+    let mut body = BehaviorTrainer::new(body_only, model, dataset, embeddings)?;
+    body.init_from(&dir)?;
+    body.epoch()?;
+    let trained = dir.join("body");
+    body.save(&trained, "test")?;
+    let tensors = |d: &std::path::Path| {
+        candle_core::safetensors::load(d.join("behavior.safetensors"), &candle_core::Device::Cpu)
+    };
+    let (before, after) = (tensors(&dir)?, tensors(&trained)?);
+    let mut moved = (0, 0);
+    for (name, tensor) in &before {
+        let change = (tensor - &after[name])?
+            .abs()?
+            .max_all()?
+            .to_scalar::<f32>()?;
+        if is_instruction_encoder_tensor(name) {
+            assert_eq!(change, 0.0, "{name} is an instruction encoder's: frozen");
+            moved.0 += 1;
+        } else if change > 0.0 {
+            moved.1 += 1;
+        }
+    }
+    assert!(moved.0 >= 4 && moved.1 >= 4, "{moved:?}");
+    assert!(is_instruction_encoder_tensor(
+        "instruction8.embedding_adapter.1.bias"
+    ));
+    assert!(is_instruction_encoder_tensor("embedding_adapter.0.weight"));
+    assert!(!is_instruction_encoder_tensor("block0.qkv.weight"));
+    assert!(!is_instruction_encoder_tensor("instruction.weight"));
     std::fs::write(dir.join("behavior.json"), "{}")?;
     assert!(matches!(
         TrainedBehavior::load(&dir),
