@@ -194,14 +194,19 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
         learning_rate: 0.0,
         ..config.clone()
     };
-    let mut resumed =
-        BehaviorTrainer::new(frozen, model.clone(), dataset.clone(), embeddings.clone())?;
+    let mut resumed = BehaviorTrainer::new(
+        frozen.clone(),
+        model.clone(),
+        dataset.clone(),
+        embeddings.clone(),
+    )?;
     resumed.init_from(&dir)?;
     let measured = resumed.evaluate()?;
     assert_eq!(measured.test_accuracy, last.test_accuracy);
     assert_eq!(measured.train_accuracy, last.train_accuracy);
     assert!(measured.train_loss.is_nan());
-    assert_eq!(resumed.epoch()?.test_accuracy, last.test_accuracy);
+    let still = resumed.epoch()?;
+    assert_eq!(still.test_accuracy, last.test_accuracy);
     let one_wording: WordingEmbeddings = embeddings
         .iter()
         .map(|(text, wordings)| (text.clone(), wordings[..1].to_vec()))
@@ -239,17 +244,18 @@ fn training_improves_and_weights_round_trip() -> anyhow::Result<()> {
         freeze_instruction_encoders: true,
         ..config
     };
-    let still = |c: &BehaviorTrainConfig| -> anyhow::Result<f64> {
-        let still = BehaviorTrainConfig {
-            learning_rate: 0.0,
-            ..c.clone()
-        };
-        let mut trainer =
-            BehaviorTrainer::new(still, model.clone(), dataset.clone(), embeddings.clone())?;
-        trainer.init_from(&dir)?;
-        Ok(trainer.epoch()?.train_loss)
+    let still_body = BehaviorTrainConfig {
+        freeze_instruction_encoders: true,
+        ..frozen
     };
-    let (row_by_row, cached) = (still(&config)?, still(&body_only)?);
+    let mut cached = BehaviorTrainer::new(
+        still_body,
+        model.clone(),
+        dataset.clone(),
+        embeddings.clone(),
+    )?;
+    cached.init_from(&dir)?;
+    let (row_by_row, cached) = (still.train_loss, cached.epoch()?.train_loss);
     assert!(
         (row_by_row - cached).abs() < 1e-5 * row_by_row.abs().max(1.0),
         "{row_by_row} vs {cached}"
