@@ -243,7 +243,7 @@ pub enum InstructionDraw {
     /// for the whole context, are 1 in 13 of them.
     Parallel,
     /// Every demonstration an unconstrained parallel composition
-    /// ([`generator::unconstrained_parallel_compositions`]), uniformly among them.
+    /// ([`generator::sample_unconstrained_parallel`]).
     UnconstrainedParallel,
 }
 
@@ -268,8 +268,7 @@ fn demonstration_start(k: usize, seed: u64, draw: InstructionDraw) -> (u64, ChaC
         InstructionDraw::Grammar => generator::sample(draw.category(k), &mut rng),
         InstructionDraw::Parallel => generator::sample_parallel(&mut rng),
         InstructionDraw::UnconstrainedParallel => {
-            let all = generator::unconstrained_parallel_compositions();
-            all[rng.random_range(0..all.len())].as_str()
+            generator::sample_unconstrained_parallel(&mut rng)
         }
     };
     (demo_seed, rng, instruction.to_string())

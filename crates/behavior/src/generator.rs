@@ -105,10 +105,19 @@ pub fn parallel_compositions() -> &'static [String] {
     CACHE.get_or_init(build_parallel)
 }
 
+/// One of `all` (never empty), uniformly at random.
+fn uniform(all: &'static [String], rng: &mut impl Rng) -> &'static str {
+    &all[rng.random_range(0..all.len())]
+}
+
 /// A parallel composition, uniformly at random among them.
 pub fn sample_parallel(rng: &mut impl Rng) -> &'static str {
-    let all = parallel_compositions();
-    &all[rng.random_range(0..all.len())]
+    uniform(parallel_compositions(), rng)
+}
+
+/// An unconstrained parallel composition, uniformly at random among them.
+pub fn sample_unconstrained_parallel(rng: &mut impl Rng) -> &'static str {
+    uniform(unconstrained_parallel_compositions(), rng)
 }
 
 /// The parallel compositions whose translation has no constraint (200 of the 2,600): they run
@@ -137,8 +146,7 @@ pub fn instructions(category: Category) -> &'static [String] {
 
 /// An instruction of `category`, uniformly at random.
 pub fn sample(category: Category, rng: &mut impl Rng) -> &'static str {
-    let all = instructions(category);
-    &all[rng.random_range(0..all.len())]
+    uniform(instructions(category), rng)
 }
 
 /// An instruction of a uniformly random category, then uniformly within it.
