@@ -18,7 +18,7 @@ use ilc_sim::{CassieModel, SimConfig};
 /// locomotion issue (`assets/README.md`).
 pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 
-/// The default behavior transformer (since session 38): trained on the demonstrations of
+/// The default behavior transformer (since session 39): trained on the demonstrations of
 /// [`DEFAULT_POLICY`] with order-aware instruction embeddings
 /// (`ilc_language::Pooling::MeanAndHalfDifference`, `assets/behavior/order30`), continued by one
 /// DAgger iteration on compositions it executed itself (`assets/behavior/dagger31`), then its
@@ -26,10 +26,13 @@ pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 /// (`distill_instructions`: session 32's three, session 35's three with more parallel commands,
 /// session 36's three with single gerunds too), whose instruction encoders it averages; then
 /// the body after the encoders (encoders frozen) taught 2,100 more demonstrations of parallel
-/// commands, which the grammar's uniform draw had almost never shown it running past 3 s.
+/// commands, which the grammar's uniform draw had almost never shown it running past 3 s
+/// (`assets/behavior/ensemble38`); and last, the weights 0.35 of the way back from that body
+/// to the one before it (`interpolate_behavior --fraction 0.65`), which keeps the parallel
+/// commands and gives back the single side-steps and turns the new body had lost.
 /// The shipped detectors, trained on mean-pooled embeddings, read its embeddings' mean block
 /// ([`GateArgs::config`]).
-pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ensemble38";
+pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ensemble39";
 
 /// The command-line options that pick the stack, shared by the protocol examples.
 #[derive(Debug, Clone, clap::Args)]
