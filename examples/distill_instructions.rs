@@ -6,8 +6,10 @@
 //! Every primitive and constrained grammar instruction, `--compositions` sampled compositions
 //! and `--parallel-compositions` sampled parallel ones, each in `--wordings` wordings from
 //! `ilc_behavior::paraphrase` (the instruction itself first), are embedded, with `--anchors`
-//! more sampled compositions in their own wording only; the encoder learns to give each
-//! wording its instruction's code.
+//! more sampled compositions in their own wording only, and `--broad-wordings` more per taught
+//! instruction in verbs the wide banks lack; the encoder learns to give each wording its
+//! instruction's code. `--behavior` may be an ensemble: its members' mean code is then both the
+//! target and the student.
 //!
 //! Writes `taught.txt` and `anchors.txt` (the instructions, one per line), `distillation.csv`
 //! (per epoch: training loss; held-out loss and program-probe accuracy, over all wordings and
@@ -62,6 +64,12 @@ struct Args {
     /// Wordings per instruction, the instruction itself included.
     #[arg(long, default_value_t = 12)]
     wordings: usize,
+    /// More wordings per taught instruction with every part said in the broad verbs
+    /// (`ilc_behavior::paraphrase::broad_phrasings`: "pivot", "scoot", "freeze", ...), drawn
+    /// from a random stream of their own, so every other instruction and wording is as
+    /// without them.
+    #[arg(long, default_value_t = 0)]
+    broad_wordings: usize,
     /// Times each primitive and constrained instruction's own wording is taught per epoch
     /// (1: as often as each of its other wordings), so that the grammar's few short
     /// instructions keep the teacher's codes among many compositions.
@@ -180,6 +188,17 @@ fn main() -> anyhow::Result<()> {
     let taught_parallel: std::collections::HashSet<&String> = parallel.iter().collect();
     anchors.retain(|a| !taught_parallel.contains(a));
     instructions.extend(parallel);
+    let mut broad_rng = ChaCha8Rng::seed_from_u64(args.seed);
+    broad_rng.set_stream(3);
+    if args.broad_wordings > 0 {
+        for (instruction, said) in instructions.iter().zip(&mut wordings) {
+            said.extend(paraphrase::broad_wordings(
+                instruction,
+                args.broad_wordings,
+                &mut broad_rng,
+            )?);
+        }
+    }
     wordings.extend(anchors.iter().map(|a| vec![a.clone()]));
     let anchor_count = anchors.len();
     instructions.extend(anchors);
@@ -269,11 +288,12 @@ fn main() -> anyhow::Result<()> {
         "{elapsed_precise} [{bar:30}] epoch {pos}/{len} {msg}",
     )?);
     let provenance = format!(
-        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, seed {}",
+        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, seed {}",
         instructions.len() - anchor_count,
         args.compositions,
         args.parallel_compositions,
         args.wordings,
+        args.broad_wordings,
         anchor_count,
         args.own_repeats.max(1),
         args.single_gerunds,

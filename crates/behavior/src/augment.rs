@@ -303,9 +303,18 @@ pub(crate) mod word_check {
 
     use crate::grammar::Primitive;
 
+    /// The paraphrase sets the wide and extra phrasings avoid: the first development set and
+    /// the held-out set.
+    pub(crate) const WIDE_CHECKED_SETS: [&str; 2] =
+        ["paraphrases.jsonl", "paraphrases_heldout.jsonl"];
+
     /// Whether a word may appear in a training phrasing: a word of the grammar's phrasings, one
-    /// of the commonest English words or of `also_common`, or no word of either paraphrase set.
-    pub(crate) fn allowed_words(also_common: &[&str]) -> impl Fn(&str) -> bool {
+    /// of the commonest English words or of `also_common`, or no word of the paraphrase sets
+    /// `sets` (file names in `assets/language/`).
+    pub(crate) fn allowed_words(
+        also_common: &[&str],
+        sets: &[&str],
+    ) -> impl Fn(&str) -> bool + use<> {
         let common: HashSet<String> = Primitive::ALL
             .iter()
             .flat_map(|p| p.phrasings().iter().chain(p.gerunds()))
@@ -316,7 +325,7 @@ pub(crate) mod word_check {
             .collect();
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/language");
         let mut paraphrase_words = HashSet::new();
-        for file in ["paraphrases.jsonl", "paraphrases_heldout.jsonl"] {
+        for file in sets {
             let text = std::fs::read_to_string(root.join(file)).expect("paraphrase set");
             for line in text.lines().filter(|l| !l.trim().is_empty()) {
                 let value: serde_json::Value = serde_json::from_str(line).expect("JSON line");
@@ -363,7 +372,7 @@ mod tests {
 
     #[test]
     fn extra_phrasings_avoid_the_words_of_the_paraphrase_sets() {
-        let allowed = word_check::allowed_words(&[]);
+        let allowed = word_check::allowed_words(&[], &word_check::WIDE_CHECKED_SETS);
         for p in Primitive::ALL {
             for extra in extra_phrasings(p).iter().chain(extra_gerunds(p)) {
                 assert!(

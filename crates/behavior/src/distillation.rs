@@ -171,7 +171,9 @@ pub struct InstructionDistiller {
 impl InstructionDistiller {
     /// Starts from the trained transformer in `dir` (`behavior.{safetensors,json}`): its
     /// encoder gives the target codes of `examples`' instructions, then is the student.
-    /// `embedder_id` names the embedder of `examples`' embeddings.
+    /// `embedder_id` names the embedder of `examples`' embeddings. For an ensemble
+    /// ([`crate::transformer::BehaviorConfig::instruction_encoders`] above one) the target is the
+    /// members' mean code, the code its body reads, and every member learns through that mean.
     ///
     /// # Errors
     /// [`BehaviorError::EmbedderMismatch`] when the weights were trained with another
@@ -193,13 +195,6 @@ impl InstructionDistiller {
                 "{} has an instruction adapter of {own_adapter} hidden units; ask for that size or none, not {}",
                 dir.display(),
                 config.adapter_hidden
-            )));
-        }
-        if weights.model.instruction_encoders > 1 {
-            return Err(BehaviorError::NotDistillable(format!(
-                "{} is an ensemble of {} instruction encoders; distil one student at a time and join them with ensemble_behavior",
-                dir.display(),
-                weights.model.instruction_encoders
             )));
         }
         let Some(first) = examples.first() else {

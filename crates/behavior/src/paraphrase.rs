@@ -199,6 +199,172 @@ pub fn wide_gerunds(primitive: Primitive) -> &'static [&'static str] {
     }
 }
 
+/// Phrasings of `primitive` in verbs the wide banks lack ("pivot right", "scoot to the left",
+/// "freeze"), taught since session 40. Some are words of the development sets, which therefore
+/// no longer measure these verbs; they avoid the words of the held-out set and of the fresh set
+/// written before them (`paraphrases_fresh40.jsonl`), which stay measures of unseen wordings (a
+/// test checks). A wording of [`broad_wordings`] says each of its parts in one of these.
+pub fn broad_phrasings(primitive: Primitive) -> &'static [&'static str] {
+    match primitive {
+        Primitive::Stop => &[
+            "freeze",
+            "freeze right here",
+            "stay frozen",
+            "stand firm",
+            "stand your ground",
+            "sit tight",
+            "brake",
+            "brake to a standstill",
+            "quit walking",
+            "become stationary",
+            "stop dead",
+            "go motionless",
+        ],
+        Primitive::WalkForward => &[
+            "march forward",
+            "march",
+            "stroll forward",
+            "stroll",
+            "wander forward",
+            "plod forward",
+            "trudge forward",
+            "go forth",
+            "step forth",
+            "walk forth",
+            "tramp forward",
+            "stride forth",
+        ],
+        Primitive::WalkBackward => &[
+            "retreat",
+            "retreat backward",
+            "fall back",
+            "pull back",
+            "step rearward",
+            "walk rearwards",
+            "march backward",
+            "stroll backward",
+            "recoil",
+            "plod backward",
+            "trudge backward",
+        ],
+        Primitive::StepLeft => &[
+            "scoot left",
+            "scoot to the left",
+            "scoot leftward",
+            "strafe left",
+            "strafe to the left",
+            "sashay left",
+            "sashay to the left",
+            "step leftwards",
+            "move leftwards",
+            "scuttle left",
+            "scuttle to the left",
+        ],
+        Primitive::StepRight => &[
+            "scoot right",
+            "scoot to the right",
+            "scoot rightward",
+            "strafe right",
+            "strafe to the right",
+            "sashay right",
+            "sashay to the right",
+            "step rightwards",
+            "move rightwards",
+            "scuttle right",
+            "scuttle to the right",
+        ],
+        Primitive::TurnLeft => &[
+            "pivot left",
+            "pivot to the left",
+            "face left",
+            "face to the left",
+            "bear left",
+            "veer left",
+            "veer to the left",
+            "curve left",
+            "curve to the left",
+            "arc left",
+            "arc to the left",
+            "bank left",
+            "swerve left",
+            "angle left",
+        ],
+        Primitive::TurnRight => &[
+            "pivot right",
+            "pivot to the right",
+            "face right",
+            "face to the right",
+            "bear right",
+            "veer right",
+            "veer to the right",
+            "curve right",
+            "curve to the right",
+            "arc right",
+            "arc to the right",
+            "bank right",
+            "swerve right",
+            "angle right",
+        ],
+        Primitive::RunForward => &[
+            "dart forward",
+            "scurry forward",
+            "hurtle forward",
+            "barrel forward",
+            "fly forward",
+            "run briskly",
+            "run at top speed",
+            "go at top speed",
+            "scamper forward",
+            "lope forward",
+            "accelerate forward",
+        ],
+    }
+}
+
+/// Gerunds of a turn in [`broad_phrasings`]' verbs; empty for translations.
+pub fn broad_gerunds(primitive: Primitive) -> &'static [&'static str] {
+    match primitive {
+        Primitive::TurnLeft => &[
+            "pivoting left",
+            "pivoting to the left",
+            "veering left",
+            "veering to the left",
+            "curving left",
+            "curving to the left",
+            "arcing left",
+            "arcing to the left",
+            "bearing left",
+            "banking left",
+            "swerving left",
+            "angling left",
+        ],
+        Primitive::TurnRight => &[
+            "pivoting right",
+            "pivoting to the right",
+            "veering right",
+            "veering to the right",
+            "curving right",
+            "curving to the right",
+            "arcing right",
+            "arcing to the right",
+            "bearing right",
+            "banking right",
+            "swerving right",
+            "angling right",
+        ],
+        _ => &[],
+    }
+}
+
+/// The banks a wording's parts are said from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Vocabulary {
+    /// The grammar's phrasings, [`extra_phrasings`] and [`wide_phrasings`] (and their gerunds).
+    Wide,
+    /// [`broad_phrasings`] and [`broad_gerunds`] only, so that every part is said in a new verb.
+    Broad,
+}
+
 /// Ways of saying "for N seconds": `{n}` is the count, `{u}` "second" or "seconds".
 const SECONDS_FORMS: [&str; 7] = [
     "for {n} {u}",
@@ -271,50 +437,79 @@ const WIDE_SUFFIXES: [&str; 7] = [
 
 /// The -ing form of each verb a phrasing starts with, for parts said as gerunds ("after walking
 /// forward for 3 seconds, turn left"); "side step" phrasings have none.
-const GERUNDS: [(&str, &str); 64] = [
+const GERUNDS: [(&str, &str); 100] = [
+    ("accelerate", "accelerating"),
     ("amble", "ambling"),
+    ("angle", "angling"),
+    ("arc", "arcing"),
     ("back", "backing"),
     ("backpedal", "backpedaling"),
     ("backstep", "backstepping"),
     ("backtrack", "backtracking"),
+    ("bank", "banking"),
+    ("barrel", "barreling"),
     ("be", "being"),
+    ("bear", "bearing"),
+    ("become", "becoming"),
     ("bolt", "bolting"),
+    ("brake", "braking"),
     ("cease", "ceasing"),
     ("charge", "charging"),
     ("come", "coming"),
     ("continue", "continuing"),
     ("crab", "crabbing"),
+    ("curve", "curving"),
+    ("dart", "darting"),
     ("drift", "drifting"),
     ("edge", "edging"),
+    ("face", "facing"),
+    ("fall", "falling"),
+    ("fly", "flying"),
     ("forge", "forging"),
+    ("freeze", "freezing"),
     ("gallop", "galloping"),
     ("glide", "gliding"),
     ("go", "going"),
     ("halt", "halting"),
     ("hasten", "hastening"),
     ("hurry", "hurrying"),
+    ("hurtle", "hurtling"),
     ("hustle", "hustling"),
     ("jog", "jogging"),
+    ("lope", "loping"),
     ("make", "making"),
+    ("march", "marching"),
     ("move", "moving"),
     ("pause", "pausing"),
+    ("pivot", "pivoting"),
+    ("plod", "plodding"),
     ("press", "pressing"),
     ("progress", "progressing"),
+    ("pull", "pulling"),
+    ("quit", "quitting"),
     ("race", "racing"),
     ("recede", "receding"),
+    ("recoil", "recoiling"),
     ("remain", "remaining"),
     ("reorient", "reorienting"),
     ("rest", "resting"),
+    ("retreat", "retreating"),
     ("revolve", "revolving"),
     ("rotate", "rotating"),
     ("run", "running"),
     ("rush", "rushing"),
+    ("sashay", "sashaying"),
     ("saunter", "sauntering"),
+    ("scamper", "scampering"),
+    ("scoot", "scooting"),
+    ("scurry", "scurrying"),
+    ("scuttle", "scuttling"),
     ("settle", "settling"),
     ("shimmy", "shimmying"),
     ("shuffle", "shuffling"),
     ("sidestep", "sidestepping"),
     ("sidle", "sidling"),
+    ("sit", "sitting"),
     ("speed", "speeding"),
     ("spin", "spinning"),
     ("sprint", "sprinting"),
@@ -322,16 +517,23 @@ const GERUNDS: [(&str, &str); 64] = [
     ("stay", "staying"),
     ("step", "stepping"),
     ("stop", "stopping"),
+    ("strafe", "strafing"),
     ("stride", "striding"),
+    ("stroll", "strolling"),
+    ("swerve", "swerving"),
     ("swivel", "swiveling"),
+    ("tramp", "tramping"),
     ("translate", "translating"),
     ("travel", "traveling"),
     ("tread", "treading"),
     ("trek", "trekking"),
+    ("trudge", "trudging"),
     ("turn", "turning"),
     ("twist", "twisting"),
+    ("veer", "veering"),
     ("wait", "waiting"),
     ("walk", "walking"),
+    ("wander", "wandering"),
     ("wheel", "wheeling"),
     ("withdraw", "withdrawing"),
     ("yaw", "yawing"),
@@ -480,19 +682,27 @@ fn pick<'a>(options: &[&'a str], rng: &mut impl Rng) -> &'a str {
     options[rng.random_range(0..options.len())]
 }
 
-/// Every phrasing of `primitive`: the grammar's, [`extra_phrasings`] and [`wide_phrasings`].
-fn all_phrasings(primitive: Primitive) -> Vec<&'static str> {
-    [
-        primitive.phrasings(),
-        extra_phrasings(primitive),
-        wide_phrasings(primitive),
-    ]
-    .concat()
+/// Every phrasing of `primitive` in `vocabulary`: for [`Vocabulary::Wide`] the grammar's,
+/// [`extra_phrasings`] and [`wide_phrasings`].
+fn all_phrasings(primitive: Primitive, vocabulary: Vocabulary) -> Vec<&'static str> {
+    match vocabulary {
+        Vocabulary::Wide => [
+            primitive.phrasings(),
+            extra_phrasings(primitive),
+            wide_phrasings(primitive),
+        ]
+        .concat(),
+        Vocabulary::Broad => broad_phrasings(primitive).to_vec(),
+    }
 }
 
-/// Every gerund of a turn: the grammar's, [`extra_gerunds`] and [`wide_gerunds`].
-fn all_gerunds(turn: Primitive) -> Vec<&'static str> {
-    [turn.gerunds(), extra_gerunds(turn), wide_gerunds(turn)].concat()
+/// Every gerund of a turn in `vocabulary`: for [`Vocabulary::Wide`] the grammar's,
+/// [`extra_gerunds`] and [`wide_gerunds`].
+fn all_gerunds(turn: Primitive, vocabulary: Vocabulary) -> Vec<&'static str> {
+    match vocabulary {
+        Vocabulary::Wide => [turn.gerunds(), extra_gerunds(turn), wide_gerunds(turn)].concat(),
+        Vocabulary::Broad => broad_gerunds(turn).to_vec(),
+    }
 }
 
 /// A count as a digit or a number word, even odds.
@@ -545,15 +755,16 @@ fn constrained(phrase: &str, part: Part, rng: &mut impl Rng) -> String {
     }
 }
 
-/// A part said anew: one of its primitive's phrasings and its constraint, if any.
-fn part_text(part: Part, rng: &mut impl Rng) -> String {
-    let phrase = pick(&all_phrasings(part.primitive), rng);
+/// A part said anew: one of its primitive's phrasings in `vocabulary` and its constraint, if
+/// any.
+fn part_text(part: Part, vocabulary: Vocabulary, rng: &mut impl Rng) -> String {
+    let phrase = pick(&all_phrasings(part.primitive, vocabulary), rng);
     constrained(phrase, part, rng)
 }
 
-/// A part said anew as a gerund ("walking ahead for two seconds").
-fn part_gerund(part: Part, rng: &mut impl Rng) -> String {
-    let gerunds: Vec<String> = all_phrasings(part.primitive)
+/// A part said anew as a gerund in `vocabulary` ("walking ahead for two seconds").
+fn part_gerund(part: Part, vocabulary: Vocabulary, rng: &mut impl Rng) -> String {
+    let gerunds: Vec<String> = all_phrasings(part.primitive, vocabulary)
         .into_iter()
         .filter_map(gerund)
         .collect();
@@ -568,10 +779,16 @@ fn fill(form: &str, parts: &[(&str, String)]) -> String {
     })
 }
 
-/// A random wide paraphrase of `shape`; a single part is said as a gerund in a frame
-/// ([`SINGLE_GERUND_FORMS`]) with probability `single_gerunds` (0 or below: never, and no random
-/// draw is spent on it, so the wordings are as before the option existed; above 1: always).
-pub fn paraphrase(shape: &Shape, single_gerunds: f64, rng: &mut impl Rng) -> String {
+/// A random wide paraphrase of `shape`, its parts said from `vocabulary`; a single part is said
+/// as a gerund in a frame ([`SINGLE_GERUND_FORMS`]) with probability `single_gerunds` (0 or
+/// below: never, and no random draw is spent on it, so the wordings are as before the option
+/// existed; above 1: always).
+pub fn paraphrase(
+    shape: &Shape,
+    single_gerunds: f64,
+    vocabulary: Vocabulary,
+    rng: &mut impl Rng,
+) -> String {
     let core = match *shape {
         Shape::Single(
             part @ Part {
@@ -582,23 +799,23 @@ pub fn paraphrase(shape: &Shape, single_gerunds: f64, rng: &mut impl Rng) -> Str
             format!(
                 "{}, {}",
                 constraint_text(c, rng),
-                pick(&all_phrasings(part.primitive), rng)
+                pick(&all_phrasings(part.primitive, vocabulary), rng)
             )
         }
         Shape::Single(part) if single_gerunds > 0.0 && rng.random_bool(single_gerunds.min(1.0)) => {
             fill(
                 pick(&SINGLE_GERUND_FORMS, rng),
-                &[("{g}", part_gerund(part, rng))],
+                &[("{g}", part_gerund(part, vocabulary, rng))],
             )
         }
-        Shape::Single(part) => part_text(part, rng),
+        Shape::Single(part) => part_text(part, vocabulary, rng),
         Shape::Sequence(first, second) if rng.random_bool(0.5) => {
             let form = pick(&SEQUENCE_FORMS, rng);
             let parts = [
-                ("{ga}", part_gerund(first, rng)),
-                ("{gb}", part_gerund(second, rng)),
-                ("{a}", part_text(first, rng)),
-                ("{b}", part_text(second, rng)),
+                ("{ga}", part_gerund(first, vocabulary, rng)),
+                ("{gb}", part_gerund(second, vocabulary, rng)),
+                ("{a}", part_text(first, vocabulary, rng)),
+                ("{b}", part_text(second, vocabulary, rng)),
             ];
             fill(form, &parts)
         }
@@ -609,10 +826,13 @@ pub fn paraphrase(shape: &Shape, single_gerunds: f64, rng: &mut impl Rng) -> Str
             };
             let form = pick(&PARALLEL_FORMS, rng);
             let parts = [
-                ("{gt}", part_gerund(translation, rng)),
-                ("{gr}", pick(&all_gerunds(turn), rng).to_string()),
-                ("{t}", part_text(translation, rng)),
-                ("{r}", part_text(turn_part, rng)),
+                ("{gt}", part_gerund(translation, vocabulary, rng)),
+                (
+                    "{gr}",
+                    pick(&all_gerunds(turn, vocabulary), rng).to_string(),
+                ),
+                ("{t}", part_text(translation, vocabulary, rng)),
+                ("{r}", part_text(turn_part, vocabulary, rng)),
             ];
             fill(form, &parts)
         }
@@ -623,21 +843,24 @@ pub fn paraphrase(shape: &Shape, single_gerunds: f64, rng: &mut impl Rng) -> Str
                 &WIDE_SEQUENCE_CONNECTIVES,
             ]
             .concat();
-            let first = part_text(first, rng);
+            let first = part_text(first, vocabulary, rng);
             let connective = pick(&connectives, rng);
-            format!("{first}{connective}{}", part_text(second, rng))
+            format!("{first}{connective}{}", part_text(second, vocabulary, rng))
         }
         Shape::Parallel(translation, turn) => {
-            let translation = part_text(translation, rng);
+            let translation = part_text(translation, vocabulary, rng);
             if rng.random_bool(0.5) {
                 let connectives = [&PARALLEL_CONNECTIVES[..], &WIDE_PARALLEL_CONNECTIVES].concat();
                 let connective = pick(&connectives, rng);
-                format!("{translation}{connective}{}", pick(&all_gerunds(turn), rng))
+                format!(
+                    "{translation}{connective}{}",
+                    pick(&all_gerunds(turn, vocabulary), rng)
+                )
             } else {
                 let conjunctions =
                     [&PARALLEL_CONJUNCTIONS[..], &WIDE_PARALLEL_CONJUNCTIONS].concat();
                 let (between, after) = conjunctions[rng.random_range(0..conjunctions.len())];
-                let imperative = pick(&all_phrasings(turn), rng);
+                let imperative = pick(&all_phrasings(turn, vocabulary), rng);
                 format!("{translation}{between}{imperative}{after}")
             }
         }
@@ -670,8 +893,27 @@ pub fn wide_wordings(
 ) -> Result<Vec<String>, ParseError> {
     let shape = Shape::of(instruction)?;
     Ok(distinct_draws(instruction, count, || {
-        paraphrase(&shape, single_gerunds, rng)
+        paraphrase(&shape, single_gerunds, Vocabulary::Wide, rng)
     }))
+}
+
+/// `count` distinct paraphrases of the grammar instruction `instruction` with every part said
+/// in [`broad_phrasings`]' verbs (fewer when the draws run out; the instruction itself is not
+/// among them).
+///
+/// # Errors
+/// As [`Shape::of`].
+pub fn broad_wordings(
+    instruction: &str,
+    count: usize,
+    rng: &mut impl Rng,
+) -> Result<Vec<String>, ParseError> {
+    let shape = Shape::of(instruction)?;
+    let mut said = distinct_draws(instruction, count + 1, || {
+        paraphrase(&shape, 0.0, Vocabulary::Broad, rng)
+    });
+    said.remove(0);
+    Ok(said)
 }
 
 #[cfg(test)]
@@ -698,25 +940,9 @@ mod tests {
             .collect()
     }
 
-    #[test]
-    fn every_primitive_has_gerunds_and_every_verb_its_ing_form() {
-        for p in Primitive::ALL {
-            let phrasings = all_phrasings(p);
-            let gerunds: Vec<String> = phrasings.iter().copied().filter_map(gerund).collect();
-            assert!(gerunds.len() >= 4, "{p:?}: {gerunds:?}");
-            for phrase in phrasings {
-                assert!(
-                    gerund(phrase).is_some() || phrase.starts_with("side step"),
-                    "no gerund of '{phrase}'"
-                );
-            }
-        }
-        assert_eq!(gerund("back up").as_deref(), Some("backing up"));
-        assert_eq!(gerund("run").as_deref(), Some("running"));
-    }
-
-    #[test]
-    fn wide_words_avoid_the_words_of_the_paraphrase_sets() {
+    /// Whether a word may appear in a training phrasing that must avoid the paraphrase sets
+    /// `sets`: the grammar's words and gerunds, and the function words, are always allowed.
+    fn training_word_allowed(sets: &[&str]) -> impl Fn(&str) -> bool + use<> {
         let grammar_gerunds: Vec<String> = Primitive::ALL
             .iter()
             .flat_map(|p| p.phrasings().iter().copied().filter_map(gerund))
@@ -728,10 +954,38 @@ mod tests {
             &grammar_words,
         ]
         .concat();
-        let allowed = word_check::allowed_words(&common);
+        word_check::allowed_words(&common, sets)
+    }
+
+    #[test]
+    fn every_primitive_has_gerunds_and_every_verb_its_ing_form() {
+        for vocabulary in [Vocabulary::Wide, Vocabulary::Broad] {
+            for p in Primitive::ALL {
+                let phrasings = all_phrasings(p, vocabulary);
+                let gerunds: Vec<String> = phrasings.iter().copied().filter_map(gerund).collect();
+                assert!(gerunds.len() >= 4, "{p:?}: {gerunds:?}");
+                for phrase in phrasings {
+                    assert!(
+                        gerund(phrase).is_some() || phrase.starts_with("side step"),
+                        "no gerund of '{phrase}'"
+                    );
+                }
+            }
+        }
+        assert_eq!(gerund("back up").as_deref(), Some("backing up"));
+        assert_eq!(gerund("run").as_deref(), Some("running"));
+    }
+
+    #[test]
+    fn wide_words_avoid_the_words_of_the_paraphrase_sets() {
+        let allowed = training_word_allowed(&word_check::WIDE_CHECKED_SETS);
         let wide_ing: Vec<String> = Primitive::ALL
             .iter()
-            .flat_map(|&p| all_phrasings(p).into_iter().filter_map(gerund))
+            .flat_map(|&p| {
+                all_phrasings(p, Vocabulary::Wide)
+                    .into_iter()
+                    .filter_map(gerund)
+            })
             .collect();
         let forms: Vec<String> = SEQUENCE_FORMS
             .iter()
@@ -771,6 +1025,89 @@ mod tests {
                     "'{phrase}' is in the grammar"
                 );
                 assert!(!extra_phrasings(p).contains(phrase), "'{phrase}' twice");
+            }
+        }
+    }
+
+    #[test]
+    fn broad_words_avoid_the_words_of_the_held_out_and_fresh_sets() {
+        let allowed =
+            training_word_allowed(&["paraphrases_heldout.jsonl", "paraphrases_fresh40.jsonl"]);
+        let gerunds = Primitive::ALL.iter().flat_map(|&p| {
+            all_phrasings(p, Vocabulary::Broad)
+                .into_iter()
+                .filter_map(gerund)
+        });
+        let texts = Primitive::ALL
+            .iter()
+            .flat_map(|&p| broad_phrasings(p).iter().chain(broad_gerunds(p)))
+            .map(|s| s.to_string())
+            .chain(gerunds);
+        for text in texts {
+            for word in word_check::words(&text) {
+                assert!(
+                    allowed(word),
+                    "'{word}' of '{text}' is a word of the held-out or fresh set"
+                );
+            }
+        }
+        for p in Primitive::ALL {
+            let wide = all_phrasings(p, Vocabulary::Wide);
+            for phrase in broad_phrasings(p) {
+                assert!(
+                    crate::parse(phrase).is_err(),
+                    "'{phrase}' is in the grammar"
+                );
+                assert!(!wide.contains(phrase), "'{phrase}' is a wide phrasing");
+            }
+            for g in broad_gerunds(p) {
+                assert!(!all_gerunds(p, Vocabulary::Wide).contains(g), "'{g}' twice");
+            }
+        }
+    }
+
+    #[test]
+    fn broad_wordings_say_every_part_in_a_broad_verb() {
+        let broad_verb = |text: &str, primitive: Primitive| {
+            let phrasings = broad_phrasings(primitive);
+            let gerunds = phrasings.iter().copied().filter_map(gerund);
+            phrasings
+                .iter()
+                .chain(broad_gerunds(primitive))
+                .map(|p| p.to_string())
+                .chain(gerunds)
+                .any(|p| text.contains(&p))
+        };
+        let seeded = || ChaCha8Rng::seed_from_u64(5);
+        for (instruction, parts) in [
+            ("pivot right", &[][..]),
+            ("turn right", &[Primitive::TurnRight][..]),
+            ("step left for 3 steps", &[Primitive::StepLeft][..]),
+            (
+                "walk forward while turning left",
+                &[Primitive::WalkForward, Primitive::TurnLeft][..],
+            ),
+            (
+                "stop for 2 seconds then walk backward",
+                &[Primitive::Stop, Primitive::WalkBackward][..],
+            ),
+        ] {
+            let Ok(said) = broad_wordings(instruction, 12, &mut seeded()) else {
+                assert!(parts.is_empty(), "{instruction} is in the grammar");
+                continue;
+            };
+            assert_eq!(said.len(), 12, "{said:?}");
+            assert_eq!(
+                said,
+                broad_wordings(instruction, 12, &mut seeded()).unwrap()
+            );
+            let distinct: std::collections::HashSet<&String> = said.iter().collect();
+            assert_eq!(distinct.len(), said.len());
+            for text in &said {
+                assert_ne!(text, instruction);
+                for &p in parts {
+                    assert!(broad_verb(text, p), "'{text}' says {p:?} in no broad verb");
+                }
             }
         }
     }
@@ -839,7 +1176,7 @@ mod tests {
     #[test]
     fn single_gerunds_say_single_parts_as_gerunds_and_leave_compositions_alone() {
         let seeded = || ChaCha8Rng::seed_from_u64(3);
-        let turn_gerunds: Vec<String> = all_phrasings(Primitive::TurnRight)
+        let turn_gerunds: Vec<String> = all_phrasings(Primitive::TurnRight, Vocabulary::Wide)
             .into_iter()
             .filter_map(gerund)
             .collect();

@@ -1132,7 +1132,7 @@ fn an_ensemble_of_distilled_students_averages_their_instruction_codes() -> anyho
     let rounded = ensemble.rounded(Precision::F32)?;
     assert_eq!(rounded.model.session(&embedding)?.step(&state)?, step);
     // Only students of one teacher join, at least two, none an ensemble; a refusal writes
-    // nothing, and an ensemble is not distilled further.
+    // nothing.
     for refused in [
         vec![students[0].clone()],
         vec![students[0].clone(), other_teachers],
@@ -1155,16 +1155,55 @@ fn an_ensemble_of_distilled_students_averages_their_instruction_codes() -> anyho
         ),
         Err(BehaviorError::Io { .. })
     ));
-    let further = InstructionDistiller::new(
-        &dir.join("ensemble"),
-        "toy-embedder",
-        &examples,
-        DistillationConfig::default(),
-    );
+    // An ensemble distils as one encoder: its own mean codes are the targets (the teacher fits
+    // itself exactly at the start), every member learns through the mean, and the body stays.
+    let config = DistillationConfig {
+        batch_size: 32,
+        learning_rate: 3e-3,
+        ..DistillationConfig::default()
+    };
+    let mut further =
+        InstructionDistiller::new(&dir.join("ensemble"), "toy-embedder", &examples, config)?;
+    let start = further.held_out_fit()?;
+    assert!(start.instructions.loss < 1e-10, "{start:?}");
+    let stats = further.epoch()?;
     assert!(
-        matches!(&further, Err(BehaviorError::NotDistillable(m)) if m.contains("ensemble")),
-        "{:?}",
-        further.err()
+        stats.held_out.wordings.loss < start.wordings.loss,
+        "{start:?} then {stats:?}"
+    );
+    further.save(&dir.join("ensemble_further"), "distilled as one")?;
+    let tensors = |name: &str| {
+        candle_core::safetensors::load(dir.join(name).join("behavior.safetensors"), &Device::Cpu)
+    };
+    let (before, after) = (tensors("ensemble")?, tensors("ensemble_further")?);
+    assert_eq!(before.len(), after.len());
+    let mut moved_members = std::collections::BTreeSet::new();
+    for (name, tensor) in &before {
+        let change = (tensor - &after[name])?
+            .abs()?
+            .flatten_all()?
+            .max(0)?
+            .to_scalar::<f32>()?;
+        if ilc_behavior::transformer::is_instruction_encoder_tensor(name) {
+            if change > 0.0 {
+                moved_members.insert(name.split('.').next().unwrap_or_default().to_string());
+            }
+        } else {
+            assert_eq!(change, 0.0, "{name} is the body's and must not move");
+        }
+    }
+    assert!(
+        ["embedding_encoder", "instruction1", "instruction2"]
+            .iter()
+            .all(|m| moved_members.contains(*m)),
+        "{moved_members:?}"
+    );
+    assert_eq!(
+        TrainedBehavior::load(&dir.join("ensemble_further"))?
+            .config
+            .model
+            .instruction_encoders,
+        3
     );
     std::fs::remove_dir_all(&dir)?;
     Ok(())
