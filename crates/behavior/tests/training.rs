@@ -866,6 +866,29 @@ fn interpolation_mixes_the_weights_of_one_lineage_only() -> anyhow::Result<()> {
 }
 
 /// A toy transformer trained one epoch, saved as `dir/teacher`; returns its trainer.
+/// The largest change of each tensor from the weights in `before` to those in `after` (folders
+/// with `behavior.safetensors` holding the same tensor names).
+fn tensor_changes(
+    before: &std::path::Path,
+    after: &std::path::Path,
+) -> anyhow::Result<Vec<(String, f32)>> {
+    let load = |dir: &std::path::Path| {
+        candle_core::safetensors::load(dir.join("behavior.safetensors"), &candle_core::Device::Cpu)
+    };
+    let (old, new) = (load(before)?, load(after)?);
+    assert_eq!(old.len(), new.len());
+    old.iter()
+        .map(|(name, tensor)| {
+            let change = (tensor - &new[name])?
+                .abs()?
+                .flatten_all()?
+                .max(0)?
+                .to_scalar::<f32>()?;
+            Ok((name.clone(), change))
+        })
+        .collect()
+}
+
 fn toy_teacher(dir: &std::path::Path) -> anyhow::Result<BehaviorTrainer> {
     let (dataset, embeddings) = synthetic();
     let config = BehaviorTrainConfig {
@@ -957,20 +980,7 @@ fn distillation_teaches_the_encoder_only_and_generalises_to_held_out_instruction
         student.config.provenance.starts_with("teacher")
             && student.config.provenance.ends_with("distilled")
     );
-    let tensors = |name: &str| {
-        candle_core::safetensors::load(
-            dir.join(name).join("behavior.safetensors"),
-            &candle_core::Device::Cpu,
-        )
-    };
-    let (old, new) = (tensors("teacher")?, tensors("student")?);
-    assert_eq!(old.len(), new.len());
-    for (name, tensor) in &old {
-        let gap = (tensor - &new[name])?
-            .abs()?
-            .flatten_all()?
-            .max(0)?
-            .to_scalar::<f32>()?;
+    for (name, gap) in tensor_changes(&dir.join("teacher"), &dir.join("student"))? {
         assert_eq!(
             gap > 0.0,
             name.starts_with("embedding_encoder."),
@@ -1019,7 +1029,14 @@ fn distillation_teaches_the_encoder_only_and_generalises_to_held_out_instruction
     adapted.save(&dir.join("adapted"), "adapted")?;
     let loaded = TrainedBehavior::load(&dir.join("adapted"))?;
     assert_eq!(loaded.config.model.embedding_adapter, 8);
-    assert_eq!(tensors("adapted")?.len(), old.len() + 4);
+    let tensor_count = |name: &str| {
+        candle_core::safetensors::load(
+            dir.join(name).join("behavior.safetensors"),
+            &candle_core::Device::Cpu,
+        )
+        .map(|tensors| tensors.len())
+    };
+    assert_eq!(tensor_count("adapted")?, tensor_count("teacher")? + 4);
     // Noise on the wording embeddings is drawn from the seed: same seed, same student.
     let noisy = DistillationConfig {
         embedding_noise: 0.3,
@@ -1172,19 +1189,9 @@ fn an_ensemble_of_distilled_students_averages_their_instruction_codes() -> anyho
         "{start:?} then {stats:?}"
     );
     further.save(&dir.join("ensemble_further"), "distilled as one")?;
-    let tensors = |name: &str| {
-        candle_core::safetensors::load(dir.join(name).join("behavior.safetensors"), &Device::Cpu)
-    };
-    let (before, after) = (tensors("ensemble")?, tensors("ensemble_further")?);
-    assert_eq!(before.len(), after.len());
     let mut moved_members = std::collections::BTreeSet::new();
-    for (name, tensor) in &before {
-        let change = (tensor - &after[name])?
-            .abs()?
-            .flatten_all()?
-            .max(0)?
-            .to_scalar::<f32>()?;
-        if ilc_behavior::transformer::is_instruction_encoder_tensor(name) {
+    for (name, change) in tensor_changes(&dir.join("ensemble"), &dir.join("ensemble_further"))? {
+        if ilc_behavior::transformer::is_instruction_encoder_tensor(&name) {
             if change > 0.0 {
                 moved_members.insert(name.split('.').next().unwrap_or_default().to_string());
             }
