@@ -188,9 +188,9 @@ fn main() -> anyhow::Result<()> {
     let taught_parallel: std::collections::HashSet<&String> = parallel.iter().collect();
     anchors.retain(|a| !taught_parallel.contains(a));
     instructions.extend(parallel);
-    let mut broad_rng = ChaCha8Rng::seed_from_u64(args.seed);
-    broad_rng.set_stream(3);
     if args.broad_wordings > 0 {
+        let mut broad_rng = ChaCha8Rng::seed_from_u64(args.seed);
+        broad_rng.set_stream(3);
         for (instruction, said) in instructions.iter().zip(&mut wordings) {
             said.extend(paraphrase::broad_wordings(
                 instruction,
