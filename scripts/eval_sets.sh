@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # eval_generalization of one behavior folder on paraphrase sets (8 trials each), a JSON and a
 # log per set in $OUT (default results/).
-# Usage: OUT=DIR scripts/eval_sets.sh NAME FOLDER SET... (SET: dev dev2 dev3 dev4 heldout fresh34 fresh40)
+# Usage: OUT=DIR scripts/eval_sets.sh NAME FOLDER SET... (SET: dev dev2 dev3 dev4 heldout fresh34 fresh40 fresh41)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${OUT:-results}
