@@ -97,6 +97,7 @@ fn the_paraphrase_sets_are_new_language_with_canonical_meanings() {
         "paraphrases_fresh34.jsonl",
         "paraphrases_dev3.jsonl",
         "paraphrases_dev4.jsonl",
+        "paraphrases_fresh41.jsonl",
     ] {
         check_paraphrase_set(file);
     }
@@ -108,6 +109,7 @@ fn check_paraphrase_set(file: &str) {
         .join(file);
     let text = std::fs::read_to_string(path).expect("paraphrase set");
     let mut categories = std::collections::HashSet::new();
+    let mut in_grammar = Vec::new();
     for line in text.lines().filter(|l| !l.trim().is_empty()) {
         let value: serde_json::Value = serde_json::from_str(line).expect("JSON line");
         let paraphrase = value["text"].as_str().expect("text");
@@ -118,11 +120,14 @@ fn check_paraphrase_set(file: &str) {
                 .unwrap_or_else(|e| panic!("'{canonical}': {e}"))
                 .category
         ));
-        assert!(
-            parse(paraphrase).is_err(),
-            "'{paraphrase}' is already in the grammar: not a paraphrase"
-        );
+        if parse(paraphrase).is_ok() {
+            in_grammar.push(paraphrase.to_string());
+        }
     }
+    assert!(
+        in_grammar.is_empty(),
+        "{file}: {in_grammar:?} already in the grammar: not paraphrases"
+    );
     assert_eq!(
         categories.len(),
         3,
