@@ -8,7 +8,8 @@
 //! `ilc_behavior::paraphrase` (the instruction itself first), are embedded, with `--anchors`
 //! more sampled compositions in their own wording only, and `--broad-wordings` more per taught
 //! instruction in verbs the wide banks lack; the encoder learns to give each wording its
-//! instruction's code. `--behavior` may be an ensemble: its members' mean code is then both the
+//! instruction's code (with `--keep-wide-codes`, only the broad wordings do: every other keeps the
+//! teacher's code of it). `--behavior` may be an ensemble: its members' mean code is then both the
 //! target and the student.
 //!
 //! Writes `taught.txt` and `anchors.txt` (the instructions, one per line), `distillation.csv`
@@ -70,6 +71,11 @@ struct Args {
     /// without them.
     #[arg(long, default_value_t = 0)]
     broad_wordings: usize,
+    /// Teach every wording but the broad ones the teacher's own code of it (learning without
+    /// forgetting), so that only the broad wordings move the encoder towards their
+    /// instructions' codes and every wording the teacher reads keeps its meaning.
+    #[arg(long)]
+    keep_wide_codes: bool,
     /// Times each primitive and constrained instruction's own wording is taught per epoch
     /// (1: as often as each of its other wordings), so that the grammar's few short
     /// instructions keep the teacher's codes among many compositions.
@@ -188,15 +194,15 @@ fn main() -> anyhow::Result<()> {
     let taught_parallel: std::collections::HashSet<&String> = parallel.iter().collect();
     anchors.retain(|a| !taught_parallel.contains(a));
     instructions.extend(parallel);
+    let mut broad_texts = std::collections::HashSet::new();
     if args.broad_wordings > 0 {
         let mut broad_rng = ChaCha8Rng::seed_from_u64(args.seed);
         broad_rng.set_stream(3);
         for (instruction, said) in instructions.iter().zip(&mut wordings) {
-            said.extend(paraphrase::broad_wordings(
-                instruction,
-                args.broad_wordings,
-                &mut broad_rng,
-            )?);
+            let broad =
+                paraphrase::broad_wordings(instruction, args.broad_wordings, &mut broad_rng)?;
+            broad_texts.extend(broad.iter().cloned());
+            said.extend(broad);
         }
     }
     wordings.extend(anchors.iter().map(|a| vec![a.clone()]));
@@ -242,6 +248,7 @@ fn main() -> anyhow::Result<()> {
                 program: program.clone(),
                 wording_embedding: by_text[wording.as_str()].clone(),
                 instruction_embedding: by_text[instruction.as_str()].clone(),
+                keep_own_code: args.keep_wide_codes && !broad_texts.contains(wording),
             });
         }
     }
@@ -288,7 +295,7 @@ fn main() -> anyhow::Result<()> {
         "{elapsed_precise} [{bar:30}] epoch {pos}/{len} {msg}",
     )?);
     let provenance = format!(
-        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, seed {}",
+        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, wide wordings keeping their own codes {}, seed {}",
         instructions.len() - anchor_count,
         args.compositions,
         args.parallel_compositions,
@@ -304,6 +311,7 @@ fn main() -> anyhow::Result<()> {
         args.learning_rate,
         args.probe_weight,
         args.embedding_noise,
+        args.keep_wide_codes,
         args.seed
     );
     for _ in 0..args.epochs {

@@ -6,7 +6,9 @@
 //! instruction. So the encoder can be taught new wordings without physics: for each wording of
 //! a grammar instruction (from [`crate::paraphrase`]), move its code towards the code the
 //! trained encoder gives the instruction itself, the teacher's codes being fixed before the
-//! first step. Only the encoder's weights change (and those of an instruction adapter before
+//! first step; a wording marked [`DistillationExample::keep_own_code`] is taught the teacher's
+//! code of the wording itself instead, so that what the teacher already reads stays put while
+//! the other wordings move. Only the encoder's weights change (and those of an instruction adapter before
 //! it, [`crate::transformer::BehaviorConfig::embedding_adapter`], which the distillation may
 //! add for capacity); the rest of the transformer, its input statistics and its program probe
 //! are kept as they are.
@@ -90,6 +92,11 @@ pub struct DistillationExample {
     pub wording_embedding: Vec<f32>,
     /// The sentence embedding of the instruction itself.
     pub instruction_embedding: Vec<f32>,
+    /// Teach this wording the teacher's own code of it instead of its instruction's (learning
+    /// without forgetting): a wording the teacher already reads keeps what it meant, so that
+    /// only the other wordings move the encoder. Held-out wordings are always measured against
+    /// their instruction's code.
+    pub keep_own_code: bool,
 }
 
 /// How far the codes of a set of wordings are from their instructions'.
@@ -264,7 +271,7 @@ impl InstructionDistiller {
                 held_out.len()
             )));
         }
-        let rows = |set: &[&DistillationExample]| -> Result<Rows, BehaviorError> {
+        let rows = |set: &[&DistillationExample], keep: bool| -> Result<Rows, BehaviorError> {
             let standardised =
                 |pick: fn(&DistillationExample) -> &[f32]| -> candle_core::Result<Tensor> {
                     let flat: Vec<f32> = set
@@ -273,8 +280,18 @@ impl InstructionDistiller {
                         .collect();
                     Tensor::from_vec(flat, (set.len(), dim), &device)
                 };
-            let instructions = standardised(|e| &e.instruction_embedding)?;
-            let codes = in_chunks(&instructions, |x| model.encode_instruction(x))?.detach();
+            let target_embeddings = if keep {
+                standardised(|e| {
+                    if e.keep_own_code {
+                        &e.wording_embedding
+                    } else {
+                        &e.instruction_embedding
+                    }
+                })?
+            } else {
+                standardised(|e| &e.instruction_embedding)?
+            };
+            let codes = in_chunks(&target_embeddings, |x| model.encode_instruction(x))?.detach();
             let targets: Vec<u8> = set
                 .iter()
                 .flat_map(|e| probe::targets(&e.program))
@@ -291,7 +308,11 @@ impl InstructionDistiller {
             .copied()
             .filter(|e| e.wording_embedding == e.instruction_embedding)
             .collect();
-        let (train, held_out, held_out_own) = (rows(&train)?, rows(&held_out)?, rows(&own)?);
+        let (train, held_out, held_out_own) = (
+            rows(&train, true)?,
+            rows(&held_out, false)?,
+            rows(&own, false)?,
+        );
         Ok(Self {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             config,

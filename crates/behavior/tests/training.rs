@@ -865,7 +865,6 @@ fn interpolation_mixes_the_weights_of_one_lineage_only() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// A toy transformer trained one epoch, saved as `dir/teacher`; returns its trainer.
 /// The largest change of each tensor from the weights in `before` to those in `after` (folders
 /// with `behavior.safetensors` holding the same tensor names).
 fn tensor_changes(
@@ -889,6 +888,7 @@ fn tensor_changes(
         .collect()
 }
 
+/// A toy transformer trained one epoch, saved as `dir/teacher`; returns its trainer.
 fn toy_teacher(dir: &std::path::Path) -> anyhow::Result<BehaviorTrainer> {
     let (dataset, embeddings) = synthetic();
     let config = BehaviorTrainConfig {
@@ -935,6 +935,7 @@ fn styled_wordings(
                 program: program.clone(),
                 wording_embedding: embedding.iter().zip(style).map(|(e, s)| e + s).collect(),
                 instruction_embedding: embedding.clone(),
+                keep_own_code: false,
             });
         }
     }
@@ -1076,6 +1077,42 @@ fn distillation_teaches_the_encoder_only_and_generalises_to_held_out_instruction
         TrainedBehavior::load(&dir.join("adapted")),
         Err(BehaviorError::Config { .. })
     ));
+    std::fs::remove_dir_all(&dir)?;
+    Ok(())
+}
+
+#[test]
+fn wordings_that_keep_their_own_codes_teach_only_the_others() -> anyhow::Result<()> {
+    use ilc_behavior::distillation::{DistillationConfig, InstructionDistiller};
+    let dir = std::env::temp_dir().join(format!("ilc-keep-codes-{}", std::process::id()));
+    toy_teacher(&dir)?;
+    let teacher = dir.join("teacher");
+    let config = DistillationConfig {
+        batch_size: 32,
+        learning_rate: 3e-3,
+        ..DistillationConfig::default()
+    };
+    let taught = styled_wordings(&teacher)?;
+    let first_loss = |keep: &dyn Fn(usize) -> bool| -> anyhow::Result<f64> {
+        let mut examples = taught.clone();
+        for (i, example) in examples.iter_mut().enumerate() {
+            example.keep_own_code = keep(i);
+        }
+        let mut distiller =
+            InstructionDistiller::new(&teacher, "toy-embedder", &examples, config.clone())?;
+        Ok(distiller.epoch()?.train_loss)
+    };
+    let all_taught = first_loss(&|_| false)?;
+    let all_kept = first_loss(&|_| true)?;
+    let half_kept = first_loss(&|i| i % 2 == 0)?;
+    assert!(
+        all_kept < all_taught * 1e-3,
+        "kept codes are the student's own at the start: {all_kept} vs {all_taught}"
+    );
+    assert!(
+        half_kept > all_kept && half_kept < all_taught,
+        "{all_kept} < {half_kept} < {all_taught}"
+    );
     std::fs::remove_dir_all(&dir)?;
     Ok(())
 }
