@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Session 40: the default ensemble (ensemble39) distilled as one encoder, with broad verbs.
+# Extra arguments go to distill_instructions.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 ./target/release/examples/distill_instructions \
@@ -7,4 +8,4 @@ cd "$(dirname "$0")/../.."
   --compositions 3000 --parallel-compositions 600 --wordings 8 --broad-wordings "${BROAD:-6}" \
   --anchors 4000 --single-gerunds 0.5 --own-repeats 8 --epochs "${EPOCHS:-8}" \
   --learning-rate "${LR:-3e-4}" --probe-weight 1.0 --embedding-cache runs/cache40.bin \
-  --seed 40 --order-aware-pooling
+  --seed 40 --order-aware-pooling "$@"

@@ -3,9 +3,4 @@
 # keeping the teacher's own code of it, so that only the broad verbs move the encoder.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-./target/release/examples/distill_instructions \
-  --behavior assets/behavior/ensemble39 --out "${OUT:-runs/keep41}" \
-  --compositions 3000 --parallel-compositions 600 --wordings 8 --broad-wordings "${BROAD:-6}" \
-  --anchors 4000 --single-gerunds 0.5 --own-repeats 8 --epochs "${EPOCHS:-8}" \
-  --learning-rate "${LR:-3e-4}" --probe-weight 1.0 --embedding-cache runs/cache40.bin \
-  --seed 40 --order-aware-pooling --keep-wide-codes
+OUT=${OUT:-runs/keep41} results/session40/distill.sh --keep-wide-codes
