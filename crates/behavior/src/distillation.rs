@@ -8,9 +8,9 @@
 //! trained encoder gives the instruction itself, the teacher's codes being fixed before the
 //! first step; a wording marked [`DistillationExample::keep_own_code`] is taught the teacher's
 //! code of the wording itself instead, so that what the teacher already reads stays put while
-//! the other wordings move. Only the encoder's weights change (and those of an instruction adapter before
-//! it, [`crate::transformer::BehaviorConfig::embedding_adapter`], which the distillation may
-//! add for capacity); the rest of the transformer, its input statistics and its program probe
+//! the other wordings move. Only the encoder's weights change (and those of an instruction
+//! adapter before it, [`crate::transformer::BehaviorConfig::embedding_adapter`], which the
+//! distillation may add for capacity); the rest of the transformer, its input statistics and its program probe
 //! are kept as they are.
 //!
 //! A tenth of the instructions (by a hash of their text) is held out, with every wording of
@@ -97,6 +97,18 @@ pub struct DistillationExample {
     /// only the other wordings move the encoder. Held-out wordings are always measured against
     /// their instruction's code.
     pub keep_own_code: bool,
+}
+
+impl DistillationExample {
+    /// The embedding whose teacher code this wording is taught: its own when it keeps its code,
+    /// its instruction's otherwise.
+    fn target_embedding(&self) -> &[f32] {
+        if self.keep_own_code {
+            &self.wording_embedding
+        } else {
+            &self.instruction_embedding
+        }
+    }
 }
 
 /// How far the codes of a set of wordings are from their instructions'.
@@ -271,7 +283,9 @@ impl InstructionDistiller {
                 held_out.len()
             )));
         }
-        let rows = |set: &[&DistillationExample], keep: bool| -> Result<Rows, BehaviorError> {
+        let rows = |set: &[&DistillationExample],
+                    target: fn(&DistillationExample) -> &[f32]|
+         -> Result<Rows, BehaviorError> {
             let standardised =
                 |pick: fn(&DistillationExample) -> &[f32]| -> candle_core::Result<Tensor> {
                     let flat: Vec<f32> = set
@@ -280,18 +294,8 @@ impl InstructionDistiller {
                         .collect();
                     Tensor::from_vec(flat, (set.len(), dim), &device)
                 };
-            let target_embeddings = if keep {
-                standardised(|e| {
-                    if e.keep_own_code {
-                        &e.wording_embedding
-                    } else {
-                        &e.instruction_embedding
-                    }
-                })?
-            } else {
-                standardised(|e| &e.instruction_embedding)?
-            };
-            let codes = in_chunks(&target_embeddings, |x| model.encode_instruction(x))?.detach();
+            let codes =
+                in_chunks(&standardised(target)?, |x| model.encode_instruction(x))?.detach();
             let targets: Vec<u8> = set
                 .iter()
                 .flat_map(|e| probe::targets(&e.program))
@@ -309,9 +313,9 @@ impl InstructionDistiller {
             .filter(|e| e.wording_embedding == e.instruction_embedding)
             .collect();
         let (train, held_out, held_out_own) = (
-            rows(&train, true)?,
-            rows(&held_out, false)?,
-            rows(&own, false)?,
+            rows(&train, DistillationExample::target_embedding)?,
+            rows(&held_out, |e| &e.instruction_embedding)?,
+            rows(&own, |e| &e.instruction_embedding)?,
         );
         Ok(Self {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
