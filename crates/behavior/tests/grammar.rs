@@ -98,6 +98,7 @@ fn the_paraphrase_sets_are_new_language_with_canonical_meanings() {
         "paraphrases_dev3.jsonl",
         "paraphrases_dev4.jsonl",
         "paraphrases_fresh41.jsonl",
+        "paraphrases_fresh42.jsonl",
     ] {
         check_paraphrase_set(file);
     }
