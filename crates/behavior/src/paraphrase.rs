@@ -201,9 +201,13 @@ pub fn wide_gerunds(primitive: Primitive) -> &'static [&'static str] {
 
 /// Phrasings of `primitive` in verbs the wide banks lack ("pivot right", "scoot to the left",
 /// "freeze"), taught since session 40. Some are words of the development sets, which therefore
-/// no longer measure these verbs; they avoid the words of the held-out set and of the fresh set
-/// written before them (`paraphrases_fresh40.jsonl`), which stay measures of unseen wordings (a
-/// test checks). A wording of [`broad_wordings`] says each of its parts in one of these.
+/// no longer measure these verbs; they avoid the words of the held-out set and of the fresh sets
+/// written before them (`paraphrases_fresh40.jsonl`, `paraphrases_fresh42.jsonl`), which stay
+/// measures of unseen wordings (a test checks). The turns are rotations on the spot: verbs of a
+/// curved path ("veer", "bear", "arc"), which session 40 taught as turns, are gone since session
+/// 42, because a walk that veers left is a walk while turning, and teaching them as turns on the
+/// spot made leftward side-steps read as turns as well. A wording of [`broad_wordings`] says
+/// each of its parts in one of these.
 pub fn broad_phrasings(primitive: Primitive) -> &'static [&'static str] {
     match primitive {
         Primitive::Stop => &[
@@ -250,7 +254,6 @@ pub fn broad_phrasings(primitive: Primitive) -> &'static [&'static str] {
         Primitive::StepLeft => &[
             "scoot left",
             "scoot to the left",
-            "scoot leftward",
             "strafe left",
             "strafe to the left",
             "sashay left",
@@ -263,7 +266,6 @@ pub fn broad_phrasings(primitive: Primitive) -> &'static [&'static str] {
         Primitive::StepRight => &[
             "scoot right",
             "scoot to the right",
-            "scoot rightward",
             "strafe right",
             "strafe to the right",
             "sashay right",
@@ -278,32 +280,24 @@ pub fn broad_phrasings(primitive: Primitive) -> &'static [&'static str] {
             "pivot to the left",
             "face left",
             "face to the left",
-            "bear left",
-            "veer left",
-            "veer to the left",
-            "curve left",
-            "curve to the left",
-            "arc left",
-            "arc to the left",
-            "bank left",
-            "swerve left",
-            "angle left",
+            "twirl left",
+            "twirl to the left",
+            "whirl left",
+            "whirl to the left",
+            "pirouette left",
+            "pirouette to the left",
         ],
         Primitive::TurnRight => &[
             "pivot right",
             "pivot to the right",
             "face right",
             "face to the right",
-            "bear right",
-            "veer right",
-            "veer to the right",
-            "curve right",
-            "curve to the right",
-            "arc right",
-            "arc to the right",
-            "bank right",
-            "swerve right",
-            "angle right",
+            "twirl right",
+            "twirl to the right",
+            "whirl right",
+            "whirl to the right",
+            "pirouette right",
+            "pirouette to the right",
         ],
         Primitive::RunForward => &[
             "dart forward",
@@ -327,30 +321,22 @@ pub fn broad_gerunds(primitive: Primitive) -> &'static [&'static str] {
         Primitive::TurnLeft => &[
             "pivoting left",
             "pivoting to the left",
-            "veering left",
-            "veering to the left",
-            "curving left",
-            "curving to the left",
-            "arcing left",
-            "arcing to the left",
-            "bearing left",
-            "banking left",
-            "swerving left",
-            "angling left",
+            "twirling left",
+            "twirling to the left",
+            "whirling left",
+            "whirling to the left",
+            "pirouetting left",
+            "pirouetting to the left",
         ],
         Primitive::TurnRight => &[
             "pivoting right",
             "pivoting to the right",
-            "veering right",
-            "veering to the right",
-            "curving right",
-            "curving to the right",
-            "arcing right",
-            "arcing to the right",
-            "bearing right",
-            "banking right",
-            "swerving right",
-            "angling right",
+            "twirling right",
+            "twirling to the right",
+            "whirling right",
+            "whirling to the right",
+            "pirouetting right",
+            "pirouetting to the right",
         ],
         _ => &[],
     }
@@ -366,7 +352,7 @@ pub enum Vocabulary {
 }
 
 /// Ways of saying "for N seconds": `{n}` is the count, `{u}` "second" or "seconds".
-const SECONDS_FORMS: [&str; 7] = [
+const SECONDS_FORMS: [&str; 8] = [
     "for {n} {u}",
     "for {n} full {u}",
     "for {n} whole {u}",
@@ -374,17 +360,31 @@ const SECONDS_FORMS: [&str; 7] = [
     "during {n} {u}",
     "for the next {n} {u}",
     "for {n} {s}",
+    "{n} {u}",
 ];
 /// Ways of saying "for N steps": `{n}` is the count, `{u}` "step" or "steps", `{s}` the
 /// other noun's form.
-const STEPS_FORMS: [&str; 6] = [
+const STEPS_FORMS: [&str; 7] = [
     "for {n} {u}",
     "for {n} full {u}",
     "taking {n} {u}",
     "lasting {n} {u}",
     "for the next {n} {u}",
     "for {n} {s}",
+    "{n} {u}",
 ];
+/// Ways of saying a count of one ("for a second", "a step").
+const SINGLE_COUNT_FORMS: [&str; 3] = ["for a single {u}", "for a {u}", "a {u}"];
+/// Step counts said before the direction of a translation ("three steps to the left", "walk two
+/// steps back"): `{n}` the count, `{u}` "step" or "steps", `{d}` one of the part's
+/// [`step_directions`].
+const COUNT_FIRST_FORMS: [&str; 2] = ["{n} {u} {d}", "walk {n} {u} {d}"];
+/// Probability that the second part of a sequence is said as its direction alone, when
+/// [`elided_directions`] has one.
+const ELISION_PROBABILITY: f64 = 0.3;
+/// Probability that a translation's step count is said before its direction
+/// ([`COUNT_FIRST_FORMS`]).
+const COUNT_FIRST_PROBABILITY: f64 = 0.2;
 /// Connectives for "then" beyond [`SEQUENCE_CONNECTIVES`] and [`EXTRA_SEQUENCE_CONNECTIVES`].
 const WIDE_SEQUENCE_CONNECTIVES: [&str; 9] = [
     " followed by ",
@@ -425,7 +425,9 @@ const WIDE_PREFIXES: [&str; 11] = [
     "alright, ",
     "ok ",
 ];
-const WIDE_SUFFIXES: [&str; 7] = [
+/// Suffixes beyond [`SUFFIXES`]; "right" in " right now" and " right here" is an intensifier, not
+/// a direction.
+const WIDE_SUFFIXES: [&str; 9] = [
     ", thank you",
     " if possible",
     " when ready",
@@ -433,23 +435,21 @@ const WIDE_SUFFIXES: [&str; 7] = [
     " promptly",
     " for now",
     " straight away",
+    " right now",
+    " right here",
 ];
 
 /// The -ing form of each verb a phrasing starts with, for parts said as gerunds ("after walking
 /// forward for 3 seconds, turn left"); "side step" phrasings have none.
-const GERUNDS: [(&str, &str); 100] = [
+const GERUNDS: [(&str, &str); 96] = [
     ("accelerate", "accelerating"),
     ("amble", "ambling"),
-    ("angle", "angling"),
-    ("arc", "arcing"),
     ("back", "backing"),
     ("backpedal", "backpedaling"),
     ("backstep", "backstepping"),
     ("backtrack", "backtracking"),
-    ("bank", "banking"),
     ("barrel", "barreling"),
     ("be", "being"),
-    ("bear", "bearing"),
     ("become", "becoming"),
     ("bolt", "bolting"),
     ("brake", "braking"),
@@ -458,7 +458,6 @@ const GERUNDS: [(&str, &str); 100] = [
     ("come", "coming"),
     ("continue", "continuing"),
     ("crab", "crabbing"),
-    ("curve", "curving"),
     ("dart", "darting"),
     ("drift", "drifting"),
     ("edge", "edging"),
@@ -481,6 +480,7 @@ const GERUNDS: [(&str, &str); 100] = [
     ("march", "marching"),
     ("move", "moving"),
     ("pause", "pausing"),
+    ("pirouette", "pirouetting"),
     ("pivot", "pivoting"),
     ("plod", "plodding"),
     ("press", "pressing"),
@@ -520,7 +520,6 @@ const GERUNDS: [(&str, &str); 100] = [
     ("strafe", "strafing"),
     ("stride", "striding"),
     ("stroll", "strolling"),
-    ("swerve", "swerving"),
     ("swivel", "swiveling"),
     ("tramp", "tramping"),
     ("translate", "translating"),
@@ -529,12 +528,13 @@ const GERUNDS: [(&str, &str); 100] = [
     ("trek", "trekking"),
     ("trudge", "trudging"),
     ("turn", "turning"),
+    ("twirl", "twirling"),
     ("twist", "twisting"),
-    ("veer", "veering"),
     ("wait", "waiting"),
     ("walk", "walking"),
     ("wander", "wandering"),
     ("wheel", "wheeling"),
+    ("whirl", "whirling"),
     ("withdraw", "withdrawing"),
     ("yaw", "yawing"),
     ("zoom", "zooming"),
@@ -730,7 +730,7 @@ fn constraint_text(constraint: Constraint, rng: &mut impl Rng) -> String {
         ),
     };
     if n == 1 && rng.random_bool(0.2) {
-        return format!("for a single {}", unit[0]);
+        return pick(&SINGLE_COUNT_FORMS, rng).replace("{u}", unit[0]);
     }
     let plural = usize::from(n != 1);
     pick(forms, rng)
@@ -758,8 +758,63 @@ fn constrained(phrase: &str, part: Part, rng: &mut impl Rng) -> String {
 /// A part said anew: one of its primitive's phrasings in `vocabulary` and its constraint, if
 /// any.
 fn part_text(part: Part, vocabulary: Vocabulary, rng: &mut impl Rng) -> String {
+    if vocabulary == Vocabulary::Wide
+        && let Some(text) = count_first(part, rng)
+    {
+        return text;
+    }
     let phrase = pick(&all_phrasings(part.primitive, vocabulary), rng);
     constrained(phrase, part, rng)
+}
+
+/// Where a translation may go when its step count is said first ("three steps *to the left*");
+/// "" for walking forward ("walk four steps"); empty for the others.
+fn step_directions(primitive: Primitive) -> &'static [&'static str] {
+    match primitive {
+        Primitive::WalkForward => &["forward", "ahead", ""],
+        Primitive::WalkBackward => &["back", "backward", "backwards"],
+        Primitive::StepLeft => &["left", "to the left", "to your left"],
+        Primitive::StepRight => &["right", "to the right", "to your right"],
+        _ => &[],
+    }
+}
+
+/// The second part of a sequence said as its direction alone when its verb would repeat the
+/// first's ("turn left for 3 seconds, then *right for 3 seconds*", "side step right, then *to
+/// the left*"): the directions of `second` when both parts walk, both side-step or both turn;
+/// empty otherwise.
+fn elided_directions(first: Primitive, second: Primitive) -> &'static [&'static str] {
+    use Primitive::*;
+    let same_verb = matches!(
+        (first, second),
+        (WalkForward | WalkBackward, WalkForward | WalkBackward)
+            | (StepLeft | StepRight, StepLeft | StepRight)
+            | (TurnLeft | TurnRight, TurnLeft | TurnRight)
+    );
+    match second {
+        _ if !same_verb => &[],
+        WalkForward => &["forward", "ahead"],
+        TurnLeft => &["left", "to the left"],
+        TurnRight => &["right", "to the right"],
+        translation => step_directions(translation),
+    }
+}
+
+/// A translation with a step count said count first ([`COUNT_FIRST_FORMS`]), with probability
+/// [`COUNT_FIRST_PROBABILITY`]; `None` otherwise, and for every other part without a draw.
+fn count_first(part: Part, rng: &mut impl Rng) -> Option<String> {
+    let Some(Constraint::Steps(n)) = part.constraint else {
+        return None;
+    };
+    let directions = step_directions(part.primitive);
+    if directions.is_empty() || !rng.random_bool(COUNT_FIRST_PROBABILITY) {
+        return None;
+    }
+    let text = pick(&COUNT_FIRST_FORMS, rng)
+        .replace("{n}", &count(n, rng))
+        .replace("{u}", if n == 1 { "step" } else { "steps" })
+        .replace("{d}", pick(directions, rng));
+    Some(text.trim_end().to_string())
 }
 
 /// A part said anew as a gerund in `vocabulary` ("walking ahead for two seconds").
@@ -843,9 +898,16 @@ pub fn paraphrase(
                 &WIDE_SEQUENCE_CONNECTIVES,
             ]
             .concat();
+            let directions = elided_directions(first.primitive, second.primitive);
             let first = part_text(first, vocabulary, rng);
             let connective = pick(&connectives, rng);
-            format!("{first}{connective}{}", part_text(second, vocabulary, rng))
+            let elide = vocabulary == Vocabulary::Wide && !directions.is_empty();
+            let second = if elide && rng.random_bool(ELISION_PROBABILITY) {
+                constrained(pick(directions, rng), second, rng)
+            } else {
+                part_text(second, vocabulary, rng)
+            };
+            format!("{first}{connective}{second}")
         }
         Shape::Parallel(translation, turn) => {
             let translation = part_text(translation, vocabulary, rng);
@@ -1000,9 +1062,13 @@ mod tests {
             .map(|s| s.to_string())
             .chain(forms);
         let conjunctions = WIDE_PARALLEL_CONJUNCTIONS.iter().flat_map(|(b, a)| [b, a]);
+        let directions = Primitive::ALL.iter().flat_map(|&p| step_directions(p));
         let fixed = SECONDS_FORMS
             .iter()
             .chain(&STEPS_FORMS)
+            .chain(&SINGLE_COUNT_FORMS)
+            .chain(&COUNT_FIRST_FORMS)
+            .chain(directions)
             .chain(&WIDE_SEQUENCE_CONNECTIVES)
             .chain(&WIDE_PARALLEL_CONNECTIVES)
             .chain(conjunctions)
@@ -1031,8 +1097,11 @@ mod tests {
 
     #[test]
     fn broad_words_avoid_the_words_of_the_held_out_and_fresh_sets() {
-        let allowed =
-            training_word_allowed(&["paraphrases_heldout.jsonl", "paraphrases_fresh40.jsonl"]);
+        let allowed = training_word_allowed(&[
+            "paraphrases_heldout.jsonl",
+            "paraphrases_fresh40.jsonl",
+            "paraphrases_fresh42.jsonl",
+        ]);
         let gerunds = Primitive::ALL.iter().flat_map(|&p| {
             all_phrasings(p, Vocabulary::Broad)
                 .into_iter()
@@ -1171,6 +1240,62 @@ mod tests {
         });
         assert!(wide.count() >= 10, "{all:?}");
         assert!(wide_wordings("fly away", 4, 0.0, &mut ChaCha8Rng::seed_from_u64(1)).is_err());
+    }
+
+    #[test]
+    fn translations_counted_in_steps_are_sometimes_said_count_first() {
+        let seeded = || ChaCha8Rng::seed_from_u64(5);
+        let count_first = |text: &String| {
+            ["steps left", "steps to the left", "steps to your left"]
+                .iter()
+                .any(|form| text.contains(form))
+        };
+        let sidestep = wide_wordings("step left for 3 steps", 60, 0.0, &mut seeded()).unwrap();
+        let first: Vec<&String> = sidestep.iter().filter(|t| count_first(t)).collect();
+        assert!(first.len() >= 4, "{sidestep:?}");
+        assert!(
+            first.iter().all(|t| t.contains('3') || t.contains("three")),
+            "{first:?}"
+        );
+        for instruction in ["turn left for 3 steps", "step left for 3 seconds"] {
+            let said = wide_wordings(instruction, 60, 0.0, &mut seeded()).unwrap();
+            assert!(!said.iter().any(|t| count_first(t)), "{said:?}");
+        }
+        let broad = broad_wordings("step left for 3 steps", 12, &mut seeded()).unwrap();
+        assert!(!broad.iter().any(count_first), "{broad:?}");
+    }
+
+    #[test]
+    fn a_repeated_verb_is_sometimes_left_out_of_the_second_part() {
+        let seeded = || ChaCha8Rng::seed_from_u64(6);
+        let turns = "turn left for 3 seconds then turn right for 2 seconds";
+        let said = wide_wordings(turns, 60, 0.0, &mut seeded()).unwrap();
+        let elided: Vec<&String> = said
+            .iter()
+            .filter(|t| {
+                SEQUENCE_CONNECTIVES
+                    .iter()
+                    .chain(&EXTRA_SEQUENCE_CONNECTIVES)
+                    .chain(&WIDE_SEQUENCE_CONNECTIVES)
+                    .any(|c| {
+                        t.contains(&format!("{c}right")) || t.contains(&format!("{c}to the right"))
+                    })
+            })
+            .collect();
+        assert!(elided.len() >= 3, "{said:?}");
+        assert!(
+            elided.iter().all(|t| t.contains('2') || t.contains("two")),
+            "{elided:?}"
+        );
+        for other in ["walk forward then turn right", "step left then turn right"] {
+            let said = wide_wordings(other, 60, 0.0, &mut seeded()).unwrap();
+            assert!(
+                !said
+                    .iter()
+                    .any(|t| t.contains("then right") || t.contains("then to the right")),
+                "{said:?}"
+            );
+        }
     }
 
     #[test]
