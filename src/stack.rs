@@ -18,7 +18,7 @@ use ilc_sim::{CassieModel, SimConfig};
 /// locomotion issue (`assets/README.md`).
 pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 
-/// The default behavior transformer (since session 39): trained on the demonstrations of
+/// The default behavior transformer (since session 42): trained on the demonstrations of
 /// [`DEFAULT_POLICY`] with order-aware instruction embeddings
 /// (`ilc_language::Pooling::MeanAndHalfDifference`, `assets/behavior/order30`), continued by one
 /// DAgger iteration on compositions it executed itself (`assets/behavior/dagger31`), then its
@@ -29,10 +29,14 @@ pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 /// commands, which the grammar's uniform draw had almost never shown it running past 3 s
 /// (`assets/behavior/ensemble38`); and last, the weights 0.35 of the way back from that body
 /// to the one before it (`interpolate_behavior --fraction 0.65`), which keeps the parallel
-/// commands and gives back the single side-steps and turns the new body had lost.
+/// commands and gives back the single side-steps and turns the new body had lost
+/// (`assets/behavior/ensemble39`); and since session 42 its nine encoders distilled as one
+/// (their mean code) on wordings with step counts said first, counts without "for" and a
+/// repeated verb left out ("turn left, then right"), then halfway back (`interpolate_behavior
+/// --fraction 0.5`; the body is unchanged).
 /// The shipped detectors, trained on mean-pooled embeddings, read its embeddings' mean block
 /// ([`GateArgs::config`]).
-pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ensemble39";
+pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ensemble42";
 
 /// The command-line options that pick the stack, shared by the protocol examples.
 #[derive(Debug, Clone, clap::Args)]

@@ -1259,7 +1259,7 @@ mod tests {
         );
         for instruction in ["turn left for 3 steps", "step left for 3 seconds"] {
             let said = wide_wordings(instruction, 60, 0.0, &mut seeded()).unwrap();
-            assert!(!said.iter().any(|t| count_first(t)), "{said:?}");
+            assert!(!said.iter().any(count_first), "{said:?}");
         }
         let broad = broad_wordings("step left for 3 steps", 12, &mut seeded()).unwrap();
         assert!(!broad.iter().any(count_first), "{broad:?}");
