@@ -205,9 +205,10 @@ pub fn wide_gerunds(primitive: Primitive) -> &'static [&'static str] {
 /// written before them (`paraphrases_fresh40.jsonl`, `paraphrases_fresh42.jsonl`), which stay
 /// measures of unseen wordings (a test checks). The turns are rotations on the spot: verbs of a
 /// curved path ("veer", "bear", "arc"), which session 40 taught as turns, are gone since session
-/// 42, because a walk that veers left is a walk while turning, and teaching them as turns on the
-/// spot made leftward side-steps read as turns as well. A wording of [`broad_wordings`] says
-/// each of its parts in one of these.
+/// 42, because a walk that veers left is a walk while turning. A wording of [`broad_wordings`]
+/// says each of its parts in one of these. Teaching them makes leftward side-steps in unfamiliar
+/// words read as "step left while turning left" (sessions 40 to 42, with or without the
+/// curved-path verbs), so the default transformer since session 42 was distilled without them.
 pub fn broad_phrasings(primitive: Primitive) -> &'static [&'static str] {
     match primitive {
         Primitive::Stop => &[
@@ -1242,6 +1243,11 @@ mod tests {
         assert!(wide_wordings("fly away", 4, 0.0, &mut ChaCha8Rng::seed_from_u64(1)).is_err());
     }
 
+    /// Whether every text holds the count, as a digit or a word.
+    fn all_say_count(texts: &[&String], digit: char, word: &str) -> bool {
+        texts.iter().all(|t| t.contains(digit) || t.contains(word))
+    }
+
     #[test]
     fn translations_counted_in_steps_are_sometimes_said_count_first() {
         let seeded = || ChaCha8Rng::seed_from_u64(5);
@@ -1253,10 +1259,7 @@ mod tests {
         let sidestep = wide_wordings("step left for 3 steps", 60, 0.0, &mut seeded()).unwrap();
         let first: Vec<&String> = sidestep.iter().filter(|t| count_first(t)).collect();
         assert!(first.len() >= 4, "{sidestep:?}");
-        assert!(
-            first.iter().all(|t| t.contains('3') || t.contains("three")),
-            "{first:?}"
-        );
+        assert!(all_say_count(&first, '3', "three"), "{first:?}");
         for instruction in ["turn left for 3 steps", "step left for 3 seconds"] {
             let said = wide_wordings(instruction, 60, 0.0, &mut seeded()).unwrap();
             assert!(!said.iter().any(count_first), "{said:?}");
@@ -1283,10 +1286,7 @@ mod tests {
             })
             .collect();
         assert!(elided.len() >= 3, "{said:?}");
-        assert!(
-            elided.iter().all(|t| t.contains('2') || t.contains("two")),
-            "{elided:?}"
-        );
+        assert!(all_say_count(&elided, '2', "two"), "{elided:?}");
         for other in ["walk forward then turn right", "step left then turn right"] {
             let said = wide_wordings(other, 60, 0.0, &mut seeded()).unwrap();
             assert!(
