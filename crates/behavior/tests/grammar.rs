@@ -99,6 +99,7 @@ fn the_paraphrase_sets_are_new_language_with_canonical_meanings() {
         "paraphrases_dev4.jsonl",
         "paraphrases_fresh41.jsonl",
         "paraphrases_fresh42.jsonl",
+        "paraphrases_fresh43.jsonl",
     ] {
         check_paraphrase_set(file);
     }
