@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Per-category accuracy of one model over the nine paraphrase sets, and over the five unseen.
+"""Per-category accuracy of one model over the paraphrase sets given, and over the unseen ones.
 
 Usage: results/session42/summary.py JSON...   (eval_generalization --json files, one per set)
 Every line counts once: a category's figure is the mean of its lines' accuracies.
@@ -8,7 +8,7 @@ import json
 import sys
 from collections import defaultdict
 
-UNSEEN = ("heldout", "fresh34", "fresh40", "fresh41", "fresh42")
+UNSEEN = ("heldout", "fresh34", "fresh40", "fresh41", "fresh42", "fresh43")
 groups = {"all": defaultdict(list), "unseen": defaultdict(list)}
 for path in sys.argv[1:]:
     data = json.load(open(path))

@@ -386,6 +386,25 @@ const ELISION_PROBABILITY: f64 = 0.3;
 /// Probability that a translation's step count is said before its direction
 /// ([`COUNT_FIRST_FORMS`]).
 const COUNT_FIRST_PROBABILITY: f64 = 0.2;
+/// Manners that keep a translation's heading ("step left *without turning*"), said after a part
+/// of a single or sequential wording, never of a parallel one, which turns.
+const STEADY_HEADING_MANNERS: [&str; 4] = [
+    "without turning",
+    "without rotating",
+    "keeping your heading",
+    "without changing your heading",
+];
+/// Manners of the fastest gait ("go forward *at top speed*"): after a run's phrasing, or after a
+/// walk forward's, which they make a run. "fast" and "quickly" are words of the development set.
+const FAST_MANNERS: [&str; 4] = [
+    "at full speed",
+    "at top speed",
+    "at maximum speed",
+    "at your top speed",
+];
+/// Probability that a part of a single or sequential wording is followed by one of its manners
+/// ([`manners`]).
+const MANNER_PROBABILITY: f64 = 0.15;
 /// Connectives for "then" beyond [`SEQUENCE_CONNECTIVES`] and [`EXTRA_SEQUENCE_CONNECTIVES`].
 const WIDE_SEQUENCE_CONNECTIVES: [&str; 9] = [
     " followed by ",
@@ -768,6 +787,42 @@ fn part_text(part: Part, vocabulary: Vocabulary, rng: &mut impl Rng) -> String {
     constrained(phrase, part, rng)
 }
 
+/// The manners a part of `primitive` may be said with: [`STEADY_HEADING_MANNERS`] for a walk or
+/// side-step, [`FAST_MANNERS`] for a run, none for the others.
+fn manners(primitive: Primitive) -> &'static [&'static str] {
+    match primitive {
+        Primitive::WalkForward
+        | Primitive::WalkBackward
+        | Primitive::StepLeft
+        | Primitive::StepRight => &STEADY_HEADING_MANNERS,
+        Primitive::RunForward => &FAST_MANNERS,
+        _ => &[],
+    }
+}
+
+/// A part of a single or sequential wording said anew ([`part_text`]); in
+/// [`Vocabulary::Wide`], with probability [`MANNER_PROBABILITY`], followed by one of its
+/// [`manners`], a run then said half the time in a walk forward's phrasing ("head forward for
+/// two seconds at top speed"). No draw is spent on the manner for the other vocabulary or for
+/// parts without manners.
+fn part_text_with_manner(part: Part, vocabulary: Vocabulary, rng: &mut impl Rng) -> String {
+    let manners = manners(part.primitive);
+    if vocabulary != Vocabulary::Wide || manners.is_empty() || !rng.random_bool(MANNER_PROBABILITY)
+    {
+        return part_text(part, vocabulary, rng);
+    }
+    let said_as = if part.primitive == Primitive::RunForward && rng.random_bool(0.5) {
+        Part {
+            primitive: Primitive::WalkForward,
+            ..part
+        }
+    } else {
+        part
+    };
+    let text = part_text(said_as, vocabulary, rng);
+    format!("{text} {}", pick(manners, rng))
+}
+
 /// Where a translation may go when its step count is said first ("three steps *to the left*");
 /// "" for walking forward ("walk four steps"); empty for the others.
 fn step_directions(primitive: Primitive) -> &'static [&'static str] {
@@ -864,14 +919,14 @@ pub fn paraphrase(
                 &[("{g}", part_gerund(part, vocabulary, rng))],
             )
         }
-        Shape::Single(part) => part_text(part, vocabulary, rng),
+        Shape::Single(part) => part_text_with_manner(part, vocabulary, rng),
         Shape::Sequence(first, second) if rng.random_bool(0.5) => {
             let form = pick(&SEQUENCE_FORMS, rng);
             let parts = [
                 ("{ga}", part_gerund(first, vocabulary, rng)),
                 ("{gb}", part_gerund(second, vocabulary, rng)),
-                ("{a}", part_text(first, vocabulary, rng)),
-                ("{b}", part_text(second, vocabulary, rng)),
+                ("{a}", part_text_with_manner(first, vocabulary, rng)),
+                ("{b}", part_text_with_manner(second, vocabulary, rng)),
             ];
             fill(form, &parts)
         }
@@ -900,13 +955,13 @@ pub fn paraphrase(
             ]
             .concat();
             let directions = elided_directions(first.primitive, second.primitive);
-            let first = part_text(first, vocabulary, rng);
+            let first = part_text_with_manner(first, vocabulary, rng);
             let connective = pick(&connectives, rng);
             let elide = vocabulary == Vocabulary::Wide && !directions.is_empty();
             let second = if elide && rng.random_bool(ELISION_PROBABILITY) {
                 constrained(pick(directions, rng), second, rng)
             } else {
-                part_text(second, vocabulary, rng)
+                part_text_with_manner(second, vocabulary, rng)
             };
             format!("{first}{connective}{second}")
         }
@@ -1075,6 +1130,8 @@ mod tests {
             .chain(conjunctions)
             .chain(&WIDE_PREFIXES)
             .chain(&WIDE_SUFFIXES)
+            .chain(&STEADY_HEADING_MANNERS)
+            .chain(&FAST_MANNERS)
             .map(|s| s.to_string());
         for text in phrasings.chain(fixed) {
             let text = without_placeholders(&text);
@@ -1296,6 +1353,41 @@ mod tests {
                 "{said:?}"
             );
         }
+    }
+
+    #[test]
+    fn translations_are_sometimes_said_without_turning_and_runs_at_top_speed() {
+        let seeded = || ChaCha8Rng::seed_from_u64(7);
+        let says_any = |text: &String, manners: &[&str]| manners.iter().any(|m| text.contains(m));
+        let sidestep =
+            wide_wordings("step left then walk forward", 60, 0.0, &mut seeded()).unwrap();
+        let steady = sidestep
+            .iter()
+            .filter(|t| says_any(t, &STEADY_HEADING_MANNERS))
+            .count();
+        assert!(steady >= 4, "{sidestep:?}");
+        let run = wide_wordings("run forward for 2 seconds", 60, 0.0, &mut seeded()).unwrap();
+        let walk_phrasings = all_phrasings(Primitive::WalkForward, Vocabulary::Wide);
+        let fast: Vec<&String> = run.iter().filter(|t| says_any(t, &FAST_MANNERS)).collect();
+        assert!(
+            fast.iter()
+                .any(|t| walk_phrasings.iter().any(|w| t.contains(w))),
+            "{fast:?}"
+        );
+        assert!(all_say_count(&fast, '2', "two"), "{fast:?}");
+        for (instruction, manners) in [
+            ("step left while turning right", &STEADY_HEADING_MANNERS),
+            ("turn left for 2 seconds", &STEADY_HEADING_MANNERS),
+            ("walk forward for 2 seconds", &FAST_MANNERS),
+        ] {
+            let said = wide_wordings(instruction, 60, 0.0, &mut seeded()).unwrap();
+            assert!(!said.iter().any(|t| says_any(t, manners)), "{said:?}");
+        }
+        let broad = broad_wordings("run forward", 12, &mut seeded()).unwrap();
+        assert!(
+            !broad.iter().any(|t| says_any(t, &FAST_MANNERS)),
+            "{broad:?}"
+        );
     }
 
     #[test]
