@@ -100,6 +100,7 @@ fn the_paraphrase_sets_are_new_language_with_canonical_meanings() {
         "paraphrases_fresh41.jsonl",
         "paraphrases_fresh42.jsonl",
         "paraphrases_fresh43.jsonl",
+        "paraphrases_fresh44.jsonl",
     ] {
         check_paraphrase_set(file);
     }
