@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 ./target/release/examples/distill_instructions \
   --behavior assets/behavior/ensemble39 --out "${OUT:-runs/vocab40}" \
-  --compositions 3000 --parallel-compositions 600 --wordings 8 --broad-wordings "${BROAD:-6}" \
+  --compositions 3000 --parallel-compositions "${PARALLEL:-600}" --wordings 8 --broad-wordings "${BROAD:-6}" \
   --anchors 4000 --single-gerunds 0.5 --own-repeats 8 --epochs "${EPOCHS:-8}" \
   --learning-rate "${LR:-3e-4}" --probe-weight 1.0 --embedding-cache runs/cache40.bin \
   --seed "${SEED:-40}" --order-aware-pooling "$@"

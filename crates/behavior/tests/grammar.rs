@@ -101,6 +101,7 @@ fn the_paraphrase_sets_are_new_language_with_canonical_meanings() {
         "paraphrases_fresh42.jsonl",
         "paraphrases_fresh43.jsonl",
         "paraphrases_fresh44.jsonl",
+        "paraphrases_fresh45.jsonl",
     ] {
         check_paraphrase_set(file);
     }
