@@ -5,13 +5,17 @@
 //! ```text
 //! echo '{"text": "walk forward"}' | cargo run --release --example embed
 //! cargo run --release --example embed -- --input commands.jsonl --model intfloat/e5-mistral-7b-instruct
+//! cargo run --release --example embed -- --input commands.jsonl --order-aware-pooling
 //! ```
+//!
+//! `--order-aware-pooling` gives the embeddings the behavior transformers read
+//! (`ilc_language::Pooling::MeanAndHalfDifference`, twice the model's width).
 
 use std::path::PathBuf;
 
 use anyhow::bail;
 use clap::Parser;
-use ilc_language::{EmbedToolOptions, run_embed_tool};
+use ilc_language::{EmbedToolOptions, Pooling, run_embed_tool};
 
 /// Embed JSON Lines commands with a sentence embedder.
 #[derive(Parser)]
@@ -28,6 +32,10 @@ struct Args {
     /// Texts embedded at once.
     #[arg(long, default_value_t = 32)]
     batch: usize,
+    /// Pool order-aware (the mean beside the difference of the halves' means) instead of the
+    /// model's own pooling, as the shipped behavior transformers' embedder does.
+    #[arg(long)]
+    order_aware_pooling: bool,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -37,6 +45,9 @@ fn main() -> anyhow::Result<()> {
         model: args.model,
         cache: args.cache,
         batch: args.batch,
+        pooling: args
+            .order_aware_pooling
+            .then_some(Pooling::MeanAndHalfDifference),
     };
     let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
     let summary = run_embed_tool(&options, &mut stdout, &mut std::io::stderr())?;

@@ -33,10 +33,12 @@ pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 /// (`assets/behavior/ensemble39`); and since session 42 its nine encoders distilled as one
 /// (their mean code) on wordings with step counts said first, counts without "for" and a
 /// repeated verb left out ("turn left, then right"), then halfway back (`interpolate_behavior
-/// --fraction 0.5`; the body is unchanged).
+/// --fraction 0.5`; the body is unchanged); and since session 45 three such distillations
+/// of `ensemble39`'s encoders (seeds 40 to 42) with walks and side-steps also said "without
+/// turning" and runs "at top speed", their weights averaged and not taken back (`assets/behavior/ensemble45`).
 /// The shipped detectors, trained on mean-pooled embeddings, read its embeddings' mean block
 /// ([`GateArgs::config`]).
-pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ensemble42";
+pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ensemble45";
 
 /// The command-line options that pick the stack, shared by the protocol examples.
 #[derive(Debug, Clone, clap::Args)]

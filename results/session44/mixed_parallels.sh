@@ -2,15 +2,16 @@
 # Session 44: twelve parallel commands of a side-step and a turn, same and opposite directions,
 # through eval_generalization (2 trials) with a per-tick trace, and per line the side-step and
 # turn the transformer sends on most judged ticks.
-# Usage: results/session44/mixed_parallels.sh BEHAVIOR NAME
+# Usage: [OUT=DIR] results/session44/mixed_parallels.sh BEHAVIOR NAME (JSON to OUT, default
+# results/session44)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-behavior=$1; name=$2; dir=results/session44
+behavior=$1; name=$2; dir=results/session44; out=${OUT:-$dir}
 trace=$(mktemp)
 target/release/examples/eval_generalization --behavior "$behavior" \
   --commands $dir/mixed_parallels.jsonl --trials 2 --trace "$trace" \
-  --json "$dir/mixed_parallels_$name.json" | tail -1
-python3 - "$dir/mixed_parallels.jsonl" "$dir/mixed_parallels_$name.json" "$trace" <<'PY'
+  --json "$out/mixed_parallels_$name.json" | tail -1
+python3 - "$dir/mixed_parallels.jsonl" "$out/mixed_parallels_$name.json" "$trace" <<'PY'
 import collections, csv, json, sys
 lines = [json.loads(l) for l in open(sys.argv[1])]
 accuracy = [l["accuracy"] for l in json.load(open(sys.argv[2]))["lines"]]

@@ -6,7 +6,10 @@
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
 
-use crate::{CacheFileStatus, CachedEmbedder, Device, Embedder, LanguageError, ModelSource, load};
+use crate::{
+    CacheFileStatus, CachedEmbedder, Device, Embedder, LanguageError, ModelSource, Pooling,
+    load_pooled,
+};
 
 /// A skipped input line.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -161,6 +164,8 @@ pub struct EmbedToolOptions {
     pub cache: Option<PathBuf>,
     /// Texts embedded at once.
     pub batch: usize,
+    /// A BERT-family model's pooling ([`crate::BertOptions::pooling`]); `None`: the model's own.
+    pub pooling: Option<Pooling>,
 }
 
 impl Default for EmbedToolOptions {
@@ -170,6 +175,7 @@ impl Default for EmbedToolOptions {
             model: None,
             cache: None,
             batch: 32,
+            pooling: None,
         }
     }
 }
@@ -188,7 +194,7 @@ pub fn run_embed_tool<W: Write, L: Write>(
         Some(model) => ModelSource::parse(model)?,
         None => ModelSource::default_model()?,
     };
-    let embedder = load(&source, &Device::Cpu)?;
+    let embedder = load_pooled(&source, options.pooling, &Device::Cpu)?;
     note(
         log,
         &format!(

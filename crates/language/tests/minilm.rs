@@ -20,8 +20,9 @@ use std::sync::OnceLock;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ilc_language::{
-    BertEmbedder, BertEngine, BertOptions, CachedEmbedder, Device, Embedder, LanguageError,
-    ModelSource, PARALLEL_CHUNK, Pooling, default_model_dir, embed_in_framings, embed_in_parallel,
+    BertEmbedder, BertEngine, BertOptions, CachedEmbedder, Device, EmbedToolOptions, Embedder,
+    LanguageError, ModelSource, PARALLEL_CHUNK, Pooling, default_model_dir, embed_in_framings,
+    embed_in_parallel, run_embed_tool,
 };
 
 const GOLDEN: &str = concat!(
@@ -432,4 +433,35 @@ fn framings_average_each_block_and_refuse_templates_without_one_placeholder() {
         );
         assert!(err.to_string().contains("exactly one {}"), "{err}");
     }
+}
+
+#[test]
+fn the_embed_tool_pools_order_aware_when_asked() {
+    let text = "step right while turning left";
+    let input = std::env::temp_dir().join(format!("ilc_embed_tool_{}.jsonl", std::process::id()));
+    std::fs::write(&input, format!("{{\"text\": \"{text}\"}}\n")).unwrap();
+    let options = EmbedToolOptions {
+        input: Some(input.clone()),
+        pooling: Some(Pooling::MeanAndHalfDifference),
+        ..EmbedToolOptions::default()
+    };
+    let (mut output, mut log) = (Vec::new(), Vec::new());
+    let summary = run_embed_tool(&options, &mut output, &mut log);
+    std::fs::remove_file(&input).unwrap();
+    assert_eq!(summary.unwrap().embedded, 1);
+    let line: serde_json::Value = serde_json::from_slice(&output).unwrap();
+    let embedding: Vec<f32> = line["embedding"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap() as f32)
+        .collect();
+    let order_aware = ilc_language::load_pooled(
+        &ModelSource::default_model().unwrap(),
+        Some(Pooling::MeanAndHalfDifference),
+        &Device::Cpu,
+    )
+    .unwrap();
+    assert_eq!(embedding.len(), 2 * 384);
+    assert!(max_abs_diff(&embedding, &order_aware.embed(text).unwrap()) < 1e-6);
 }
