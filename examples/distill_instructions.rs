@@ -10,11 +10,13 @@
 //! instruction in verbs the wide banks lack; the encoder learns to give each wording its
 //! instruction's code (with `--keep-wide-codes`, only the broad wordings do: every other keeps the
 //! teacher's code of it). `--behavior` may be an ensemble: its members' mean code is then both the
-//! target and the student.
+//! target and the student. With `--fresh-encoder` the student starts from freshly drawn weights
+//! (seeded) instead of the teacher's: the teacher only gives the codes.
 //!
 //! Writes `taught.txt` and `anchors.txt` (the instructions, one per line), `distillation.csv`
 //! (per epoch: training loss; held-out loss and program-probe accuracy, over all wordings and
-//! over the instructions' own; epoch 0 is the teacher) and, after every epoch,
+//! over the instructions' own; epoch 0 is the student before its first step: the teacher, or
+//! the fresh draw) and, after every epoch,
 //! `behavior.safetensors` + `behavior.json` (atomically).
 
 use std::io::Write;
@@ -101,6 +103,10 @@ struct Args {
     /// step (0: none).
     #[arg(long, default_value_t = 0.0)]
     embedding_noise: f64,
+    /// Start the student encoder afresh (seeded uniform weights, zero biases) once the
+    /// teacher's codes are taken, instead of from the teacher's own encoder.
+    #[arg(long)]
+    fresh_encoder: bool,
     /// Seed of the instructions, wordings and batch order.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -259,6 +265,7 @@ fn main() -> anyhow::Result<()> {
         seed: args.seed,
         adapter_hidden: args.adapter,
         embedding_noise: args.embedding_noise,
+        fresh_encoder: args.fresh_encoder,
         ..DistillationConfig::default()
     };
     let mut distiller =
@@ -283,19 +290,26 @@ fn main() -> anyhow::Result<()> {
             w.loss, w.probe_accuracy, i.loss, i.probe_accuracy
         )
     };
-    let teacher = distiller.held_out_fit()?;
-    row(&mut csv, 0, f64::NAN, teacher, 0.0)?;
+    let start = distiller.held_out_fit()?;
+    row(&mut csv, 0, f64::NAN, start, 0.0)?;
     let (train, held_out) = distiller.sizes();
     eprintln!(
-        "{train} training and {held_out} held-out wordings; teacher: held-out loss {:.4}, probe accuracy {:.3} (on the instructions' own wordings {:.3})",
-        teacher.wordings.loss, teacher.wordings.probe_accuracy, teacher.instructions.probe_accuracy
+        "{train} training and {held_out} held-out wordings; {}: held-out loss {:.4}, probe accuracy {:.3} (on the instructions' own wordings {:.3})",
+        if args.fresh_encoder {
+            "fresh student"
+        } else {
+            "teacher"
+        },
+        start.wordings.loss,
+        start.wordings.probe_accuracy,
+        start.instructions.probe_accuracy
     );
     let bar = ProgressBar::new(args.epochs as u64);
     bar.set_style(ProgressStyle::with_template(
         "{elapsed_precise} [{bar:30}] epoch {pos}/{len} {msg}",
     )?);
     let provenance = format!(
-        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, wide wordings keeping their own codes {}, seed {}",
+        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, fresh encoder {}, wide wordings keeping their own codes {}, seed {}",
         instructions.len() - anchor_count,
         args.compositions,
         args.parallel_compositions,
@@ -311,6 +325,7 @@ fn main() -> anyhow::Result<()> {
         args.learning_rate,
         args.probe_weight,
         args.embedding_noise,
+        args.fresh_encoder,
         args.keep_wide_codes,
         args.seed
     );

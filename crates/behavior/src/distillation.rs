@@ -65,6 +65,11 @@ pub struct DistillationConfig {
     /// none), so that the encoder maps a neighbourhood of each wording, not only the wording,
     /// onto its instruction's code.
     pub embedding_noise: f64,
+    /// Redraw the student's instruction encoder (and adapter) before the first step, once the
+    /// teacher's codes are taken: every weight matrix uniform in ±1/sqrt(fan-in) (seeded), every
+    /// bias zero. The student then learns the wordings' map from a fresh start instead of
+    /// bending the teacher's, which was fitted to the grammar's own wordings only.
+    pub fresh_encoder: bool,
 }
 
 impl Default for DistillationConfig {
@@ -77,6 +82,7 @@ impl Default for DistillationConfig {
             seed: 0,
             adapter_hidden: 0,
             embedding_noise: 0.0,
+            fresh_encoder: false,
         }
     }
 }
@@ -317,6 +323,9 @@ impl InstructionDistiller {
             rows(&held_out, |e| &e.instruction_embedding)?,
             rows(&own, |e| &e.instruction_embedding)?,
         );
+        if config.fresh_encoder {
+            redraw(&encoder, config.seed)?;
+        }
         Ok(Self {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             config,
@@ -474,6 +483,27 @@ fn new_adapter(
         );
     }
     Ok(tensors.len())
+}
+
+/// Redraws `vars` in place (seeded): each matrix `[out, in]` uniform in ±1/sqrt(in), each bias
+/// zero.
+fn redraw(vars: &[Var], seed: u64) -> Result<(), BehaviorError> {
+    use rand::Rng;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xf2e5);
+    for var in vars {
+        let fresh = match *var.dims() {
+            [out, fan_in] => {
+                let bound = 1.0 / (fan_in as f32).sqrt();
+                let values: Vec<f32> = (0..out * fan_in)
+                    .map(|_| rng.random_range(-bound..bound))
+                    .collect();
+                Tensor::from_vec(values, (out, fan_in), &Device::Cpu)?
+            }
+            _ => var.zeros_like()?,
+        };
+        var.set(&fresh)?;
+    }
+    Ok(())
 }
 
 /// `count` draws of a zero-mean Gaussian of deviation `deviation` (Box-Muller on `rng`).

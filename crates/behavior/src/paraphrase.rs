@@ -199,6 +199,55 @@ pub fn wide_gerunds(primitive: Primitive) -> &'static [&'static str] {
     }
 }
 
+/// A turn said as a curved path ("veer left", "bearing to the right"): (imperatives, gerunds),
+/// empty for translations. They are said only as the turn of a parallel composition, which is
+/// what they mean ("walk forward while veering left"): session 42 took them out of the turn
+/// primitives' phrasings, since a walk that veers left is a walk while turning, not a turn on
+/// the spot. Taught since session 46.
+pub fn curved_path_turns(
+    primitive: Primitive,
+) -> (&'static [&'static str], &'static [&'static str]) {
+    match primitive {
+        Primitive::TurnLeft => (
+            &[
+                "veer left",
+                "veer to the left",
+                "bear left",
+                "bear to the left",
+                "arc left",
+                "arc to the left",
+            ],
+            &[
+                "veering left",
+                "veering to the left",
+                "bearing left",
+                "bearing to the left",
+                "arcing left",
+                "arcing to the left",
+            ],
+        ),
+        Primitive::TurnRight => (
+            &[
+                "veer right",
+                "veer to the right",
+                "bear right",
+                "bear to the right",
+                "arc right",
+                "arc to the right",
+            ],
+            &[
+                "veering right",
+                "veering to the right",
+                "bearing right",
+                "bearing to the right",
+                "arcing right",
+                "arcing to the right",
+            ],
+        ),
+        _ => (&[], &[]),
+    }
+}
+
 /// Phrasings of `primitive` in verbs the wide banks lack ("pivot right", "scoot to the left",
 /// "freeze"), taught since session 40. Some are words of the development sets, which therefore
 /// no longer measure these verbs; they avoid the words of the held-out set and of the fresh sets
@@ -967,18 +1016,22 @@ pub fn paraphrase(
         }
         Shape::Parallel(translation, turn) => {
             let translation = part_text(translation, vocabulary, rng);
+            let (curved_imperatives, curved_gerunds) = match vocabulary {
+                Vocabulary::Wide => curved_path_turns(turn),
+                Vocabulary::Broad => (&[][..], &[][..]),
+            };
             if rng.random_bool(0.5) {
                 let connectives = [&PARALLEL_CONNECTIVES[..], &WIDE_PARALLEL_CONNECTIVES].concat();
                 let connective = pick(&connectives, rng);
-                format!(
-                    "{translation}{connective}{}",
-                    pick(&all_gerunds(turn, vocabulary), rng)
-                )
+                let gerunds = [&all_gerunds(turn, vocabulary)[..], curved_gerunds].concat();
+                format!("{translation}{connective}{}", pick(&gerunds, rng))
             } else {
                 let conjunctions =
                     [&PARALLEL_CONJUNCTIONS[..], &WIDE_PARALLEL_CONJUNCTIONS].concat();
                 let (between, after) = conjunctions[rng.random_range(0..conjunctions.len())];
-                let imperative = pick(&all_phrasings(turn, vocabulary), rng);
+                let imperatives =
+                    [&all_phrasings(turn, vocabulary)[..], curved_imperatives].concat();
+                let imperative = pick(&imperatives, rng);
                 format!("{translation}{between}{imperative}{after}")
             }
         }
@@ -1114,7 +1167,14 @@ mod tests {
             .collect();
         let phrasings = Primitive::ALL
             .iter()
-            .flat_map(|&p| wide_phrasings(p).iter().chain(wide_gerunds(p)))
+            .flat_map(|&p| {
+                let (curved, curving) = curved_path_turns(p);
+                wide_phrasings(p)
+                    .iter()
+                    .chain(wide_gerunds(p))
+                    .chain(curved)
+                    .chain(curving)
+            })
             .map(|s| s.to_string())
             .chain(forms);
         let conjunctions = WIDE_PARALLEL_CONJUNCTIONS.iter().flat_map(|(b, a)| [b, a]);
@@ -1386,6 +1446,44 @@ mod tests {
         let broad = broad_wordings("run forward", 12, &mut seeded()).unwrap();
         assert!(
             !broad.iter().any(|t| says_any(t, &FAST_MANNERS)),
+            "{broad:?}"
+        );
+    }
+
+    #[test]
+    fn curved_paths_say_only_the_turn_of_a_parallel_composition() {
+        let seeded = || ChaCha8Rng::seed_from_u64(8);
+        let curved = |text: &String, turn: Primitive| {
+            let (imperatives, gerunds) = curved_path_turns(turn);
+            imperatives.iter().chain(gerunds).any(|c| text.contains(c))
+        };
+        let parallel = "walk forward while turning left";
+        let said = wide_wordings(parallel, 60, 0.0, &mut seeded()).unwrap();
+        assert!(
+            said.iter()
+                .filter(|t| curved(t, Primitive::TurnLeft))
+                .count()
+                >= 3,
+            "{said:?}"
+        );
+        assert!(
+            !said.iter().any(|t| curved(t, Primitive::TurnRight)),
+            "{said:?}"
+        );
+        for other in [
+            "turn left",
+            "turn left for 3 seconds",
+            "walk forward then turn left",
+        ] {
+            let said = wide_wordings(other, 60, 0.5, &mut seeded()).unwrap();
+            assert!(
+                !said.iter().any(|t| curved(t, Primitive::TurnLeft)),
+                "{said:?}"
+            );
+        }
+        let broad = broad_wordings(parallel, 24, &mut seeded()).unwrap();
+        assert!(
+            !broad.iter().any(|t| curved(t, Primitive::TurnLeft)),
             "{broad:?}"
         );
     }

@@ -1054,6 +1054,24 @@ fn distillation_teaches_the_encoder_only_and_generalises_to_held_out_instruction
         noisy_first < before.wordings.loss,
         "{noisy_first} vs {before:?}"
     );
+    // A fresh student starts away from the teacher's codes (seeded: same seed, same student)
+    // and learns towards them.
+    let fresh = DistillationConfig {
+        fresh_encoder: true,
+        ..distil.clone()
+    };
+    let fresh_fit = || -> anyhow::Result<(f64, f64)> {
+        let mut d = InstructionDistiller::new(&teacher, "toy-embedder", &examples, fresh.clone())?;
+        let start = d.held_out_fit()?.instructions.loss;
+        for _ in 0..20 {
+            d.epoch()?;
+        }
+        Ok((start, d.held_out_fit()?.instructions.loss))
+    };
+    let (fresh_start, fresh_end) = fresh_fit()?;
+    assert!(fresh_start > 0.0);
+    assert!(fresh_end < fresh_start, "{fresh_end} vs {fresh_start}");
+    assert_eq!((fresh_start, fresh_end), fresh_fit()?);
     let other_size = DistillationConfig {
         adapter_hidden: 16,
         ..distil
