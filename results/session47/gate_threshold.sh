@@ -24,3 +24,4 @@ compare() {
 }
 compare 0 1 results/session47/gentle_thresholds_shards01.json
 compare 2 5 results/session47/gentle_thresholds_shards2to5.json
+compare 0 5 results/session47/gentle_thresholds_shards0to5.json
