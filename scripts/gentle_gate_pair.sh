@@ -20,7 +20,7 @@ for gate in none gentle; do
   OUT=$out POLICY=assets/policy/fast_ramp BEHAVIOR=$behavior EXTRA="$extra" \
     scripts/full_scale.sh 0 "$last"
 done
-shards() { for i in $(seq 0 "$last"); do printf "%s/shard_%02d_of_64.json\n" "$1" "$i"; done | paste -sd,; }
+shards() { scripts/shard_files.sh "$1" 0 "$last"; }
 target/release/examples/eval_interruptions compare \
   --baseline "$(shards "$prefix")" --json "$json" \
   "gentle switch:0.089=$(shards "${prefix}_gentle05_stored")"

@@ -13,7 +13,7 @@ prefix=results/full_scale_s45_fast_ramp_ensemble45
 run() { OUT=$1 POLICY=assets/policy/fast_ramp BEHAVIOR=$behavior EXTRA=$2 scripts/full_scale.sh 2 5; }
 run "${prefix}_gentle05_t0" "--gate detector --detector assets/detector/fast_ramp/adversarial --gentle-acceleration 0.5 --threshold 0"
 run "${prefix}_drop_all" "--gate drop-all"
-shards() { for i in 2 3 4 5; do printf "%s/shard_%02d_of_64.json\n" "$1" "$i"; done | paste -sd,; }
+shards() { scripts/shard_files.sh "$1" 2 5; }
 target/release/examples/eval_interruptions compare --baseline "$(shards "$prefix")" \
   --json results/session47/gate_limits_shards2to5.json \
   "gentle switch:0.089=$(shards "${prefix}_gentle05_stored")" \
