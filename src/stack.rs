@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use ilc_behavior::controller::GentleBounds;
 use ilc_behavior::training::TrainedBehavior;
 use ilc_behavior::transformer::Precision;
 use ilc_eval::grid::Stack;
@@ -233,6 +234,11 @@ pub struct GateArgs {
     /// ramp is 0.5). Default: defer, the paper's rule.
     #[arg(long)]
     pub gentle_acceleration: Option<f64>,
+    /// A gentle switch's bound while a command component slows down towards zero (m/s² and
+    /// rad/s²; `inf`: at once, at the policy's own command ramp). Default: the
+    /// `--gentle-acceleration`, the same both ways.
+    #[arg(long, requires = "gentle_acceleration")]
+    pub gentle_deceleration: Option<f64>,
 }
 
 impl GateArgs {
@@ -268,6 +274,15 @@ impl GateArgs {
         Ok((detector, threshold, reads_mean_blocks))
     }
 
+    /// The gentle switch's bounds, if risky instructions switch gently.
+    pub fn gentle_bounds(&self) -> Option<GentleBounds> {
+        let acceleration = self.gentle_acceleration?;
+        Some(GentleBounds {
+            speeding_up: [acceleration; 3],
+            slowing_down: [self.gentle_deceleration.unwrap_or(acceleration); 3],
+        })
+    }
+
     /// A fresh gate (one per robot); `embedder` embeds the detour instruction.
     ///
     /// # Errors
@@ -280,12 +295,11 @@ impl GateArgs {
         if reads_mean_blocks {
             gate = gate.reading_mean_blocks();
         }
-        if let Some(acceleration) = self.gentle_acceleration {
-            let max_acceleration = [acceleration; 3];
-            ilc_behavior::controller::Transition::Gentle { max_acceleration }
-                .check()
-                .context("--gentle-acceleration must be a positive number (m/s² and rad/s²)")?;
-            gate = gate.with_gentle_switch(max_acceleration);
+        if let Some(bounds) = self.gentle_bounds() {
+            bounds.check().context(
+                "--gentle-acceleration must be a positive number and --gentle-deceleration a positive number or inf (m/s² and rad/s²)",
+            )?;
+            gate = gate.with_gentle_switch(bounds);
         }
         let Some(detour) = &self.detour else {
             return Ok(gate);

@@ -219,6 +219,7 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         release_ticks: 1,
         detour: None,
         gentle_acceleration: None,
+        gentle_deceleration: None,
     };
     // Threshold 0: every instruction looks unstable, so the gate defers it for good.
     let gate = gate_args.gate(&stack.embedder)?;
@@ -302,6 +303,22 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         format!("{error:#}").contains("--gentle-acceleration"),
         "{error:#}"
     );
+    let slowing_at_once = GateArgs {
+        gentle_deceleration: Some(f64::INFINITY),
+        ..gentle.clone()
+    };
+    slowing_at_once.gate(&stack.embedder)?;
+    let bad = GateArgs {
+        gentle_deceleration: Some(-1.0),
+        ..gentle.clone()
+    };
+    let Err(error) = bad.gate(&stack.embedder) else {
+        anyhow::bail!("a negative deceleration must be an error");
+    };
+    assert!(
+        format!("{error:#}").contains("--gentle-deceleration"),
+        "{error:#}"
+    );
 
     // A detour must be an instruction of the grammar.
     let detour = |text: &str| GateArgs {
@@ -320,6 +337,7 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         release_ticks: 1,
         detour: None,
         gentle_acceleration: None,
+        gentle_deceleration: None,
     };
     let Err(error) = missing.gate(&stack.embedder) else {
         anyhow::bail!("a missing detector must be an error");
@@ -343,6 +361,7 @@ fn a_mean_pooled_detector_gates_an_order_aware_transformer() -> anyhow::Result<(
         release_ticks: 1,
         detour: None,
         gentle_acceleration: None,
+        gentle_deceleration: None,
     };
     let (config, _) = gate_args.config(&order_aware.embedder)?;
     assert_eq!(config.embedder_id, mean_pooled.model_id());

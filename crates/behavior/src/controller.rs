@@ -10,7 +10,6 @@
 //! [`LanguageLanes`] runs many robots in lockstep, one simulator each, with every network call
 //! batched over them (highest throughput: the evaluations).
 
-use ilc_policy::command::CommandRamp;
 use ilc_policy::{GruPolicy, LocomotionPolicy, PolicyError, VelocityCommand};
 use ilc_sim::constants::NUM_MOTORS;
 use ilc_sim::{CassieSim, RobotSim, SimError};
@@ -33,13 +32,14 @@ pub enum ControlError {
     /// The simulator failed for another reason than a fall or instability.
     #[error(transparent)]
     Sim(#[from] SimError),
-    /// A gentle transition with bounds that are not all positive and finite.
+    /// A gentle transition whose bounds are not all positive, or whose speeding-up bounds are
+    /// not finite.
     #[error(
-        "a gentle transition's acceleration bounds {max_acceleration:?} must be positive and finite (m/s², m/s², rad/s²)"
+        "a gentle transition's bounds {bounds:?} must be positive, and finite when speeding up (m/s², m/s², rad/s²; slowing down may be infinite: at once)"
     )]
     InvalidTransition {
         /// The bounds given.
-        max_acceleration: [f64; 3],
+        bounds: GentleBounds,
     },
 }
 
@@ -78,30 +78,94 @@ pub enum Transition {
     #[default]
     Immediate,
     /// Gently: the command sent moves from the one sent before the switch towards the
-    /// transformer's at bounded acceleration, one tick at a time, and follows it at once again
+    /// transformer's within these bounds, one tick at a time, and follows it at once again
     /// after catching up. A mitigation beyond the paper's for a switch judged risky: the
     /// instruction takes effect now, its command is approached slowly.
-    Gentle {
-        /// Bounds: x, y (m/s²), turn (rad/s²).
-        max_acceleration: [f64; 3],
-    },
+    Gentle(GentleBounds),
 }
 
-impl Transition {
-    /// Whether the controller can take it up: a gentle one's bounds must all be positive and
-    /// finite.
+/// How fast a gentle transition's command may change, per component (x, y in m/s², turn in
+/// rad/s²): one bound while a component's magnitude shrinks towards zero (slowing down), one
+/// while it grows (speeding up, from zero on when it changes sign).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GentleBounds {
+    /// Bounds while speeding up; positive and finite.
+    pub speeding_up: [f64; 3],
+    /// Bounds while slowing down; positive, `f64::INFINITY` for at once.
+    pub slowing_down: [f64; 3],
+}
+
+impl GentleBounds {
+    /// The same bound `acceleration` on every component, speeding up and slowing down.
+    pub const fn symmetric(acceleration: f64) -> Self {
+        Self {
+            speeding_up: [acceleration; 3],
+            slowing_down: [acceleration; 3],
+        }
+    }
+
+    /// Whether a controller can take them up.
     ///
     /// # Errors
     /// [`ControlError::InvalidTransition`] naming the bounds.
     pub fn check(&self) -> Result<(), ControlError> {
-        match *self {
-            Self::Gentle { max_acceleration }
-                if !max_acceleration.iter().all(|a| a.is_finite() && *a > 0.0) =>
-            {
-                Err(ControlError::InvalidTransition { max_acceleration })
-            }
-            _ => Ok(()),
+        let speeding_up = self.speeding_up.iter().all(|a| a.is_finite() && *a > 0.0);
+        let slowing_down = self.slowing_down.iter().all(|a| *a > 0.0);
+        if speeding_up && slowing_down {
+            Ok(())
+        } else {
+            Err(ControlError::InvalidTransition { bounds: *self })
         }
+    }
+
+    /// Moves `sent` one tick of `dt` seconds towards `target`. A component slowing down
+    /// moves towards the target, or towards zero when the target has the other sign, at most
+    /// at its slowing-down bound; the rest of the tick after reaching zero, and a component
+    /// speeding up, at most at its speeding-up bound. Equal bounds give a plain rate limit.
+    fn advance(&self, sent: &mut VelocityCommand, target: &VelocityCommand, dt: f64) {
+        let values = [
+            &mut sent.x_velocity,
+            &mut sent.y_velocity,
+            &mut sent.turn_rate,
+        ];
+        let targets = [target.x_velocity, target.y_velocity, target.turn_rate];
+        for (((value, target), speeding_up), slowing_down) in values
+            .into_iter()
+            .zip(targets)
+            .zip(self.speeding_up)
+            .zip(self.slowing_down)
+        {
+            *value = approach(*value, target, speeding_up * dt, slowing_down * dt);
+        }
+    }
+}
+
+/// `value` moved towards `target` by at most `slowing_step` while its magnitude shrinks and
+/// `speeding_step` while it grows (both positive; a sign change slows to zero first, and spends
+/// the rest of the tick speeding up). With equal steps this is the plain rate limit
+/// `value + (target - value).clamp(-step, step)`, to the last bit.
+fn approach(value: f64, target: f64, speeding_step: f64, slowing_step: f64) -> f64 {
+    let slowing = value != 0.0 && !(target * value > 0.0 && target.abs() >= value.abs());
+    if !slowing {
+        return value + (target - value).clamp(-speeding_step, speeding_step);
+    }
+    let stop_at = if target * value > 0.0 { target } else { 0.0 };
+    let distance = (stop_at - value).abs();
+    if distance > slowing_step {
+        return value + (stop_at - value).signum() * slowing_step;
+    }
+    if stop_at != 0.0 || target == 0.0 {
+        return value + (stop_at - value);
+    }
+    let step = if slowing_step.is_finite() {
+        speeding_step / slowing_step * (slowing_step - distance)
+    } else {
+        speeding_step
+    };
+    if target.abs() <= step {
+        value + (target - value)
+    } else {
+        target.signum() * step
     }
 }
 
@@ -109,37 +173,32 @@ impl Transition {
 #[derive(Debug, Clone, Copy, Default)]
 struct SentCommand {
     last: VelocityCommand,
-    gentle: Option<CommandRamp>,
+    gentle: Option<GentleBounds>,
 }
 
 impl SentCommand {
-    /// The ramp of `transition` (none when immediate).
+    /// The bounds of `transition` (none when immediate).
     ///
     /// # Errors
-    /// [`ControlError::InvalidTransition`] for bounds that are not all positive and finite.
-    fn ramp_of(transition: Transition) -> Result<Option<CommandRamp>, ControlError> {
-        transition.check()?;
+    /// [`ControlError::InvalidTransition`] for bounds a controller cannot take up.
+    fn ramp_of(transition: Transition) -> Result<Option<GentleBounds>, ControlError> {
         Ok(match transition {
             Transition::Immediate => None,
-            Transition::Gentle { max_acceleration } => Some(CommandRamp {
-                limits: (
-                    (f64::NEG_INFINITY, f64::INFINITY),
-                    f64::INFINITY,
-                    f64::INFINITY,
-                ),
-                max_acceleration,
-            }),
+            Transition::Gentle(bounds) => {
+                bounds.check()?;
+                Some(bounds)
+            }
         })
     }
 
     /// The command to send this tick of `dt` seconds when the transformer says `command`, and
     /// whether a gentle transition held it back.
     fn next(&mut self, command: VelocityCommand, dt: f64) -> (VelocityCommand, bool) {
-        let Some(ramp) = self.gentle else {
+        let Some(bounds) = self.gentle else {
             self.last = command;
             return (command, false);
         };
-        ramp.advance(&mut self.last, &command, dt);
+        bounds.advance(&mut self.last, &command, dt);
         if self.last == command {
             self.gentle = None;
         }
@@ -547,18 +606,30 @@ mod tests {
         let mut sent = SentCommand::default();
         let run = VelocityCommand::new(2.0, 0.0, 0.0);
         assert_eq!(sent.next(run, dt), (run, false), "immediate by default");
-        sent.gentle = SentCommand::ramp_of(Transition::Gentle {
-            max_acceleration: [0.5, 0.5, 0.5],
-        })
-        .expect("positive bounds");
+        sent.gentle = SentCommand::ramp_of(Transition::Gentle(GentleBounds::symmetric(0.5)))
+            .expect("positive bounds");
         for bad in [[0.5, 0.0, 0.5], [0.5, f64::NAN, 0.5], [-1.0, 0.5, 0.5]] {
-            assert!(matches!(
-                SentCommand::ramp_of(Transition::Gentle {
-                    max_acceleration: bad
-                }),
-                Err(ControlError::InvalidTransition { .. })
-            ));
+            for bounds in [
+                GentleBounds {
+                    speeding_up: bad,
+                    slowing_down: [0.5; 3],
+                },
+                GentleBounds {
+                    speeding_up: [0.5; 3],
+                    slowing_down: bad,
+                },
+            ] {
+                assert!(matches!(
+                    SentCommand::ramp_of(Transition::Gentle(bounds)),
+                    Err(ControlError::InvalidTransition { .. })
+                ));
+            }
         }
+        let speeding_at_infinity = GentleBounds {
+            speeding_up: [f64::INFINITY; 3],
+            slowing_down: [0.5; 3],
+        };
+        assert!(speeding_at_infinity.check().is_err());
         let back = VelocityCommand::new(-0.8, 0.0, 0.2);
         let mut ticks = 0;
         let mut previous = run;
@@ -580,5 +651,73 @@ mod tests {
         );
         let walk = VelocityCommand::new(0.8, 0.0, 0.0);
         assert_eq!(sent.next(walk, dt), (walk, false), "then at once again");
+    }
+
+    #[test]
+    fn equal_bounds_are_the_plain_rate_limit_to_the_last_bit() {
+        let values: [f64; 12] = [
+            -2.0, -0.8, -0.31, -0.25, -0.01, 0.0, 0.003, 0.2, 0.25, 0.79, 0.8, 2.0,
+        ];
+        for step in [0.01_f64, 0.02, 0.06, 0.3] {
+            for &value in &values {
+                for &target in &values {
+                    for nudge in [0.0, 1e-3, -7e-4] {
+                        let value = value + nudge;
+                        let plain = value + (target - value).clamp(-step, step);
+                        assert_eq!(
+                            approach(value, target, step, step).to_bits(),
+                            plain.to_bits(),
+                            "{value} -> {target} by {step}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn slowing_down_at_once_stops_then_speeds_up_at_its_bound() {
+        let dt = 0.02;
+        let bounds = GentleBounds {
+            speeding_up: [0.5; 3],
+            slowing_down: [f64::INFINITY; 3],
+        };
+        let mut sent = SentCommand {
+            last: VelocityCommand::new(2.0, -0.25, 0.2),
+            gentle: Some(bounds),
+        };
+        let walk = VelocityCommand::new(0.8, 0.0, 0.0);
+        let (first, gentle) = sent.next(walk, dt);
+        assert!(gentle);
+        assert!(
+            (first.x_velocity - 0.8).abs() < 1e-12,
+            "slowing down at once: {first:?}"
+        );
+        assert_eq!((first.y_velocity, first.turn_rate), (0.0, 0.0));
+        sent.gentle = Some(bounds);
+        let back_left = VelocityCommand::new(-0.8, 0.25, 0.0);
+        let (first, gentle) = sent.next(back_left, dt);
+        assert!(gentle);
+        assert_eq!(
+            first,
+            VelocityCommand::new(-0.01, 0.01, 0.0),
+            "through zero, a whole tick"
+        );
+        let mut ticks = 1;
+        while sent.gentle.is_some() {
+            sent.next(back_left, dt);
+            ticks += 1;
+            assert!(ticks < 1000, "it catches up");
+        }
+        assert_eq!(sent.last, back_left);
+        assert!(
+            (80..=81).contains(&ticks),
+            "0.8 m/s at 0.5 m/s² is 80 ticks: {ticks}"
+        );
+        assert!((approach(2.0, 0.8, 0.01, 0.02) - 1.98).abs() < 1e-12);
+        assert!(
+            (approach(0.01, -0.8, 0.01, 0.02) - -0.005).abs() < 1e-12,
+            "half a tick to zero at 0.02, the other half away at 0.01"
+        );
     }
 }

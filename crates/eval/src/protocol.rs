@@ -1,6 +1,6 @@
 //! One interruption episode.
 
-use ilc_behavior::controller::{ControlError, TickReport, Transition};
+use ilc_behavior::controller::{ControlError, GentleBounds, TickReport, Transition};
 use ilc_behavior::demonstrations::{ROBOT_STATE_DIM, push_robot_state};
 use ilc_behavior::{Oracle, generator, parse};
 use ilc_language::Embedder;
@@ -42,9 +42,9 @@ impl Distribution {
 pub enum GateDecision {
     /// Switch to it now.
     Switch,
-    /// Switch to it now, its commands approached gently ([`Transition::Gentle`] with these
-    /// acceleration bounds: x, y in m/s², turn in rad/s²). Beyond the paper.
-    SwitchGently([f64; 3]),
+    /// Switch to it now, its commands approached gently ([`Transition::Gentle`] within these
+    /// bounds). Beyond the paper.
+    SwitchGently(GentleBounds),
     /// Keep the current command and ask again next tick.
     Wait,
     /// Keep it pending and ask again next tick, but meanwhile run the instruction with this
@@ -229,9 +229,7 @@ impl Interrupter {
         Ok(Some(match decision {
             GateDecision::Switch | GateDecision::SwitchGently(_) => {
                 let transition = match decision {
-                    GateDecision::SwitchGently(max_acceleration) => {
-                        Transition::Gentle { max_acceleration }
-                    }
+                    GateDecision::SwitchGently(bounds) => Transition::Gentle(bounds),
                     _ => Transition::Immediate,
                 };
                 switch(&embedding, transition)?;

@@ -16,6 +16,7 @@
 //!   approaches its commands at bounded acceleration ([`GateDecision::SwitchGently`]). Nothing
 //!   waits, so nothing is ignored; a risky switch is made slowly instead of later.
 
+use ilc_behavior::controller::GentleBounds;
 use ilc_behavior::demonstrations::{ROBOT_STATE_DIM, push_robot_state};
 use ilc_eval::{Gate, GateDecision};
 use ilc_language::Pooling;
@@ -45,9 +46,8 @@ pub struct DetectorGate {
     detour_proposed: bool,
     /// Consecutive ticks the pending, deferred instruction has been judged stable.
     stable_streak: u32,
-    /// Acceleration bounds of a gentle switch (x, y in m/s², turn in rad/s²), if risky
-    /// instructions switch gently instead of waiting.
-    gentle: Option<[f64; 3]>,
+    /// The bounds of a gentle switch, if risky instructions switch gently instead of waiting.
+    gentle: Option<GentleBounds>,
 }
 
 impl DetectorGate {
@@ -96,13 +96,12 @@ impl DetectorGate {
     }
 
     /// The same gate switching a risky instruction at once but gently, its commands approached
-    /// at most at `max_acceleration` (x, y in m/s², turn in rad/s²), instead of deferring it.
-    /// Release ticks and detour then never apply: no instruction waits. Bounds that are not
-    /// all positive and finite make the controller refuse the switch
-    /// (`ControlError::InvalidTransition`).
-    pub fn with_gentle_switch(self, max_acceleration: [f64; 3]) -> Self {
+    /// within `bounds`, instead of deferring it. Release ticks and detour then never apply: no
+    /// instruction waits. Bounds a controller cannot take up make it refuse the switch
+    /// (`ControlError::InvalidTransition`; [`GentleBounds::check`] says so beforehand).
+    pub fn with_gentle_switch(self, bounds: GentleBounds) -> Self {
         Self {
-            gentle: Some(max_acceleration),
+            gentle: Some(bounds),
             ..self
         }
     }
@@ -111,8 +110,8 @@ impl DetectorGate {
     /// it is judged stable.
     fn defer(&mut self, state: &CassieState, phase: f64) -> GateDecision {
         self.stable_streak = 0;
-        if let Some(max_acceleration) = self.gentle {
-            return GateDecision::SwitchGently(max_acceleration);
+        if let Some(bounds) = self.gentle {
+            return GateDecision::SwitchGently(bounds);
         }
         match &self.detour {
             Some(detour) if !self.detour_proposed && self.judge.stable(state, phase, detour) => {

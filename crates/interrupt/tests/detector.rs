@@ -328,7 +328,7 @@ fn the_gate_defers_risky_switches_and_releases_after_its_streak() -> anyhow::Res
 
 #[test]
 fn the_detour_and_gentle_gates_step_aside_or_switch_slowly() -> anyhow::Result<()> {
-    use ilc_behavior::controller::Transition;
+    use ilc_behavior::controller::{GentleBounds, Transition};
     use ilc_behavior::demonstrations::push_robot_state;
     use ilc_eval::{Gate, GateDecision, Interrupter, Resolution};
     use ilc_interrupt::gate::DetectorGate;
@@ -414,7 +414,10 @@ fn the_detour_and_gentle_gates_step_aside_or_switch_slowly() -> anyhow::Result<(
     assert_eq!(switched_to, [stop.clone(), turn.clone()]);
 
     // Gently: a risky instruction switches at once, slowly; a stable one at once, at full rate.
-    let bounds = [0.5, 0.5, 0.5];
+    let bounds = GentleBounds {
+        speeding_up: [0.5; 3],
+        slowing_down: [f64::INFINITY; 3],
+    };
     let mut gentle = DetectorGate::new(Detector::load(&dir)?, 0.5).with_gentle_switch(bounds);
     assert_eq!(
         gentle.decide(&state, risky, &turn, 0),
@@ -439,12 +442,7 @@ fn the_detour_and_gentle_gates_step_aside_or_switch_slowly() -> anyhow::Result<(
     }
     assert_eq!(
         transitions,
-        [
-            Transition::Gentle {
-                max_acceleration: bounds
-            },
-            Transition::Immediate
-        ]
+        [Transition::Gentle(bounds), Transition::Immediate]
     );
     Ok(())
 }
