@@ -292,33 +292,26 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         forward[forward.len() - 1] > 0.3,
         "the command moves towards walking: {forward:?}"
     );
-    let bad = GateArgs {
-        gentle_acceleration: Some(0.0),
-        ..gate_args.clone()
-    };
-    let Err(error) = bad.gate(&stack.embedder) else {
-        anyhow::bail!("a zero acceleration must be an error");
-    };
-    assert!(
-        format!("{error:#}").contains("--gentle-acceleration"),
-        "{error:#}"
-    );
     let slowing_at_once = GateArgs {
         gentle_deceleration: Some(f64::INFINITY),
         ..gentle.clone()
     };
     slowing_at_once.gate(&stack.embedder)?;
-    let bad = GateArgs {
-        gentle_deceleration: Some(-1.0),
-        ..gentle.clone()
-    };
-    let Err(error) = bad.gate(&stack.embedder) else {
-        anyhow::bail!("a negative deceleration must be an error");
-    };
-    assert!(
-        format!("{error:#}").contains("--gentle-deceleration"),
-        "{error:#}"
-    );
+    let bad_bounds = [
+        (Some(0.0), None, "--gentle-acceleration"),
+        (Some(0.5), Some(-1.0), "--gentle-deceleration"),
+    ];
+    for (gentle_acceleration, gentle_deceleration, flag) in bad_bounds {
+        let bad = GateArgs {
+            gentle_acceleration,
+            gentle_deceleration,
+            ..gate_args.clone()
+        };
+        let Err(error) = bad.gate(&stack.embedder) else {
+            anyhow::bail!("{gentle_acceleration:?} / {gentle_deceleration:?} must be an error");
+        };
+        assert!(format!("{error:#}").contains(flag), "{error:#}");
+    }
 
     // A detour must be an instruction of the grammar.
     let detour = |text: &str| GateArgs {

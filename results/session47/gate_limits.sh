@@ -8,11 +8,9 @@
 # About 3 min a shard on both cores.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-behavior=assets/behavior/ensemble45
 prefix=results/full_scale_s45_fast_ramp_ensemble45
-run() { OUT=$1 POLICY=assets/policy/fast_ramp BEHAVIOR=$behavior EXTRA=$2 scripts/full_scale.sh 2 5; }
-run "${prefix}_gentle05_t0" "--gate detector --detector assets/detector/fast_ramp/adversarial --gentle-acceleration 0.5 --threshold 0"
-run "${prefix}_drop_all" "--gate drop-all"
+scripts/fast_ramp_shards.sh "${prefix}_gentle05_t0" "--gate detector --detector assets/detector/fast_ramp/adversarial --gentle-acceleration 0.5 --threshold 0" 2 5
+scripts/fast_ramp_shards.sh "${prefix}_drop_all" "--gate drop-all" 2 5
 shards() { scripts/shard_files.sh "$1" 2 5; }
 target/release/examples/eval_interruptions compare --baseline "$(shards "$prefix")" \
   --json results/session47/gate_limits_shards2to5.json \

@@ -12,13 +12,11 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 thresholds=("$@")
 [ ${#thresholds[@]} -gt 0 ] || thresholds=(0.02 0.005)
-behavior=assets/behavior/ensemble45
 prefix=results/full_scale_s45_fast_ramp_ensemble45
 gentle="--gate detector --detector assets/detector/fast_ramp/adversarial --gentle-acceleration 0.5"
-run() { OUT=$1 POLICY=assets/policy/fast_ramp BEHAVIOR=$behavior EXTRA=$2 scripts/full_scale.sh "$3" "$4"; }
-run "$prefix" "" 2 5
-run "${prefix}_gentle05_stored" "$gentle" 2 5
-for t in "${thresholds[@]}"; do run "${prefix}_gentle05_t$t" "$gentle --threshold $t" 0 5; done
+scripts/fast_ramp_shards.sh "$prefix" "" 2 5
+scripts/fast_ramp_shards.sh "${prefix}_gentle05_stored" "$gentle" 2 5
+for t in "${thresholds[@]}"; do scripts/fast_ramp_shards.sh "${prefix}_gentle05_t$t" "$gentle --threshold $t" 0 5; done
 compare() {
   local series=("gentle switch:0.089=$(scripts/shard_files.sh "${prefix}_gentle05_stored" "$1" "$2")")
   for t in "${thresholds[@]}"; do

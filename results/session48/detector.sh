@@ -13,12 +13,10 @@ target/release/examples/train_detector --episodes 3000 --policy assets/policy/fa
 # runs: confirmed on shards 2-5 at the threshold of the two with fewer random falls on shards
 # 0-1, if it keeps no more random falls (6) and no more adversarial ones (10) than the
 # shipped detector there. It kept 10 random falls, so shards 2-5 did not run.
-behavior=assets/behavior/ensemble45
 prefix=results/full_scale_s45_fast_ramp_ensemble45
 gentle="--gate detector --detector runs/detector48/adversarial --gentle-acceleration 0.5"
-run() { OUT=$1 POLICY=assets/policy/fast_ramp BEHAVIOR=$behavior EXTRA=$2 scripts/full_scale.sh "$3" "$4"; }
-run "${prefix}_detector48_gentle05_stored" "$gentle" 0 1
-run "${prefix}_detector48_gentle05_t0.005" "$gentle --threshold 0.005" 0 1
+scripts/fast_ramp_shards.sh "${prefix}_detector48_gentle05_stored" "$gentle" 0 1
+scripts/fast_ramp_shards.sh "${prefix}_detector48_gentle05_t0.005" "$gentle --threshold 0.005" 0 1
 target/release/examples/eval_interruptions compare \
   --baseline "$(scripts/shard_files.sh "$prefix" 0 1)" --json results/session48/detector48_shards01.json \
   "shipped detector:0.005=$(scripts/shard_files.sh "${prefix}_gentle05_t0.005" 0 1)" \

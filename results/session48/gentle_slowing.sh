@@ -17,12 +17,10 @@
 # Usage: results/session48/gentle_slowing.sh
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-behavior=assets/behavior/ensemble45
 prefix=results/full_scale_s45_fast_ramp_ensemble45
 gate="--gate detector --detector assets/detector/fast_ramp/adversarial --threshold 0.005"
-run() { OUT=$1 POLICY=assets/policy/fast_ramp BEHAVIOR=$behavior EXTRA=$2 scripts/full_scale.sh "$3" "$4"; }
-run "${prefix}_gentle05_speedup_t0.005" "$gate --gentle-acceleration 0.5 --gentle-deceleration inf" 0 3
-run "${prefix}_gentle05_slowdown_t0.005" "$gate --gentle-acceleration 3 --gentle-deceleration 0.5" 0 1
+scripts/fast_ramp_shards.sh "${prefix}_gentle05_speedup_t0.005" "$gate --gentle-acceleration 0.5 --gentle-deceleration inf" 0 3
+scripts/fast_ramp_shards.sh "${prefix}_gentle05_slowdown_t0.005" "$gate --gentle-acceleration 3 --gentle-deceleration 0.5" 0 1
 compare() {
   target/release/examples/eval_interruptions compare \
     --baseline "$(scripts/shard_files.sh "$prefix" "$1" "$2")" --json "$3" \
