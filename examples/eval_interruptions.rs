@@ -3,7 +3,7 @@
 //! `cargo run --release --example eval_interruptions -- --distribution both --episodes-per-cell 16 --json out.json --plot out/ [--shard 0/4] [--seed 1]`
 //! `cargo run --release --example eval_interruptions -- --distribution adversarial --frequencies 1.5,1.75 --counts 4 --episodes-per-cell 256 --json cells.json` (other cells)
 //! `cargo run --release --example eval_interruptions -- merge --json all.json --plot out/ shard0.json shard1.json ...`
-//! `cargo run --release --example eval_interruptions -- compare --baseline none.json --plot tradeoff.png paper:0.5=gated.json ...` (paired gate figures)
+//! `cargo run --release --example eval_interruptions -- compare --baseline none.json --plot tradeoff.png [--plot-gentle gentle.png] paper:0.5=gated.json ...` (paired gate figures)
 
 use std::path::{Path, PathBuf};
 
@@ -59,6 +59,10 @@ enum Command {
         /// series, beside the paper's figures.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Where to draw failure reduction against the share of interruptions switched gently
+        /// (PNG; for `--gentle-acceleration` runs, which ignore none), one line per series.
+        #[arg(long)]
+        plot_gentle: Option<PathBuf>,
         /// Gated runs as `SERIES:POINT=FILE[,FILE...]` (the points of one series, e.g. a
         /// threshold sweep, are drawn as one line in the order given; `NAME=FILE` is a series
         /// of one point).
@@ -397,14 +401,22 @@ fn paper_gate(distribution: Distribution) -> (f64, f64) {
     }
 }
 
-/// `eval_interruptions compare`.
+/// What a gate gives up for the falls it avoids: the x axis of a `compare` plot.
+#[derive(Clone, Copy)]
+enum Cost {
+    /// Interruptions ignored (%), beside the paper's point and the goal.
+    Ignored,
+    /// Interruptions switched gently (%), beside the goal's 90 % avoided.
+    SwitchedGently,
+}
+
+/// `eval_interruptions compare`: the table, the JSON and each plot of `plots` that has a path.
 fn compare(
     baseline: &str,
     json: Option<&Path>,
-    plot: Option<&Path>,
+    plots: &[(Cost, Option<PathBuf>)],
     runs: &[String],
 ) -> anyhow::Result<()> {
-    use ilc::plot::{LabelledPoint, PointSeries, labelled_points};
     use ilc_eval::grid::GateTotals;
     let distributions = [Distribution::Random, Distribution::Adversarial];
     let LoadedRun {
@@ -426,9 +438,7 @@ fn compare(
             t.failure_pct()
         );
     }
-    // Per series its points: (label, the totals per distribution).
-    type Points = Vec<(String, [GateTotals; 2])>;
-    let mut series: Vec<(String, Points)> = Vec::new();
+    let mut series: SeriesPoints = Vec::new();
     let mut figures = Vec::new();
     for run in runs {
         let (name, files) = run
@@ -499,14 +509,30 @@ fn compare(
             }))?,
         )?;
     }
-    let Some(path) = plot else {
-        return Ok(());
-    };
+    for (cost, path) in plots {
+        if let Some(path) = path {
+            plot_tradeoff(path, *cost, &base, &series)?;
+        }
+    }
+    Ok(())
+}
+
+/// Per series its points: (label, the totals per distribution, random then adversarial).
+type SeriesPoints = Vec<(String, Vec<(String, [ilc_eval::grid::GateTotals; 2])>)>;
+
+/// Draws falls avoided against `cost`, a panel per distribution, a line per series.
+fn plot_tradeoff(
+    path: &Path,
+    cost: Cost,
+    base: &[ilc_eval::grid::GateTotals; 2],
+    series: &SeriesPoints,
+) -> anyhow::Result<()> {
+    use ilc::plot::{LabelledPoint, PointSeries, labelled_points};
+    let distributions = [Distribution::Random, Distribution::Adversarial];
     let panels: Vec<(String, Vec<PointSeries>)> = distributions
         .iter()
         .enumerate()
         .map(|(k, d)| {
-            let (paper_reduction, paper_ignored) = paper_gate(*d);
             let mut lines: Vec<PointSeries> = series
                 .iter()
                 .map(|(name, points)| PointSeries {
@@ -516,29 +542,47 @@ fn compare(
                         .filter_map(|(label, totals)| {
                             Some(LabelledPoint {
                                 label: label.clone(),
-                                x: totals[k].ignored_pct(),
+                                x: match cost {
+                                    Cost::Ignored => totals[k].ignored_pct(),
+                                    Cost::SwitchedGently => totals[k].gentle_pct(),
+                                },
                                 y: totals[k].failure_reduction_pct(&base[k])?,
                             })
                         })
                         .collect(),
                 })
                 .collect();
-            lines.push(PointSeries {
-                label: format!("paper (ignored under {paper_ignored} %)"),
-                points: vec![LabelledPoint {
-                    label: "paper".into(),
-                    x: paper_ignored,
-                    y: paper_reduction,
-                }],
-            });
-            lines.push(PointSeries {
-                label: "goal (90 % avoided, under 1 % ignored)".into(),
-                points: vec![LabelledPoint {
-                    label: "goal".into(),
-                    x: 1.0,
-                    y: 90.0,
-                }],
-            });
+            match cost {
+                Cost::Ignored => {
+                    let (paper_reduction, paper_ignored) = paper_gate(*d);
+                    lines.push(PointSeries {
+                        label: format!("paper (ignored under {paper_ignored} %)"),
+                        points: vec![LabelledPoint {
+                            label: "paper".into(),
+                            x: paper_ignored,
+                            y: paper_reduction,
+                        }],
+                    });
+                    lines.push(PointSeries {
+                        label: "goal (90 % avoided, under 1 % ignored)".into(),
+                        points: vec![LabelledPoint {
+                            label: "goal".into(),
+                            x: 1.0,
+                            y: 90.0,
+                        }],
+                    });
+                }
+                Cost::SwitchedGently => lines.push(PointSeries {
+                    label: "goal (90 % avoided)".into(),
+                    points: [0.0, 100.0]
+                        .map(|x| LabelledPoint {
+                            label: String::new(),
+                            x,
+                            y: 90.0,
+                        })
+                        .into(),
+                }),
+            }
             let title = format!(
                 "{} interruptions ({} falls without a gate)",
                 d.name(),
@@ -547,13 +591,17 @@ fn compare(
             (title, lines)
         })
         .collect();
-    labelled_points(
-        path,
-        "Gate: falls avoided against commands ignored (paired episodes)",
-        "interruptions ignored (%)",
-        "falls avoided (%)",
-        &panels,
-    )
+    let (title, x_label) = match cost {
+        Cost::Ignored => (
+            "Gate: falls avoided against commands ignored (paired episodes)",
+            "interruptions ignored (%)",
+        ),
+        Cost::SwitchedGently => (
+            "Gentle switch: falls avoided against switches made gently (paired episodes)",
+            "interruptions switched gently (%)",
+        ),
+    };
+    labelled_points(path, title, x_label, "falls avoided (%)", &panels)
 }
 
 fn main() -> anyhow::Result<()> {
@@ -566,8 +614,12 @@ fn main() -> anyhow::Result<()> {
             baseline,
             json,
             plot,
+            plot_gentle,
             runs,
-        }) => return compare(&baseline, json.as_deref(), plot.as_deref(), &runs),
+        }) => {
+            let plots = [(Cost::Ignored, plot), (Cost::SwitchedGently, plot_gentle)];
+            return compare(&baseline, json.as_deref(), &plots, &runs);
+        }
         None => {}
     }
     let args = cli.run;

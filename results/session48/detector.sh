@@ -17,8 +17,20 @@ prefix=results/full_scale_s45_fast_ramp_ensemble45
 gentle="--gate detector --detector runs/detector48/adversarial --gentle-acceleration 0.5"
 scripts/fast_ramp_shards.sh "${prefix}_detector48_gentle05_stored" "$gentle" 0 1
 scripts/fast_ramp_shards.sh "${prefix}_detector48_gentle05_t0.005" "$gentle --threshold 0.005" 0 1
-target/release/examples/eval_interruptions compare \
-  --baseline "$(scripts/shard_files.sh "$prefix" 0 1)" --json results/session48/detector48_shards01.json \
-  "shipped detector:0.005=$(scripts/shard_files.sh "${prefix}_gentle05_t0.005" 0 1)" \
-  "retrained detector:stored=$(scripts/shard_files.sh "${prefix}_detector48_gentle05_stored" 0 1)" \
-  "retrained detector:0.005=$(scripts/shard_files.sh "${prefix}_detector48_gentle05_t0.005" 0 1)"
+# The table, and falls avoided against switches made gently beside session 47's thresholds;
+# the same plot on shards 2-5, where every switch gentle (threshold 0) ran.
+files() { scripts/shard_files.sh "$prefix$1" "$2" "$3"; }
+target/release/examples/eval_interruptions compare --baseline "$(files "" 0 1)" \
+  --json results/session48/detector48_shards01.json \
+  --plot-gentle results/session48/gentle_tradeoff_shards01.png \
+  "shipped detector:0.089=$(files _gentle05_stored 0 1)" \
+  "shipped detector:0.02=$(files _gentle05_t0.02 0 1)" \
+  "shipped detector:0.005=$(files _gentle05_t0.005 0 1)" \
+  "retrained detector:0.117=$(files _detector48_gentle05_stored 0 1)" \
+  "retrained detector:0.005=$(files _detector48_gentle05_t0.005 0 1)"
+target/release/examples/eval_interruptions compare --baseline "$(files "" 2 5)" \
+  --plot-gentle results/session48/gentle_tradeoff_shards2to5.png \
+  "shipped detector:0.089=$(files _gentle05_stored 2 5)" \
+  "shipped detector:0.02=$(files _gentle05_t0.02 2 5)" \
+  "shipped detector:0.005=$(files _gentle05_t0.005 2 5)" \
+  "shipped detector:0=$(files _gentle05_t0 2 5)"
