@@ -13,7 +13,7 @@ use ilc::plot::heatmap;
 use ilc::stack::{GateArgs, StackArgs};
 use ilc_eval::Distribution;
 use ilc_eval::grid::{
-    COUNTS, CellResult, FREQUENCIES, Fall, GridConfig, falls_not_in, merge, run_grid,
+    COUNTS, CellResult, FREQUENCIES, Fall, GateTotals, GridConfig, falls_not_in, merge, run_grid,
 };
 use ilc_language::Embedder;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -417,7 +417,6 @@ fn compare(
     plots: &[(Cost, Option<PathBuf>)],
     runs: &[String],
 ) -> anyhow::Result<()> {
-    use ilc_eval::grid::GateTotals;
     let distributions = [Distribution::Random, Distribution::Adversarial];
     let LoadedRun {
         cells: base_cells,
@@ -518,13 +517,13 @@ fn compare(
 }
 
 /// Per series its points: (label, the totals per distribution, random then adversarial).
-type SeriesPoints = Vec<(String, Vec<(String, [ilc_eval::grid::GateTotals; 2])>)>;
+type SeriesPoints = Vec<(String, Vec<(String, [GateTotals; 2])>)>;
 
 /// Draws falls avoided against `cost`, a panel per distribution, a line per series.
 fn plot_tradeoff(
     path: &Path,
     cost: Cost,
-    base: &[ilc_eval::grid::GateTotals; 2],
+    base: &[GateTotals; 2],
     series: &SeriesPoints,
 ) -> anyhow::Result<()> {
     use ilc::plot::{LabelledPoint, PointSeries, labelled_points};
