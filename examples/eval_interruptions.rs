@@ -703,7 +703,7 @@ fn main() -> anyhow::Result<()> {
         "threads": threads,
         "lanes": stack.lanes,
         "gate": match detector {
-            Some((c, threshold)) => serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "release_ticks": args.detector.release_ticks, "detour": args.detector.detour, "gentle_acceleration": args.detector.gentle_acceleration, "gentle_deceleration": args.detector.gentle_deceleration.map(|d| d.to_string()), "provenance": c.provenance }),
+            Some((c, threshold)) => serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "release_ticks": args.detector.release_ticks, "detour": args.detector.detour, "gentle_acceleration": args.detector.gentle_acceleration, "gentle_deceleration": args.detector.gentle_deceleration.map(|d| d.to_string()), "monitor_threshold": args.detector.monitor_threshold, "provenance": c.provenance }),
             None if args.gate == GateKind::DropAll => serde_json::json!("drop-all"),
             None => serde_json::Value::Null,
         },

@@ -175,6 +175,9 @@ pub struct InstructionRecord {
     /// It switched gently (the gate judged it risky; see `--gentle-acceleration`).
     #[serde(default)]
     pub gentle: bool,
+    /// When the gate's monitor made its later commands gentle (s; see `--monitor-threshold`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub made_gentle_time: Option<f64>,
     /// Embedding latency (ms), as measured by the caller.
     pub embedding_ms: Option<f64>,
     /// The refusal or the reason it was ignored.
@@ -193,6 +196,8 @@ pub enum EventKind {
     Deferred,
     /// The controller switched to it.
     Switched,
+    /// The gate's monitor made its later commands gentle.
+    MadeGentle,
     /// It will never run.
     Ignored,
     /// The robot fell (it is then reset, standing, with no instruction).
@@ -377,6 +382,7 @@ impl<'a> LiveSession<'a> {
             deferred_ticks: 0,
             switch_time: None,
             gentle: false,
+            made_gentle_time: None,
             embedding_ms: None,
             message: None,
         });
@@ -467,6 +473,11 @@ impl<'a> LiveSession<'a> {
                 }
             }
             Some(Resolution::Dropped { index }) => self.ignore(index, "dropped by the gate"),
+            Some(Resolution::MadeGentle { index, bounds, .. }) => {
+                self.controller.keep_gentle(bounds)?;
+                self.timeline.interruptions[index].made_gentle_time = Some(self.time());
+                self.event(EventKind::MadeGentle, Some(index));
+            }
             None => {}
         }
         let time = self.time();
@@ -824,7 +835,7 @@ pub fn plot_timeline(
             let color = match e.kind {
                 EventKind::Received => RGBColor(140, 140, 140),
                 EventKind::Switched => RGBColor(0, 150, 0),
-                EventKind::Deferred => RGBColor(230, 130, 0),
+                EventKind::Deferred | EventKind::MadeGentle => RGBColor(230, 130, 0),
                 EventKind::Rejected | EventKind::Ignored => RGBColor(200, 0, 0),
                 EventKind::Fell => RGBColor(0, 0, 0),
             };

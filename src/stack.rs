@@ -239,6 +239,12 @@ pub struct GateArgs {
     /// `--gentle-acceleration`, the same both ways.
     #[arg(long, requires = "gentle_acceleration")]
     pub gentle_deceleration: Option<f64>,
+    /// Watch every instruction after its switch (beyond the paper): at the first tick the
+    /// detector gives the running instruction P(unstable) at least this in the current state,
+    /// every later change of its commands is made gently, within the gentle switch's bounds, up
+    /// to the next instruction. Default: judge an instruction only before its switch.
+    #[arg(long, requires = "gentle_acceleration")]
+    pub monitor_threshold: Option<f32>,
 }
 
 impl GateArgs {
@@ -300,6 +306,13 @@ impl GateArgs {
                 "--gentle-acceleration must be a positive number and --gentle-deceleration a positive number or inf (m/s² and rad/s²)",
             )?;
             gate = gate.with_gentle_switch(bounds);
+            if let Some(threshold) = self.monitor_threshold {
+                anyhow::ensure!(
+                    (0.0..=1.0).contains(&threshold),
+                    "--monitor-threshold {threshold} must be a probability, from 0 to 1"
+                );
+                gate = gate.with_monitor(threshold, bounds);
+            }
         }
         let Some(detour) = &self.detour else {
             return Ok(gate);

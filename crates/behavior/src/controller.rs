@@ -174,6 +174,9 @@ fn approach(value: f64, target: f64, speeding_step: f64, slowing_step: f64) -> f
 struct SentCommand {
     last: VelocityCommand,
     gentle: Option<GentleBounds>,
+    /// The gentle bounds hold until the next instruction, not only until the command sent
+    /// catches up ([`LanguageLanes::keep_gentle`]).
+    until_next_instruction: bool,
 }
 
 impl SentCommand {
@@ -191,14 +194,40 @@ impl SentCommand {
         })
     }
 
+    /// A new instruction's commands taken up by `transition`.
+    ///
+    /// # Errors
+    /// [`ControlError::InvalidTransition`] for bounds a controller cannot take up.
+    fn switch(&mut self, transition: Transition) -> Result<(), ControlError> {
+        self.gentle = Self::ramp_of(transition)?;
+        self.until_next_instruction = false;
+        Ok(())
+    }
+
+    /// Every change of the command sent approached within `bounds` until the next instruction.
+    ///
+    /// # Errors
+    /// [`ControlError::InvalidTransition`] for bounds a controller cannot take up.
+    fn keep_gentle(&mut self, bounds: GentleBounds) -> Result<(), ControlError> {
+        bounds.check()?;
+        self.gentle = Some(bounds);
+        self.until_next_instruction = true;
+        Ok(())
+    }
+
     /// The command to send this tick of `dt` seconds when the transformer says `command`, and
-    /// whether a gentle transition held it back.
+    /// whether a gentle transition held it back (a transition up to the next instruction: the
+    /// ticks it starts short of `command`).
     fn next(&mut self, command: VelocityCommand, dt: f64) -> (VelocityCommand, bool) {
         let Some(bounds) = self.gentle else {
             self.last = command;
             return (command, false);
         };
+        let short = self.last != command;
         bounds.advance(&mut self.last, &command, dt);
+        if self.until_next_instruction {
+            return (self.last, short);
+        }
         if self.last == command {
             self.gentle = None;
         }
@@ -327,11 +356,20 @@ impl<'a> LanguageController<'a> {
         embedding: &[f32],
         transition: Transition,
     ) -> Result<(), ControlError> {
-        let gentle = SentCommand::ramp_of(transition)?;
+        SentCommand::ramp_of(transition)?;
         self.session = Some(InstructionSession::new(self.behavior, embedding)?);
         self.footsteps_since_instruction = 0;
-        self.sent.gentle = gentle;
-        Ok(())
+        self.sent.switch(transition)
+    }
+
+    /// From now until the next instruction, every change of the command sent to the policy is
+    /// approached within `bounds`: a risky instruction found out after its switch (beyond the
+    /// paper; see `ilc_eval::Gate::monitor`).
+    ///
+    /// # Errors
+    /// [`ControlError::InvalidTransition`] for bounds a controller cannot take up.
+    pub fn keep_gentle(&mut self, bounds: GentleBounds) -> Result<(), ControlError> {
+        self.sent.keep_gentle(bounds)
     }
 
     /// Ticks since the current instruction.
@@ -374,7 +412,10 @@ impl<'a> LanguageController<'a> {
         sim: &mut CassieSim,
         command: VelocityCommand,
     ) -> Result<TickReport, ControlError> {
-        self.sent.gentle = None;
+        self.sent = SentCommand {
+            last: self.sent.last,
+            ..SentCommand::default()
+        };
         self.send(sim, command, None)
     }
 
@@ -493,7 +534,7 @@ impl<'a> LanguageLanes<'a> {
         embedding: &[f32],
         transition: Transition,
     ) -> Result<(), ControlError> {
-        let gentle = SentCommand::ramp_of(transition)?;
+        SentCommand::ramp_of(transition)?;
         let embedding = self.behavior.config.normalize_embedding(embedding);
         self.lanes
             .set_instruction(lane, &embedding)
@@ -504,10 +545,29 @@ impl<'a> LanguageLanes<'a> {
         if let Some(clock) = self.segment_clocks.get_mut(lane) {
             *clock = SegmentClock::default();
         }
-        if let Some(sent) = self.sent.get_mut(lane) {
-            sent.gentle = gentle;
+        match self.sent.get_mut(lane) {
+            Some(sent) => sent.switch(transition),
+            None => Ok(()),
         }
-        Ok(())
+    }
+
+    /// From now until lane `lane`'s next instruction, every change of the command sent to its
+    /// policy is approached within `bounds`: a risky instruction found out after its switch
+    /// (beyond the paper; see `ilc_eval::Gate::monitor`).
+    ///
+    /// # Errors
+    /// [`ControlError::InvalidTransition`] for bounds a controller cannot take up;
+    /// [`PolicyError::BatchSize`] for a lane out of range.
+    pub fn keep_gentle(&mut self, lane: usize, bounds: GentleBounds) -> Result<(), ControlError> {
+        let lanes = self.len();
+        match self.sent.get_mut(lane) {
+            Some(sent) => sent.keep_gentle(bounds),
+            None => Err(PolicyError::BatchSize {
+                expected: lanes,
+                got: lane + 1,
+            }
+            .into()),
+        }
     }
 
     /// One 50 Hz tick of every lane: batched transformer step on each measured state, batched

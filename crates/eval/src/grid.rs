@@ -68,7 +68,8 @@ pub struct CellResult {
     pub interruptions_ignored: usize,
     /// Sum of delays of switched interruptions (ticks).
     pub delay_ticks_sum: u64,
-    /// Interruptions switched gently ([`crate::GateDecision::SwitchGently`]).
+    /// Interruptions switched gently ([`crate::GateDecision::SwitchGently`]) or made gentle
+    /// later by the gate's monitor ([`Gate::monitor`]).
     #[serde(default)]
     pub interruptions_gentle: usize,
     /// Ticks their gentle transitions held the command short of the transformer's, summed.
@@ -288,7 +289,7 @@ fn run_lanes(
                     .policy()
                     .config()
                     .phase_at(sims[lane].state().time);
-                episode.before_tick(
+                let keep_gentle = episode.before_tick(
                     &sims[lane],
                     phase,
                     stack.embedder,
@@ -297,6 +298,9 @@ fn run_lanes(
                         controller.switch_instruction(lane, embedding, transition)
                     },
                 )?;
+                if let Some(bounds) = keep_gentle {
+                    controller.keep_gentle(lane, bounds)?;
+                }
             }
         }
         let reports = controller.tick(&mut sims, &active)?;
@@ -383,7 +387,7 @@ pub fn run_grid(
                 Some(d) => r.delay_ticks_sum += d as u64,
                 None => r.interruptions_ignored += 1,
             }
-            r.interruptions_gentle += usize::from(i.gentle);
+            r.interruptions_gentle += usize::from(i.gentle || i.made_gentle_after_ticks.is_some());
             r.gentle_ticks_sum += u64::from(i.gentle_ticks);
         }
         if outcome.failed {
@@ -455,7 +459,7 @@ pub struct GateTotals {
     pub ignored: usize,
     /// Ticks switched interruptions waited, summed.
     pub delay_ticks: u64,
-    /// Interruptions switched gently.
+    /// Interruptions switched gently or made gentle by the gate's monitor.
     pub gentle: usize,
     /// Ticks gentle transitions held the command short of the transformer's, summed.
     pub gentle_ticks: u64,

@@ -66,6 +66,22 @@ pub trait Gate {
         embedding: &[f32],
         waited_ticks: u32,
     ) -> GateDecision;
+
+    /// Asked at every tick while an instruction it let switch runs and nothing is pending,
+    /// `ticks` after the switch, in the measured `state` at gait `phase`: `Some(bounds)` makes
+    /// every change of that instruction's commands from now on gentle, within `bounds`, up to
+    /// the next instruction. Once an instruction is made gentle it is not asked about again.
+    /// Beyond the paper; by default never.
+    fn monitor(
+        &mut self,
+        state: &CassieState,
+        phase: f64,
+        embedding: &[f32],
+        ticks: u32,
+    ) -> Option<GentleBounds> {
+        let _ = (state, phase, embedding, ticks);
+        None
+    }
 }
 
 /// A reference [`Gate`], not a mitigation: it drops every interruption, so the robot executes
@@ -115,6 +131,10 @@ pub struct InterruptionRecord {
     /// Ticks its gentle transition held the command sent short of the transformer's.
     #[serde(default)]
     pub gentle_ticks: u32,
+    /// Ticks after its switch at which the gate's monitor ([`Gate::monitor`]) made its
+    /// commands gentle, if it did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub made_gentle_after_ticks: Option<u32>,
 }
 
 /// One tick of a recorded episode.
@@ -150,7 +170,7 @@ pub struct EpisodeOutcome {
 }
 
 /// What [`Interrupter::resolve`] did with the pending instruction this tick.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Resolution {
     /// The controller switched to instruction `index` after deferring it `waited` ticks.
     Switched {
@@ -173,6 +193,17 @@ pub enum Resolution {
         /// The caller's index of the instruction.
         index: usize,
     },
+    /// The gate's monitor ([`Gate::monitor`]) asks for instruction `index`, running for
+    /// `after_ticks` ticks, to take up every change of its commands from now on within
+    /// `bounds`; the caller tells the controller (e.g. `LanguageLanes::keep_gentle`).
+    MadeGentle {
+        /// The caller's index of the instruction.
+        index: usize,
+        /// Ticks since its switch.
+        after_ticks: u32,
+        /// The bounds.
+        bounds: GentleBounds,
+    },
 }
 
 /// The interruption mechanism of one robot, shared by the protocol and the live demo: at most
@@ -184,6 +215,9 @@ pub struct Interrupter {
     pending: Option<(usize, Vec<f32>, u32)>,
     /// The robot runs a gate's detour instead of the last instruction that switched.
     detouring: bool,
+    /// The instruction that switched last, while the gate's monitor may still make it gentle:
+    /// its index, embedding and ticks since the switch.
+    monitored: Option<(usize, Vec<f32>, u32)>,
 }
 
 impl Interrupter {
@@ -203,12 +237,14 @@ impl Interrupter {
     /// The robot was reset (it runs no instruction, so no detour either).
     pub fn robot_reset(&mut self) {
         self.detouring = false;
+        self.monitored = None;
     }
 
     /// Asks `gate` about the pending instruction (before this tick's step) in the measured
     /// `state` at gait `phase`, and when allowed switches the robot to it through `switch`
     /// (given the instruction's embedding and how to take it up), or to the gate's detour while
-    /// it waits. `None` when nothing is pending.
+    /// it waits. With nothing pending it asks the gate's monitor about the instruction running
+    /// ([`Resolution::MadeGentle`]); `None` when nothing was decided.
     ///
     /// # Errors
     /// What `switch` returns (e.g. an embedding that does not fit the transformer).
@@ -220,7 +256,7 @@ impl Interrupter {
         switch: impl FnOnce(&[f32], Transition) -> Result<(), ControlError>,
     ) -> Result<Option<Resolution>, EvalError> {
         let Some((index, embedding, waited)) = self.pending.take() else {
-            return Ok(None);
+            return Ok(gate.and_then(|g| self.monitor(g, state, phase)));
         };
         let decision = match gate {
             None => GateDecision::Switch,
@@ -234,6 +270,7 @@ impl Interrupter {
                 };
                 switch(&embedding, transition)?;
                 self.detouring = false;
+                self.monitored = Some((index, embedding, 0));
                 Resolution::Switched {
                     index,
                     waited,
@@ -243,6 +280,7 @@ impl Interrupter {
             GateDecision::Detour(detour) if !self.detouring => {
                 switch(&detour, Transition::Immediate)?;
                 self.detouring = true;
+                self.monitored = None;
                 self.pending = Some((index, embedding, waited + 1));
                 Resolution::Deferred {
                     index,
@@ -258,6 +296,25 @@ impl Interrupter {
             }
             GateDecision::Drop => Resolution::Dropped { index },
         }))
+    }
+
+    /// One tick of the gate's monitor on the instruction running, if it is still watched.
+    fn monitor(
+        &mut self,
+        gate: &mut dyn Gate,
+        state: &CassieState,
+        phase: f64,
+    ) -> Option<Resolution> {
+        let (index, embedding, ticks) = self.monitored.as_mut()?;
+        *ticks += 1;
+        let bounds = gate.monitor(state, phase, embedding, *ticks)?;
+        let resolution = Resolution::MadeGentle {
+            index: *index,
+            after_ticks: *ticks,
+            bounds,
+        };
+        self.monitored = None;
+        Some(resolution)
     }
 }
 
@@ -357,7 +414,9 @@ impl Episode {
     /// Before this tick's step: issues the interruption due now, offers the pending one to
     /// `gate` (every interruption switches at once without one) and records the state. `sim`
     /// is the episode's robot, at gait `phase`; `switch` gives the robot a new instruction's
-    /// embedding and how to take it up.
+    /// embedding and how to take it up. Returns the bounds within which the robot's running
+    /// instruction takes up its commands from now on, when the gate's monitor asks for them
+    /// ([`Gate::monitor`]; the caller tells the controller, `LanguageLanes::keep_gentle`).
     ///
     /// # Errors
     /// Embedding errors, and what `switch` returns.
@@ -368,7 +427,7 @@ impl Episode {
         embedder: &dyn Embedder,
         gate: Option<&mut (dyn Gate + '_)>,
         switch: impl FnOnce(&[f32], Transition) -> Result<(), ControlError>,
-    ) -> Result<(), EvalError> {
+    ) -> Result<Option<GentleBounds>, EvalError> {
         let tick = self.tick;
         if self.arrival.contains(&tick) {
             let text = draw(
@@ -383,30 +442,43 @@ impl Episode {
                 delay_ticks: None,
                 gentle: false,
                 gentle_ticks: 0,
+                made_gentle_after_ticks: None,
             });
             self.interrupter
                 .offer(self.interruptions.len() - 1, embedding);
         }
-        if let Some(Resolution::Switched {
-            index,
-            waited,
-            gentle,
-        }) = self
+        let mut keep_gentle = None;
+        match self
             .interrupter
             .resolve(gate, sim.measured_state(), phase, switch)?
         {
-            self.oracle = Oracle::new(parse_program(&self.interruptions[index].text)?);
-            self.interruptions[index].delay_ticks = Some(waited);
-            self.interruptions[index].gentle = gentle;
-            self.active = index + 1;
-            self.onset = tick;
+            Some(Resolution::Switched {
+                index,
+                waited,
+                gentle,
+            }) => {
+                self.oracle = Oracle::new(parse_program(&self.interruptions[index].text)?);
+                self.interruptions[index].delay_ticks = Some(waited);
+                self.interruptions[index].gentle = gentle;
+                self.active = index + 1;
+                self.onset = tick;
+            }
+            Some(Resolution::MadeGentle {
+                index,
+                after_ticks,
+                bounds,
+            }) => {
+                self.interruptions[index].made_gentle_after_ticks = Some(after_ticks);
+                keep_gentle = Some(bounds);
+            }
+            _ => {}
         }
         self.pending_state = self.record.then(|| {
             let mut v = Vec::with_capacity(ROBOT_STATE_DIM);
             push_robot_state(&mut v, sim.measured_state(), phase);
             v
         });
-        Ok(())
+        Ok(keep_gentle)
     }
 
     /// After this tick's step (`report`, `sim` the robot after it); whether the episode is

@@ -14,7 +14,13 @@
 //!   becomes safe sooner instead of waiting to be replaced;
 //! - a gentle switch: a risky instruction switches at once, but the command sent to the policy
 //!   approaches its commands at bounded acceleration ([`GateDecision::SwitchGently`]). Nothing
-//!   waits, so nothing is ignored; a risky switch is made slowly instead of later.
+//!   waits, so nothing is ignored; a risky switch is made slowly instead of later;
+//! - a monitor: after the switch the detector keeps judging the running instruction at every
+//!   tick with the current state, as its training data labels every tick from an instruction to
+//!   the fall ([`crate::dataset`]); once it judges the instruction risky, every later change of
+//!   its commands is made gently ([`Gate::monitor`]). A switch judged stable can still lead to
+//!   a fall seconds later, when the instruction's own program changes command (from running
+//!   to stopping, say).
 
 use ilc_behavior::controller::GentleBounds;
 use ilc_behavior::demonstrations::{ROBOT_STATE_DIM, push_robot_state};
@@ -48,6 +54,9 @@ pub struct DetectorGate {
     stable_streak: u32,
     /// The bounds of a gentle switch, if risky instructions switch gently instead of waiting.
     gentle: Option<GentleBounds>,
+    /// The monitor's threshold on P(unstable) and the bounds it makes an instruction take up
+    /// its commands within, if it watches running instructions.
+    monitor: Option<(f32, GentleBounds)>,
 }
 
 impl DetectorGate {
@@ -65,6 +74,7 @@ impl DetectorGate {
             detour_proposed: false,
             stable_streak: 0,
             gentle: None,
+            monitor: None,
         }
     }
 
@@ -106,6 +116,17 @@ impl DetectorGate {
         }
     }
 
+    /// The same gate watching every instruction it let switch: at each tick after the switch,
+    /// once `P(unstable) >= threshold` for the running instruction in the current state, every
+    /// later change of its commands is approached within `bounds` up to the next instruction.
+    /// Bounds a controller cannot take up make it refuse them (`ControlError::InvalidTransition`).
+    pub fn with_monitor(self, threshold: f32, bounds: GentleBounds) -> Self {
+        Self {
+            monitor: Some((threshold, bounds)),
+            ..self
+        }
+    }
+
     /// What a risky instruction does: switch gently, or wait, on the detour when switching to
     /// it is judged stable.
     fn defer(&mut self, state: &CassieState, phase: f64) -> GateDecision {
@@ -127,6 +148,18 @@ impl Judge {
     /// Whether the detector judges switching to the instruction with `embedding` stable
     /// (`P(unstable) < threshold`) in `state` at gait `phase`.
     fn stable(&mut self, state: &CassieState, phase: f64, embedding: &[f32]) -> bool {
+        self.stable_below(self.threshold, state, phase, embedding)
+    }
+
+    /// Whether `P(unstable) < threshold` for the instruction with `embedding` in `state` at
+    /// gait `phase`.
+    fn stable_below(
+        &mut self,
+        threshold: f32,
+        state: &CassieState,
+        phase: f64,
+        embedding: &[f32],
+    ) -> bool {
         self.scratch.clear();
         push_robot_state(&mut self.scratch, state, phase);
         let probability = if self.reads_mean_blocks {
@@ -136,7 +169,7 @@ impl Judge {
             self.detector.probability(embedding, &self.scratch)
         };
         match probability {
-            Ok(p) => p < self.threshold,
+            Ok(p) => p < threshold,
             // A detector that cannot judge must not block commands forever.
             Err(_) => true,
         }
@@ -168,5 +201,16 @@ impl Gate for DetectorGate {
         } else {
             GateDecision::Wait
         }
+    }
+
+    fn monitor(
+        &mut self,
+        state: &CassieState,
+        phase: f64,
+        embedding: &[f32],
+        _ticks: u32,
+    ) -> Option<GentleBounds> {
+        let (threshold, bounds) = self.monitor?;
+        (!self.judge.stable_below(threshold, state, phase, embedding)).then_some(bounds)
     }
 }
