@@ -220,6 +220,7 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         detour: None,
         gentle_acceleration: None,
         gentle_deceleration: None,
+        monitor_threshold: None,
     };
     // Threshold 0: every instruction looks unstable, so the gate defers it for good.
     let gate = gate_args.gate(&stack.embedder)?;
@@ -313,6 +314,76 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         assert!(format!("{error:#}").contains(flag), "{error:#}");
     }
 
+    // Watched: every switch looks stable (threshold 1), then the running instruction looks
+    // risky at once (monitor threshold 0): it switches at once and is made gentle a tick later.
+    let watched = GateArgs {
+        threshold: Some(1.0),
+        monitor_threshold: Some(0.0),
+        ..gentle.clone()
+    };
+    let mut session = LiveSession::new(
+        &stack,
+        &check,
+        Some(("detector".into(), Box::new(watched.gate(&stack.embedder)?))),
+        1,
+    )?;
+    let program_changes = parse_script("0.0 walk forward for 1 second then walk backward\n")?;
+    run_script(
+        &mut session,
+        &stack.embedder,
+        &program_changes,
+        2.0,
+        |_| {},
+        |_| {},
+    )?;
+    let timeline = session.finish();
+    let record = &timeline.interruptions[0];
+    assert_eq!(record.decision, Decision::Switched);
+    assert!(!record.gentle);
+    let (switched, made_gentle) = (record.switch_time, record.made_gentle_time);
+    assert!(
+        switched
+            .zip(made_gentle)
+            .is_some_and(|(s, g)| (g - s - 0.02).abs() < 1e-9),
+        "{switched:?} {made_gentle:?}"
+    );
+    let made_gentle_events = timeline
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::MadeGentle)
+        .count();
+    assert_eq!(made_gentle_events, 1);
+    let after: Vec<f64> = timeline
+        .ticks
+        .iter()
+        .filter(|t| made_gentle.is_some_and(|g| t.time >= g - 1e-9))
+        .flat_map(|t| t.command)
+        .collect();
+    assert!(
+        after.chunks(3).zip(after.chunks(3).skip(1)).all(|(a, b)| a
+            .iter()
+            .zip(b)
+            .all(|(a, b)| (b - a).abs() <= 0.5 * 0.02 + 1e-9)),
+        "every change after it is bounded: {after:?}"
+    );
+    assert!(
+        after[0] - after[after.len() - 3] > 0.3,
+        "the program's change to walking backward came, slowly: {after:?}"
+    );
+    for monitor_threshold in [-0.1, 1.5, f32::NAN] {
+        let bad = GateArgs {
+            monitor_threshold: Some(monitor_threshold),
+            ..gentle.clone()
+        };
+        let Err(error) = bad.gate(&stack.embedder) else {
+            anyhow::bail!("monitor threshold {monitor_threshold} must be an error");
+        };
+        assert!(
+            format!("{error:#}").contains("--monitor-threshold"),
+            "{error:#}"
+        );
+    }
+
     // A detour must be an instruction of the grammar.
     let detour = |text: &str| GateArgs {
         detour: Some(text.into()),
@@ -331,6 +402,7 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         detour: None,
         gentle_acceleration: None,
         gentle_deceleration: None,
+        monitor_threshold: None,
     };
     let Err(error) = missing.gate(&stack.embedder) else {
         anyhow::bail!("a missing detector must be an error");
@@ -355,6 +427,7 @@ fn a_mean_pooled_detector_gates_an_order_aware_transformer() -> anyhow::Result<(
         detour: None,
         gentle_acceleration: None,
         gentle_deceleration: None,
+        monitor_threshold: None,
     };
     let (config, _) = gate_args.config(&order_aware.embedder)?;
     assert_eq!(config.embedder_id, mean_pooled.model_id());

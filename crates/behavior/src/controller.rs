@@ -714,6 +714,45 @@ mod tests {
     }
 
     #[test]
+    fn kept_gentle_every_change_is_bounded_until_the_next_instruction() {
+        let dt = 0.02;
+        let mut sent = SentCommand::default();
+        let run = VelocityCommand::new(2.0, 0.0, 0.0);
+        assert_eq!(sent.next(run, dt), (run, false));
+        let bad = GentleBounds::symmetric(f64::NAN);
+        assert!(matches!(
+            sent.keep_gentle(bad),
+            Err(ControlError::InvalidTransition { .. })
+        ));
+        sent.keep_gentle(GentleBounds::symmetric(0.5))
+            .expect("positive bounds");
+        assert_eq!(sent.next(run, dt), (run, false), "not short of the command");
+        let stop = VelocityCommand::STOP;
+        let (first, short) = sent.next(stop, dt);
+        assert!(short);
+        assert!((first.x_velocity - 1.99).abs() < 1e-12, "{first:?}");
+        let mut ticks = 1;
+        while sent.last != stop {
+            assert!(sent.next(stop, dt).1);
+            ticks += 1;
+            assert!(ticks < 1000, "it catches up");
+        }
+        assert!((200..=201).contains(&ticks), "2 m/s at 0.5 m/s²: {ticks}");
+        assert_eq!(sent.next(stop, dt), (stop, false), "caught up");
+        let (next, short) = sent.next(run, dt);
+        assert!(
+            short && (next.x_velocity - 0.01).abs() < 1e-12,
+            "still bounded: {next:?}"
+        );
+        sent.switch(Transition::Immediate).expect("immediate");
+        assert_eq!(
+            sent.next(run, dt),
+            (run, false),
+            "a new instruction: at once"
+        );
+    }
+
+    #[test]
     fn equal_bounds_are_the_plain_rate_limit_to_the_last_bit() {
         let values: [f64; 12] = [
             -2.0, -0.8, -0.31, -0.25, -0.01, 0.0, 0.003, 0.2, 0.25, 0.79, 0.8, 2.0,
@@ -745,6 +784,7 @@ mod tests {
         let mut sent = SentCommand {
             last: VelocityCommand::new(2.0, -0.25, 0.2),
             gentle: Some(bounds),
+            ..SentCommand::default()
         };
         let walk = VelocityCommand::new(0.8, 0.0, 0.0);
         let (first, gentle) = sent.next(walk, dt);

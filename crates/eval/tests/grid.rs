@@ -5,14 +5,15 @@
 use std::collections::HashMap;
 use std::path::Path;
 
+use ilc_behavior::controller::GentleBounds;
 use ilc_behavior::demonstrations::{Dataset, DatasetIndex, DemoEntry, STATE_DIM};
 use ilc_behavior::grammar::Category;
 use ilc_behavior::training::{BehaviorTrainConfig, BehaviorTrainer, TrainedBehavior};
 use ilc_behavior::transformer::BehaviorConfig;
 use ilc_eval::grid::{GridConfig, Stack, merge, run_grid, wilson_pct};
-use ilc_eval::{Distribution, DropEveryInterruption, EvalError, Gate};
+use ilc_eval::{Distribution, DropEveryInterruption, EvalError, Gate, GateDecision};
 use ilc_language::{CachedEmbedder, Device, Embedder, ModelSource};
-use ilc_sim::{CassieModel, SimConfig};
+use ilc_sim::{CassieModel, CassieState, SimConfig};
 
 fn untrained_behavior(embedder: &dyn Embedder, dir: &Path) -> anyhow::Result<TrainedBehavior> {
     let text = "walk forward";
@@ -131,6 +132,25 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
         assert_eq!(cell.delay_ticks_sum, 0);
     }
 
+    let watched = run_grid(&stack, &config, 2, &|| Some(Box::new(Watching)), &|_| {})?;
+    for cell in watched.cells.iter().filter(|c| c.failures == 0) {
+        assert_eq!(
+            cell.interruptions_gentle, cell.interruptions_issued,
+            "every interruption switched at once, then was made gentle a tick later"
+        );
+    }
+    assert!(watched.cells.iter().any(|c| c.interruptions_gentle > 0));
+    for fall in &watched.falls {
+        for record in &fall.outcome.interruptions {
+            assert!(!record.gentle, "switched at once");
+            let made_gentle = record.made_gentle_after_ticks;
+            assert!(
+                made_gentle.is_none_or(|ticks| ticks == 1),
+                "{made_gentle:?}"
+            );
+        }
+    }
+
     let bad = GridConfig {
         frequencies: vec![0.0],
         ..config.clone()
@@ -153,6 +173,19 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
         Err(EvalError::InvalidArgument(_))
     ));
     Ok(())
+}
+
+/// A gate that switches every instruction at once and makes it gentle at the first tick after.
+struct Watching;
+
+impl Gate for Watching {
+    fn decide(&mut self, _: &CassieState, _: f64, _: &[f32], _: u32) -> GateDecision {
+        GateDecision::Switch
+    }
+
+    fn monitor(&mut self, _: &CassieState, _: f64, _: &[f32], ticks: u32) -> Option<GentleBounds> {
+        (ticks == 1).then_some(GentleBounds::symmetric(0.5))
+    }
 }
 
 #[test]

@@ -33,6 +33,7 @@ fn episode(failed: bool) -> EpisodeOutcome {
                 delay_ticks: Some(0),
                 gentle: false,
                 gentle_ticks: 0,
+                made_gentle_after_ticks: None,
             },
             InterruptionRecord {
                 time: 0.08,
@@ -40,6 +41,7 @@ fn episode(failed: bool) -> EpisodeOutcome {
                 delay_ticks: Some(0),
                 gentle: false,
                 gentle_ticks: 0,
+                made_gentle_after_ticks: None,
             },
         ],
         ticks: vec![
@@ -443,6 +445,73 @@ fn the_detour_and_gentle_gates_step_aside_or_switch_slowly() -> anyhow::Result<(
     assert_eq!(
         transitions,
         [Transition::Gentle(bounds), Transition::Immediate]
+    );
+
+    // Watching: a switch judged stable goes at once; at the first tick after it the running
+    // instruction is judged risky, its later commands are made gentle, once per instruction.
+    assert_eq!(
+        gentle.monitor(&state, risky, &turn, 1),
+        None,
+        "no monitor asked for"
+    );
+    let mut watching = DetectorGate::new(Detector::load(&dir)?, 0.5)
+        .with_gentle_switch(bounds)
+        .with_monitor(0.5, bounds);
+    assert_eq!(watching.monitor(&state, safe, &turn, 1), None);
+    assert_eq!(watching.monitor(&state, risky, &turn, 1), Some(bounds));
+    assert_eq!(
+        watching.monitor(&state, risky, &stop, 1),
+        None,
+        "stop is never risky"
+    );
+    let switched = |index| {
+        Some(Resolution::Switched {
+            index,
+            waited: 0,
+            gentle: false,
+        })
+    };
+    let made_gentle = |index, after_ticks| {
+        Some(Resolution::MadeGentle {
+            index,
+            after_ticks,
+            bounds,
+        })
+    };
+    let mut resolutions = Vec::new();
+    for (index, phases) in [
+        (2, [safe, safe, safe, risky, risky]),
+        (3, [safe, risky, safe, risky, risky]),
+    ] {
+        interrupter.offer(index, turn.clone());
+        for phase in phases {
+            resolutions.push(
+                interrupter.resolve(Some(&mut watching), &state, phase, |_, t| {
+                    assert_eq!(t, Transition::Immediate);
+                    Ok(())
+                })?,
+            );
+        }
+    }
+    assert_eq!(
+        resolutions,
+        [
+            switched(2),
+            None,
+            None,
+            made_gentle(2, 3),
+            None,
+            switched(3),
+            made_gentle(3, 1),
+            None,
+            None,
+            None,
+        ]
+    );
+    assert_eq!(
+        interrupter.resolve(None, &state, risky, |_, _| Ok(()))?,
+        None,
+        "no gate, no monitor"
     );
     Ok(())
 }
