@@ -9,7 +9,7 @@
 //! more sampled compositions in their own wording only, and `--broad-wordings` more per taught
 //! instruction in verbs the wide banks lack; the encoder learns to give each wording its
 //! instruction's code (with `--keep-wide-codes`, only the broad wordings do: every other keeps the
-//! teacher's code of it). `--behavior` may be an ensemble: its members' mean code is then both the
+//! teacher's code of it; with `--keep-single-codes`, only the compositions' wordings do). `--behavior` may be an ensemble: its members' mean code is then both the
 //! target and the student. With `--fresh-encoder` the student starts from freshly drawn weights
 //! (seeded) instead of the teacher's: the teacher only gives the codes.
 //!
@@ -76,8 +76,13 @@ struct Args {
     /// Teach every wording but the broad ones the teacher's own code of it (learning without
     /// forgetting), so that only the broad wordings move the encoder towards their
     /// instructions' codes and every wording the teacher reads keeps its meaning.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "keep_single_codes")]
     keep_wide_codes: bool,
+    /// Teach every wording of a primitive or constrained instruction the teacher's own code of
+    /// it, so that only the compositions' wordings move the encoder towards their instructions'
+    /// codes and every single command keeps the meaning the teacher gives it.
+    #[arg(long)]
+    keep_single_codes: bool,
     /// Times each primitive and constrained instruction's own wording is taught per epoch
     /// (1: as often as each of its other wordings), so that the grammar's few short
     /// instructions keep the teacher's codes among many compositions.
@@ -254,7 +259,8 @@ fn main() -> anyhow::Result<()> {
                 program: program.clone(),
                 wording_embedding: by_text[wording.as_str()].clone(),
                 instruction_embedding: by_text[instruction.as_str()].clone(),
-                keep_own_code: args.keep_wide_codes && !broad_texts.contains(wording),
+                keep_own_code: (args.keep_wide_codes && !broad_texts.contains(wording))
+                    || (args.keep_single_codes && short.contains(instruction.as_str())),
             });
         }
     }
@@ -309,7 +315,7 @@ fn main() -> anyhow::Result<()> {
         "{elapsed_precise} [{bar:30}] epoch {pos}/{len} {msg}",
     )?);
     let provenance = format!(
-        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, fresh encoder {}, wide wordings keeping their own codes {}, seed {}",
+        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, fresh encoder {}, wide wordings keeping their own codes {}, single commands' wordings keeping their own codes {}, seed {}",
         instructions.len() - anchor_count,
         args.compositions,
         args.parallel_compositions,
@@ -327,6 +333,7 @@ fn main() -> anyhow::Result<()> {
         args.embedding_noise,
         args.fresh_encoder,
         args.keep_wide_codes,
+        args.keep_single_codes,
         args.seed
     );
     for _ in 0..args.epochs {
