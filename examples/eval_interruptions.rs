@@ -63,6 +63,14 @@ enum Command {
         /// (PNG; for `--gentle-acceleration` runs, which ignore none), one line per series.
         #[arg(long)]
         plot_gentle: Option<PathBuf>,
+        /// A `--gate drop-all` run of the same episodes (result files, comma-separated): the
+        /// baseline's falls that do not happen with every interruption dropped are the falls
+        /// the interruptions caused. Adds per distribution their share of all falls (what a
+        /// mitigation avoids at most, unless a switch saves a robot that its earlier
+        /// instruction would have felled), and per run the caused falls it keeps (its falls not
+        /// in this run) and the share of them it avoids; the gentle plot draws that share.
+        #[arg(long)]
+        floor: Option<String>,
         /// Gated runs as `SERIES:POINT=FILE[,FILE...]` (the points of one series, e.g. a
         /// threshold sweep, are drawn as one line in the order given; `NAME=FILE` is a series
         /// of one point).
@@ -410,9 +418,58 @@ enum Cost {
     SwitchedGently,
 }
 
-/// `eval_interruptions compare`: the table, the JSON and each plot of `plots` that has a path.
+/// The falls of `distribution` among `falls`.
+fn falls_of(falls: &[Fall], distribution: Distribution) -> Vec<Fall> {
+    falls
+        .iter()
+        .filter(|f| f.cell.distribution == distribution)
+        .cloned()
+        .collect()
+}
+
+/// The falls of a run with every interruption dropped, and per distribution the baseline's
+/// falls the interruptions caused (random, adversarial).
+struct Floor {
+    falls: Vec<Fall>,
+    /// The baseline's falls that are not among them: those the interruptions caused.
+    caused: [usize; 2],
+    /// Their share of the baseline's falls (%).
+    caused_pct: [f64; 2],
+}
+
+impl Floor {
+    /// The floor run in `files`, for `baseline_falls` of the episodes of `grid`.
+    fn load(
+        files: &str,
+        grid: &serde_json::Value,
+        baseline_falls: &[Fall],
+    ) -> anyhow::Result<Self> {
+        let run = load_run(files)?;
+        anyhow::ensure!(
+            run.grid == *grid,
+            "--floor: not the baseline's episodes (grid, seed or shards differ)"
+        );
+        let falls = run
+            .falls
+            .context("--floor: its result files do not list their falls (rerun them)")?;
+        let distributions = [Distribution::Random, Distribution::Adversarial];
+        let baseline_falls = distributions.map(|d| falls_of(baseline_falls, d));
+        let caused = [0, 1].map(|k| falls_not_in(&baseline_falls[k], &falls).len());
+        let caused_pct =
+            [0, 1].map(|k| 100.0 * caused[k] as f64 / baseline_falls[k].len().max(1) as f64);
+        Ok(Self {
+            falls,
+            caused,
+            caused_pct,
+        })
+    }
+}
+
+/// `eval_interruptions compare`: the table, the JSON and each plot of `plots` that has a path;
+/// with a `floor` run, the falls the interruptions caused.
 fn compare(
     baseline: &str,
+    floor: Option<&str>,
     json: Option<&Path>,
     plots: &[(Cost, Option<PathBuf>)],
     runs: &[String],
@@ -424,6 +481,15 @@ fn compare(
         grid,
     } = load_run(baseline)?;
     let base = distributions.map(|d| GateTotals::of(&base_cells, d));
+    let floor = floor
+        .map(|files| {
+            let base_falls = base_falls
+                .as_deref()
+                .context("--floor: the baseline's result files do not list their falls")?;
+            Floor::load(files, &grid, base_falls)
+        })
+        .transpose()?;
+    let mut caused_rows = Vec::new();
     println!(
         "| run | distribution | episodes | falls | new falls | reduction | ignored | mean delay (ticks) | switched gently | gentle ticks per gentle switch |"
     );
@@ -455,16 +521,9 @@ fn compare(
         let totals = distributions.map(|d| GateTotals::of(&cells, d));
         for ((d, t), b) in distributions.iter().zip(&totals).zip(&base) {
             let reduction = t.failure_reduction_pct(b);
-            let of_distribution = |falls: &[Fall]| -> Vec<Fall> {
-                falls
-                    .iter()
-                    .filter(|f| f.cell.distribution == *d)
-                    .cloned()
-                    .collect()
-            };
             let new_falls: Option<Vec<Fall>> = match (&falls, &base_falls) {
                 (Some(run), Some(reference)) => Some(
-                    falls_not_in(&of_distribution(run), reference)
+                    falls_not_in(&falls_of(run, *d), reference)
                         .into_iter()
                         .cloned()
                         .collect(),
@@ -486,13 +545,29 @@ fn compare(
                 t.gentle_pct(),
                 t.mean_gentle_ticks()
             );
-            figures.push(serde_json::json!({
+            let mut figure = serde_json::json!({
                 "run": name, "distribution": d.name(), "episodes": t.episodes,
                 "failures": t.failures, "baseline_failures": b.failures,
                 "failure_reduction_pct": reduction, "ignored_pct": t.ignored_pct(),
                 "mean_delay_ticks": t.mean_delay_ticks(), "gentle_pct": t.gentle_pct(),
                 "mean_gentle_ticks": t.mean_gentle_ticks(), "new_falls": new_falls,
-            }));
+            });
+            if let Some(floor) = &floor {
+                let run = falls.as_deref().with_context(|| {
+                    format!("{name}: its result files do not list their falls, which --floor needs")
+                })?;
+                let k = usize::from(*d == Distribution::Adversarial);
+                let kept = falls_not_in(&falls_of(run, *d), &floor.falls).len();
+                let avoided = 100.0 * (1.0 - kept as f64 / floor.caused[k].max(1) as f64);
+                caused_rows.push(format!(
+                    "| {name} | {} | {kept} of {} | {avoided:.1} % |",
+                    d.name(),
+                    floor.caused[k]
+                ));
+                figure["caused_falls_kept"] = kept.into();
+                figure["caused_falls_avoided_pct"] = avoided.into();
+            }
+            figures.push(figure);
         }
         let (series_name, point) = name.split_once(':').unwrap_or((name, ""));
         match series.iter_mut().find(|(s, _)| s == series_name) {
@@ -500,17 +575,38 @@ fn compare(
             None => series.push((series_name.to_string(), vec![(point.to_string(), totals)])),
         }
     }
+    let caused_shares = floor.as_ref().map(|f| f.caused_pct);
+    if let Some(floor) = &floor {
+        println!();
+        println!(
+            "| run | distribution | falls the interruptions caused, kept | of those, avoided |"
+        );
+        println!("|---|---|---|---|");
+        for ((d, caused), share) in distributions.iter().zip(floor.caused).zip(floor.caused_pct) {
+            println!(
+                "| baseline (the others fall with every interruption dropped too) | {} | {caused} | {share:.1} % of all its falls |",
+                d.name()
+            );
+        }
+        for row in &caused_rows {
+            println!("{row}");
+        }
+    }
     if let Some(path) = json {
-        write_atomically(
-            path,
-            &serde_json::to_string_pretty(&serde_json::json!({
-                "baseline": baseline, "grid": grid, "runs": figures,
-            }))?,
-        )?;
+        let mut report = serde_json::json!({
+            "baseline": baseline, "grid": grid, "runs": figures,
+        });
+        if let Some(floor) = &floor {
+            report["floor"] = serde_json::json!({
+                "caused_falls": { "random": floor.caused[0], "adversarial": floor.caused[1] },
+                "caused_pct": { "random": floor.caused_pct[0], "adversarial": floor.caused_pct[1] },
+            });
+        }
+        write_atomically(path, &serde_json::to_string_pretty(&report)?)?;
     }
     for (cost, path) in plots {
         if let Some(path) = path {
-            plot_tradeoff(path, *cost, &base, &series)?;
+            plot_tradeoff(path, *cost, &base, caused_shares, &series)?;
         }
     }
     Ok(())
@@ -519,11 +615,13 @@ fn compare(
 /// Per series its points: (label, the totals per distribution, random then adversarial).
 type SeriesPoints = Vec<(String, Vec<(String, [GateTotals; 2])>)>;
 
-/// Draws falls avoided against `cost`, a panel per distribution, a line per series.
+/// Draws falls avoided against `cost`, a panel per distribution, a line per series; on the
+/// gentle plot, the share of the falls the interruptions caused (%) when given.
 fn plot_tradeoff(
     path: &Path,
     cost: Cost,
     base: &[GateTotals; 2],
+    caused_shares: Option<[f64; 2]>,
     series: &SeriesPoints,
 ) -> anyhow::Result<()> {
     use ilc::plot::{LabelledPoint, PointSeries, labelled_points};
@@ -571,16 +669,28 @@ fn plot_tradeoff(
                         }],
                     });
                 }
-                Cost::SwitchedGently => lines.push(PointSeries {
-                    label: "goal (90 % avoided)".into(),
-                    points: [0.0, 100.0]
-                        .map(|x| LabelledPoint {
-                            label: String::new(),
-                            x,
-                            y: 90.0,
-                        })
-                        .into(),
-                }),
+                Cost::SwitchedGently => {
+                    let level = |label: String, y: f64| PointSeries {
+                        label,
+                        points: [0.0, 100.0]
+                            .map(|x| LabelledPoint {
+                                label: String::new(),
+                                x,
+                                y,
+                            })
+                            .into(),
+                    };
+                    lines.push(level("goal (90 % avoided)".into(), 90.0));
+                    if let Some(caused) = caused_shares {
+                        lines.push(level(
+                            format!(
+                                "falls the interruptions caused ({:.1} %; the others fall with every interruption dropped)",
+                                caused[k]
+                            ),
+                            caused[k],
+                        ));
+                    }
+                }
             }
             let title = format!(
                 "{} interruptions ({} falls without a gate)",
@@ -614,10 +724,11 @@ fn main() -> anyhow::Result<()> {
             json,
             plot,
             plot_gentle,
+            floor,
             runs,
         }) => {
             let plots = [(Cost::Ignored, plot), (Cost::SwitchedGently, plot_gentle)];
-            return compare(&baseline, json.as_deref(), &plots, &runs);
+            return compare(&baseline, floor.as_deref(), json.as_deref(), &plots, &runs);
         }
         None => {}
     }

@@ -169,7 +169,7 @@ pub struct EpisodeOutcome {
     pub ticks: Vec<TickRecord>,
 }
 
-/// What [`Interrupter::resolve`] did with the pending instruction this tick.
+/// What [`Interrupter::resolve`] did with the pending instruction (or the running one) this tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Resolution {
     /// The controller switched to instruction `index` after deferring it `waited` ticks.
