@@ -18,6 +18,10 @@ use serde::{Deserialize, Serialize};
 use crate::dataset::Example;
 use crate::roc::auroc;
 
+/// The language branch's code of one instruction (`[1, 512]`), from [`Detector::instruction_code`].
+#[derive(Debug, Clone)]
+pub struct InstructionCode(Tensor);
+
 /// Errors of the detector.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -110,11 +114,34 @@ impl Detector {
     /// candle shape errors.
     pub fn logits(&self, embeddings: &Tensor, states: &Tensor) -> candle_core::Result<Tensor> {
         let l = self.language[1].forward(&self.language[0].forward(embeddings)?.relu()?)?;
+        self.logits_of_codes(&l, states)
+    }
+
+    /// Logits `[B]` of the language branch's codes `[B, 512]` and normalised states `[B, S]`.
+    fn logits_of_codes(&self, codes: &Tensor, states: &Tensor) -> candle_core::Result<Tensor> {
         let s = self.state[1].forward(&self.state[0].forward(states)?.relu()?)?;
-        let x = Tensor::cat(&[&l, &s], 1)?;
+        let x = Tensor::cat(&[codes, &s], 1)?;
         let x = self.joint[0].forward(&x)?.relu()?;
         let x = self.joint[1].forward(&x)?.relu()?;
         self.joint[2].forward(&x)?.squeeze(1)
+    }
+
+    /// The language branch's code of the instruction with `embedding`, which depends on the
+    /// instruction alone: computed once, it serves every state ([`Detector::probability_of_code`]).
+    ///
+    /// # Errors
+    /// [`DetectorError::Size`] or candle errors.
+    pub fn instruction_code(&self, embedding: &[f32]) -> Result<InstructionCode, DetectorError> {
+        if embedding.len() != self.config.embedding_dim {
+            return Err(DetectorError::Size {
+                what: "embedding",
+                expected: self.config.embedding_dim,
+                got: embedding.len(),
+            });
+        }
+        let e = Tensor::from_slice(embedding, (1, embedding.len()), &self.device)?;
+        let code = self.language[1].forward(&self.language[0].forward(&e)?.relu()?)?;
+        Ok(InstructionCode(code))
     }
 
     /// Probability that switching to the instruction with `embedding` in `state` (42 raw state
@@ -123,13 +150,19 @@ impl Detector {
     /// # Errors
     /// [`DetectorError::Size`] or candle errors.
     pub fn probability(&self, embedding: &[f32], state: &[f32]) -> Result<f32, DetectorError> {
-        if embedding.len() != self.config.embedding_dim {
-            return Err(DetectorError::Size {
-                what: "embedding",
-                expected: self.config.embedding_dim,
-                got: embedding.len(),
-            });
-        }
+        self.probability_of_code(&self.instruction_code(embedding)?, state)
+    }
+
+    /// [`Detector::probability`] of an instruction given by its code
+    /// ([`Detector::instruction_code`]): the same value, without the language branch.
+    ///
+    /// # Errors
+    /// [`DetectorError::Size`] or candle errors.
+    pub fn probability_of_code(
+        &self,
+        code: &InstructionCode,
+        state: &[f32],
+    ) -> Result<f32, DetectorError> {
         if state.len() != self.config.state_dim {
             return Err(DetectorError::Size {
                 what: "state",
@@ -143,9 +176,8 @@ impl Detector {
             .zip(&self.config.state_std)
             .map(|((v, m), s)| (v - m) / s)
             .collect();
-        let e = Tensor::from_slice(embedding, (1, embedding.len()), &self.device)?;
         let s = Tensor::from_vec(normalized, (1, state.len()), &self.device)?;
-        let logit = self.logits(&e, &s)?.to_vec1::<f32>()?[0];
+        let logit = self.logits_of_codes(&code.0, &s)?.to_vec1::<f32>()?[0];
         Ok(1.0 / (1.0 + (-logit).exp()))
     }
 

@@ -28,7 +28,7 @@ use ilc_eval::{Gate, GateDecision};
 use ilc_language::Pooling;
 use ilc_sim::CassieState;
 
-use crate::classifier::Detector;
+use crate::classifier::{Detector, DetectorError, InstructionCode};
 
 /// The detector and how it decides.
 struct Judge {
@@ -39,6 +39,9 @@ struct Judge {
     reads_mean_blocks: bool,
     /// The state features.
     scratch: Vec<f32>,
+    /// The last instruction judged, by its embedding as given, and its code: the monitor asks
+    /// about the same instruction at every tick.
+    last_code: Option<(Vec<f32>, InstructionCode)>,
 }
 
 /// The detector-gated switch.
@@ -68,6 +71,7 @@ impl DetectorGate {
                 threshold,
                 reads_mean_blocks: false,
                 scratch: Vec::with_capacity(ROBOT_STATE_DIM),
+                last_code: None,
             },
             release_ticks: 1,
             detour: None,
@@ -162,17 +166,34 @@ impl Judge {
     ) -> bool {
         self.scratch.clear();
         push_robot_state(&mut self.scratch, state, phase);
-        let probability = if self.reads_mean_blocks {
-            self.detector
-                .probability(&Pooling::mean_block(embedding), &self.scratch)
-        } else {
-            self.detector.probability(embedding, &self.scratch)
-        };
-        match probability {
+        match self
+            .code(embedding)
+            .and_then(|code| self.detector.probability_of_code(&code, &self.scratch))
+        {
             Ok(p) => p < threshold,
             // A detector that cannot judge must not block commands forever.
             Err(_) => true,
         }
+    }
+}
+
+impl Judge {
+    /// The detector's code of the instruction with `embedding` (of its mean block when it
+    /// reads mean blocks), computed again only for another instruction than the last one.
+    fn code(&mut self, embedding: &[f32]) -> Result<InstructionCode, DetectorError> {
+        if let Some((last, code)) = &self.last_code
+            && last.as_slice() == embedding
+        {
+            return Ok(code.clone());
+        }
+        let code = if self.reads_mean_blocks {
+            self.detector
+                .instruction_code(&Pooling::mean_block(embedding))?
+        } else {
+            self.detector.instruction_code(embedding)?
+        };
+        self.last_code = Some((embedding.to_vec(), code.clone()));
+        Ok(code)
     }
 }
 

@@ -200,6 +200,18 @@ fn detector_learns_a_separable_rule_and_reloads() -> anyhow::Result<()> {
         loaded.probability(&[1.0], &examples[0].state).is_err(),
         "a wrong embedding size is an error"
     );
+    let code = loaded.instruction_code(&[1.0, 0.0, 0.0, 0.0])?;
+    for example in examples.iter().take(20) {
+        assert_eq!(
+            loaded.probability_of_code(&code, &example.state)?.to_bits(),
+            loaded
+                .probability(&[1.0, 0.0, 0.0, 0.0], &example.state)?
+                .to_bits(),
+            "the code once computed gives the same probability, to the last bit"
+        );
+    }
+    assert!(loaded.instruction_code(&[1.0]).is_err());
+    assert!(loaded.probability_of_code(&code, &[0.0]).is_err());
     Ok(())
 }
 
