@@ -210,8 +210,12 @@ fn summarize(timeline: &Timeline, out: &Path) {
                 format!("{other:?} {}", r.message.as_deref().unwrap_or_default()).to_lowercase()
             }
         };
+        let made_gentle = r
+            .made_gentle_time
+            .map(|t| format!(", made gentle at {t:.2} s"))
+            .unwrap_or_default();
         println!(
-            "  {:6.2} s  {:<40} {what}",
+            "  {:6.2} s  {:<40} {what}{made_gentle}",
             r.time,
             format!("\"{}\"", r.text)
         );
