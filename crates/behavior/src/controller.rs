@@ -194,14 +194,11 @@ impl SentCommand {
         })
     }
 
-    /// A new instruction's commands taken up by `transition`.
-    ///
-    /// # Errors
-    /// [`ControlError::InvalidTransition`] for bounds a controller cannot take up.
-    fn switch(&mut self, transition: Transition) -> Result<(), ControlError> {
-        self.gentle = Self::ramp_of(transition)?;
+    /// A new instruction's commands taken up within `gentle` (checked, [`Self::ramp_of`]), or at
+    /// once.
+    fn start_instruction(&mut self, gentle: Option<GentleBounds>) {
+        self.gentle = gentle;
         self.until_next_instruction = false;
-        Ok(())
     }
 
     /// Every change of the command sent approached within `bounds` until the next instruction.
@@ -356,10 +353,11 @@ impl<'a> LanguageController<'a> {
         embedding: &[f32],
         transition: Transition,
     ) -> Result<(), ControlError> {
-        SentCommand::ramp_of(transition)?;
+        let gentle = SentCommand::ramp_of(transition)?;
         self.session = Some(InstructionSession::new(self.behavior, embedding)?);
         self.footsteps_since_instruction = 0;
-        self.sent.switch(transition)
+        self.sent.start_instruction(gentle);
+        Ok(())
     }
 
     /// From now until the next instruction, every change of the command sent to the policy is
@@ -412,10 +410,7 @@ impl<'a> LanguageController<'a> {
         sim: &mut CassieSim,
         command: VelocityCommand,
     ) -> Result<TickReport, ControlError> {
-        self.sent = SentCommand {
-            last: self.sent.last,
-            ..SentCommand::default()
-        };
+        self.sent.start_instruction(None);
         self.send(sim, command, None)
     }
 
@@ -534,7 +529,7 @@ impl<'a> LanguageLanes<'a> {
         embedding: &[f32],
         transition: Transition,
     ) -> Result<(), ControlError> {
-        SentCommand::ramp_of(transition)?;
+        let gentle = SentCommand::ramp_of(transition)?;
         let embedding = self.behavior.config.normalize_embedding(embedding);
         self.lanes
             .set_instruction(lane, &embedding)
@@ -545,10 +540,10 @@ impl<'a> LanguageLanes<'a> {
         if let Some(clock) = self.segment_clocks.get_mut(lane) {
             *clock = SegmentClock::default();
         }
-        match self.sent.get_mut(lane) {
-            Some(sent) => sent.switch(transition),
-            None => Ok(()),
+        if let Some(sent) = self.sent.get_mut(lane) {
+            sent.start_instruction(gentle);
         }
+        Ok(())
     }
 
     /// From now until lane `lane`'s next instruction, every change of the command sent to its
@@ -744,7 +739,7 @@ mod tests {
             short && (next.x_velocity - 0.01).abs() < 1e-12,
             "still bounded: {next:?}"
         );
-        sent.switch(Transition::Immediate).expect("immediate");
+        sent.start_instruction(None);
         assert_eq!(
             sent.next(run, dt),
             (run, false),

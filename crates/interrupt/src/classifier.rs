@@ -113,8 +113,12 @@ impl Detector {
     /// # Errors
     /// candle shape errors.
     pub fn logits(&self, embeddings: &Tensor, states: &Tensor) -> candle_core::Result<Tensor> {
-        let l = self.language[1].forward(&self.language[0].forward(embeddings)?.relu()?)?;
-        self.logits_of_codes(&l, states)
+        self.logits_of_codes(&self.language_codes(embeddings)?, states)
+    }
+
+    /// The language branch: codes `[B, 512]` of embeddings `[B, E]`.
+    fn language_codes(&self, embeddings: &Tensor) -> candle_core::Result<Tensor> {
+        self.language[1].forward(&self.language[0].forward(embeddings)?.relu()?)
     }
 
     /// Logits `[B]` of the language branch's codes `[B, 512]` and normalised states `[B, S]`.
@@ -140,8 +144,7 @@ impl Detector {
             });
         }
         let e = Tensor::from_slice(embedding, (1, embedding.len()), &self.device)?;
-        let code = self.language[1].forward(&self.language[0].forward(&e)?.relu()?)?;
-        Ok(InstructionCode(code))
+        Ok(InstructionCode(self.language_codes(&e)?))
     }
 
     /// Probability that switching to the instruction with `embedding` in `state` (42 raw state
