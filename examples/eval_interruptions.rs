@@ -550,7 +550,9 @@ fn compare(
                 "failures": t.failures, "baseline_failures": b.failures,
                 "failure_reduction_pct": reduction, "ignored_pct": t.ignored_pct(),
                 "mean_delay_ticks": t.mean_delay_ticks(), "gentle_pct": t.gentle_pct(),
-                "mean_gentle_ticks": t.mean_gentle_ticks(), "new_falls": new_falls,
+                "mean_gentle_ticks": t.mean_gentle_ticks(),
+                "first_made_gentle_pct": t.first_made_gentle_pct(),
+                "mean_first_gentle_ticks": t.mean_first_gentle_ticks(), "new_falls": new_falls,
             });
             if let Some(floor) = &floor {
                 let run = falls.as_deref().with_context(|| {
@@ -814,7 +816,7 @@ fn main() -> anyhow::Result<()> {
         "threads": threads,
         "lanes": stack.lanes,
         "gate": match detector {
-            Some((c, threshold)) => serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "release_ticks": args.detector.release_ticks, "detour": args.detector.detour, "gentle_acceleration": args.detector.gentle_acceleration, "gentle_deceleration": args.detector.gentle_deceleration.map(|d| d.to_string()), "monitor_threshold": args.detector.monitor_threshold, "provenance": c.provenance }),
+            Some((c, threshold)) => serde_json::json!({ "detector": args.detector.detector.display().to_string(), "threshold": threshold, "release_ticks": args.detector.release_ticks, "detour": args.detector.detour, "gentle_acceleration": args.detector.gentle_acceleration, "gentle_deceleration": args.detector.gentle_deceleration.map(|d| d.to_string()), "monitor_threshold": args.detector.monitor_threshold, "monitor_first_instruction": args.detector.monitor_first_instruction, "provenance": c.provenance }),
             None if args.gate == GateKind::DropAll => serde_json::json!("drop-all"),
             None => serde_json::Value::Null,
         },

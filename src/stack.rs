@@ -245,6 +245,11 @@ pub struct GateArgs {
     /// to the next instruction. Default: judge an instruction only before its switch.
     #[arg(long, requires = "gentle_acceleration")]
     pub monitor_threshold: Option<f32>,
+    /// The monitor also watches a protocol episode's first instruction, which starts without
+    /// the gate, from its first tick (in `eval_interruptions`; in `demo` every instruction
+    /// passes the gate, so the monitor watches each anyway).
+    #[arg(long, requires = "monitor_threshold")]
+    pub monitor_first_instruction: bool,
 }
 
 impl GateArgs {
@@ -312,6 +317,9 @@ impl GateArgs {
                     "--monitor-threshold {threshold} must be a probability, from 0 to 1"
                 );
                 gate = gate.with_monitor(threshold, bounds);
+                if self.monitor_first_instruction {
+                    gate = gate.monitoring_first_instructions();
+                }
             }
         }
         let Some(detour) = &self.detour else {

@@ -221,6 +221,7 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         gentle_acceleration: None,
         gentle_deceleration: None,
         monitor_threshold: None,
+        monitor_first_instruction: false,
     };
     // Threshold 0: every instruction looks unstable, so the gate defers it for good.
     let gate = gate_args.gate(&stack.embedder)?;
@@ -319,6 +320,7 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
     let watched = GateArgs {
         threshold: Some(1.0),
         monitor_threshold: Some(0.0),
+        monitor_first_instruction: false,
         ..gentle.clone()
     };
     let mut session = LiveSession::new(
@@ -373,6 +375,7 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
     for monitor_threshold in [-0.1, 1.5, f32::NAN] {
         let bad = GateArgs {
             monitor_threshold: Some(monitor_threshold),
+            monitor_first_instruction: false,
             ..gentle.clone()
         };
         let Err(error) = bad.gate(&stack.embedder) else {
@@ -403,6 +406,7 @@ fn the_detector_gate_decides_every_interruption() -> anyhow::Result<()> {
         gentle_acceleration: None,
         gentle_deceleration: None,
         monitor_threshold: None,
+        monitor_first_instruction: false,
     };
     let Err(error) = missing.gate(&stack.embedder) else {
         anyhow::bail!("a missing detector must be an error");
@@ -428,6 +432,7 @@ fn a_mean_pooled_detector_gates_an_order_aware_transformer() -> anyhow::Result<(
         gentle_acceleration: None,
         gentle_deceleration: None,
         monitor_threshold: None,
+        monitor_first_instruction: false,
     };
     let (config, _) = gate_args.config(&order_aware.embedder)?;
     assert_eq!(config.embedder_id, mean_pooled.model_id());

@@ -75,6 +75,13 @@ pub struct CellResult {
     /// Ticks their gentle transitions held the command short of the transformer's, summed.
     #[serde(default)]
     pub gentle_ticks_sum: u64,
+    /// Episodes whose first instruction the gate's monitor made gentle
+    /// ([`Gate::watches_first_instruction`]).
+    #[serde(default)]
+    pub first_instructions_made_gentle: usize,
+    /// Ticks gentle transitions held their first instructions' commands short, summed.
+    #[serde(default)]
+    pub first_gentle_ticks_sum: u64,
     /// Simulated time of all its episodes (ms, an integer so that merged shards sum exactly),
     /// for throughput figures.
     #[serde(default)]
@@ -390,6 +397,9 @@ pub fn run_grid(
             r.interruptions_gentle += usize::from(i.gentle || i.made_gentle_after_ticks.is_some());
             r.gentle_ticks_sum += u64::from(i.gentle_ticks);
         }
+        r.first_instructions_made_gentle +=
+            usize::from(outcome.first_made_gentle_at_tick.is_some());
+        r.first_gentle_ticks_sum += u64::from(outcome.first_gentle_ticks);
         if outcome.failed {
             falls.push(Fall {
                 cell: all_cells[c],
@@ -424,6 +434,8 @@ fn empty_cell(c: &Cell) -> CellResult {
         delay_ticks_sum: 0,
         interruptions_gentle: 0,
         gentle_ticks_sum: 0,
+        first_instructions_made_gentle: 0,
+        first_gentle_ticks_sum: 0,
         simulated_ms: 0,
     }
 }
@@ -463,6 +475,10 @@ pub struct GateTotals {
     pub gentle: usize,
     /// Ticks gentle transitions held the command short of the transformer's, summed.
     pub gentle_ticks: u64,
+    /// Episodes whose first instruction the gate's monitor made gentle.
+    pub first_made_gentle: usize,
+    /// Ticks gentle transitions held first instructions' commands short, summed.
+    pub first_gentle_ticks: u64,
 }
 
 impl GateTotals {
@@ -479,6 +495,8 @@ impl GateTotals {
                 delay_ticks: t.delay_ticks + c.delay_ticks_sum,
                 gentle: t.gentle + c.interruptions_gentle,
                 gentle_ticks: t.gentle_ticks + c.gentle_ticks_sum,
+                first_made_gentle: t.first_made_gentle + c.first_instructions_made_gentle,
+                first_gentle_ticks: t.first_gentle_ticks + c.first_gentle_ticks_sum,
             })
     }
 
@@ -505,6 +523,16 @@ impl GateTotals {
     /// Mean ticks a gentle transition held the command short of the transformer's.
     pub fn mean_gentle_ticks(&self) -> f64 {
         self.gentle_ticks as f64 / self.gentle.max(1) as f64
+    }
+
+    /// Episodes whose first instruction the gate's monitor made gentle (%).
+    pub fn first_made_gentle_pct(&self) -> f64 {
+        100.0 * self.first_made_gentle as f64 / self.episodes.max(1) as f64
+    }
+
+    /// Mean ticks a gentle transition held a first instruction made gentle short.
+    pub fn mean_first_gentle_ticks(&self) -> f64 {
+        self.first_gentle_ticks as f64 / self.first_made_gentle.max(1) as f64
     }
 
     /// The share of `baseline`'s falls these avoid (%); `None` when the baseline has none.
@@ -544,6 +572,8 @@ pub fn merge(shards: &[Vec<CellResult>]) -> Result<Vec<CellResult>, EvalError> {
             m.delay_ticks_sum += c.delay_ticks_sum;
             m.interruptions_gentle += c.interruptions_gentle;
             m.gentle_ticks_sum += c.gentle_ticks_sum;
+            m.first_instructions_made_gentle += c.first_instructions_made_gentle;
+            m.first_gentle_ticks_sum += c.first_gentle_ticks_sum;
             m.simulated_ms += c.simulated_ms;
         }
     }

@@ -82,6 +82,13 @@ pub trait Gate {
         let _ = (state, phase, embedding, ticks);
         None
     }
+
+    /// Whether [`Gate::monitor`] also watches an instruction that started without the gate
+    /// (a protocol episode's first, [`Interrupter::watch`]), from its first tick. Beyond the
+    /// paper; by default not.
+    fn watches_first_instruction(&self) -> bool {
+        false
+    }
 }
 
 /// A reference [`Gate`], not a mitigation: it drops every interruption, so the robot executes
@@ -137,6 +144,10 @@ pub struct InterruptionRecord {
     pub made_gentle_after_ticks: Option<u32>,
 }
 
+fn is_zero(ticks: &u32) -> bool {
+    *ticks == 0
+}
+
 /// One tick of a recorded episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TickRecord {
@@ -163,6 +174,15 @@ pub struct EpisodeOutcome {
     pub seconds: f64,
     /// The first instruction.
     pub first_instruction: String,
+    /// The tick (since the episode's start) at which the gate's monitor made the first
+    /// instruction's commands gentle, if it watched it ([`Gate::watches_first_instruction`])
+    /// and did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_made_gentle_at_tick: Option<u32>,
+    /// Ticks a gentle transition held the first instruction's command short of the
+    /// transformer's.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub first_gentle_ticks: u32,
     /// Every interruption.
     pub interruptions: Vec<InterruptionRecord>,
     /// Per-tick recording, when asked for.
@@ -232,6 +252,13 @@ impl Interrupter {
     /// Whether an instruction is pending.
     pub fn is_pending(&self) -> bool {
         self.pending.is_some()
+    }
+
+    /// The robot runs instruction `index` with `embedding`, which started without the gate (a
+    /// protocol episode's first): from the next [`Interrupter::resolve`] on, the gate's monitor
+    /// watches it as it watches an instruction the gate let switch.
+    pub fn watch(&mut self, index: usize, embedding: Vec<f32>) {
+        self.monitored = Some((index, embedding, 0));
     }
 
     /// The robot was reset (it runs no instruction, so no detour either).
@@ -343,7 +370,13 @@ pub struct Episode {
     end: u32,
     tick: u32,
     first: String,
+    /// The first instruction's embedding, until the first tick asks the gate whether its
+    /// monitor watches it.
+    first_embedding: Option<Vec<f32>>,
+    first_made_gentle_at_tick: Option<u32>,
+    first_gentle_ticks: u32,
     interruptions: Vec<InterruptionRecord>,
+    /// Numbers instructions as [`TickRecord::active`] does: 0 the first, i + 1 interruption i.
     interrupter: Interrupter,
     active: usize,
     onset: u32,
@@ -397,6 +430,9 @@ impl Episode {
                 end,
                 tick: 0,
                 first,
+                first_embedding: Some(embedding.clone()),
+                first_made_gentle_at_tick: None,
+                first_gentle_ticks: 0,
                 interruptions: Vec::new(),
                 interrupter: Interrupter::default(),
                 active: 0,
@@ -444,8 +480,14 @@ impl Episode {
                 gentle_ticks: 0,
                 made_gentle_after_ticks: None,
             });
-            self.interrupter
-                .offer(self.interruptions.len() - 1, embedding);
+            self.interrupter.offer(self.interruptions.len(), embedding);
+        }
+        if let Some(first) = self.first_embedding.take()
+            && gate
+                .as_deref()
+                .is_some_and(|g| g.watches_first_instruction())
+        {
+            self.interrupter.watch(0, first);
         }
         let mut keep_gentle = None;
         match self
@@ -457,10 +499,11 @@ impl Episode {
                 waited,
                 gentle,
             }) => {
-                self.oracle = Oracle::new(parse_program(&self.interruptions[index].text)?);
-                self.interruptions[index].delay_ticks = Some(waited);
-                self.interruptions[index].gentle = gentle;
-                self.active = index + 1;
+                let record = &mut self.interruptions[index - 1];
+                record.delay_ticks = Some(waited);
+                record.gentle = gentle;
+                self.oracle = Oracle::new(parse_program(&record.text)?);
+                self.active = index;
                 self.onset = tick;
             }
             Some(Resolution::MadeGentle {
@@ -468,7 +511,10 @@ impl Episode {
                 after_ticks,
                 bounds,
             }) => {
-                self.interruptions[index].made_gentle_after_ticks = Some(after_ticks);
+                match index.checked_sub(1) {
+                    Some(i) => self.interruptions[i].made_gentle_after_ticks = Some(after_ticks),
+                    None => self.first_made_gentle_at_tick = Some(tick),
+                }
                 keep_gentle = Some(bounds);
             }
             _ => {}
@@ -487,13 +533,11 @@ impl Episode {
         let tick = self.tick;
         self.oracle
             .advance(sim.state().touchdown.iter().filter(|&&t| t).count() as u32);
-        if report.gentle
-            && let Some(record) = self
-                .active
-                .checked_sub(1)
-                .map(|i| &mut self.interruptions[i])
-        {
-            record.gentle_ticks += 1;
+        if report.gentle {
+            match self.active.checked_sub(1) {
+                Some(i) => self.interruptions[i].gentle_ticks += 1,
+                None => self.first_gentle_ticks += 1,
+            }
         }
         if let Some(state) = self.pending_state.take() {
             let c = report.command;
@@ -519,6 +563,8 @@ impl Episode {
             fall_time: self.fall_time,
             seconds: self.fall_time.unwrap_or(self.end as f64 * self.dt),
             first_instruction: self.first,
+            first_made_gentle_at_tick: self.first_made_gentle_at_tick,
+            first_gentle_ticks: self.first_gentle_ticks,
             interruptions: self.interruptions,
             ticks: self.ticks,
         }

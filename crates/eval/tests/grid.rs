@@ -132,7 +132,15 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
         assert_eq!(cell.delay_ticks_sum, 0);
     }
 
-    let watched = run_grid(&stack, &config, 2, &|| Some(Box::new(Watching)), &|_| {})?;
+    let watching = |first| move || Some(Box::new(Watching { first }) as Box<dyn Gate>);
+    let watched = run_grid(&stack, &config, 2, &watching(false), &|_| {})?;
+    assert!(
+        watched
+            .cells
+            .iter()
+            .all(|c| c.first_instructions_made_gentle == 0 && c.first_gentle_ticks_sum == 0),
+        "the first instruction is not watched unless the gate asks"
+    );
     for cell in watched.cells.iter().filter(|c| c.failures == 0) {
         assert_eq!(
             cell.interruptions_gentle, cell.interruptions_issued,
@@ -149,6 +157,25 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
                 "{made_gentle:?}"
             );
         }
+    }
+    let watched_first = run_grid(&stack, &config, 2, &watching(true), &|_| {})?;
+    for (first, not_first) in watched_first.cells.iter().zip(&watched.cells) {
+        assert_eq!(first.first_instructions_made_gentle, first.episodes);
+        assert_eq!(first.interruptions_issued, not_first.interruptions_issued);
+    }
+    assert!(
+        watched_first
+            .cells
+            .iter()
+            .any(|c| c.first_gentle_ticks_sum > 0),
+        "a first instruction made gentle at its first tick ramps its commands"
+    );
+    for fall in &watched_first.falls {
+        assert_eq!(
+            fall.outcome.first_made_gentle_at_tick,
+            Some(0),
+            "made gentle at the episode's first tick"
+        );
     }
 
     let bad = GridConfig {
@@ -175,8 +202,11 @@ fn shards_merge_into_the_whole_run_and_episodes_are_reproducible() -> anyhow::Re
     Ok(())
 }
 
-/// A gate that switches every instruction at once and makes it gentle at the first tick after.
-struct Watching;
+/// A gate that switches every instruction at once and makes it gentle at the first tick after
+/// (the first instruction of an episode too, at its first tick, when `first` is set).
+struct Watching {
+    first: bool,
+}
 
 impl Gate for Watching {
     fn decide(&mut self, _: &CassieState, _: f64, _: &[f32], _: u32) -> GateDecision {
@@ -185,6 +215,10 @@ impl Gate for Watching {
 
     fn monitor(&mut self, _: &CassieState, _: f64, _: &[f32], ticks: u32) -> Option<GentleBounds> {
         (ticks == 1).then_some(GentleBounds::symmetric(0.5))
+    }
+
+    fn watches_first_instruction(&self) -> bool {
+        self.first
     }
 }
 
@@ -220,6 +254,8 @@ fn gate_totals_sum_a_distributions_cells_and_pair_them_with_a_baseline() {
         delay_ticks_sum: delay,
         interruptions_gentle: 2,
         gentle_ticks_sum: 50,
+        first_instructions_made_gentle: 0,
+        first_gentle_ticks_sum: 0,
         simulated_ms: 0,
     };
     let gated = [
@@ -238,6 +274,8 @@ fn gate_totals_sum_a_distributions_cells_and_pair_them_with_a_baseline() {
             delay_ticks: 40,
             gentle: 4,
             gentle_ticks: 100,
+            first_made_gentle: 0,
+            first_gentle_ticks: 0,
         }
     );
     assert!((random.gentle_pct() - 10.0).abs() < 1e-12);
@@ -266,6 +304,8 @@ fn falls_pair_by_cell_and_index() {
             fall_time: Some(4.0),
             seconds: 4.0,
             first_instruction: "walk forward".into(),
+            first_made_gentle_at_tick: None,
+            first_gentle_ticks: 0,
             interruptions: Vec::new(),
             ticks: Vec::new(),
         },

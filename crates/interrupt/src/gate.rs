@@ -20,7 +20,8 @@
 //!   the fall ([`crate::dataset`]); once it judges the instruction risky, every later change of
 //!   its commands is made gently ([`Gate::monitor`]). A switch judged stable can still lead to
 //!   a fall seconds later, when the instruction's own program changes command (from running
-//!   to stopping, say).
+//!   to stopping, say). Optionally it watches a protocol episode's first instruction too,
+//!   which starts without the gate.
 
 use ilc_behavior::controller::GentleBounds;
 use ilc_behavior::demonstrations::{ROBOT_STATE_DIM, push_robot_state};
@@ -60,6 +61,8 @@ pub struct DetectorGate {
     /// The monitor's threshold on P(unstable) and the bounds it makes an instruction take up
     /// its commands within, if it watches running instructions.
     monitor: Option<(f32, GentleBounds)>,
+    /// The monitor also watches a protocol episode's first instruction.
+    monitor_first: bool,
 }
 
 impl DetectorGate {
@@ -79,6 +82,7 @@ impl DetectorGate {
             stable_streak: 0,
             gentle: None,
             monitor: None,
+            monitor_first: false,
         }
     }
 
@@ -127,6 +131,16 @@ impl DetectorGate {
     pub fn with_monitor(self, threshold: f32, bounds: GentleBounds) -> Self {
         Self {
             monitor: Some((threshold, bounds)),
+            ..self
+        }
+    }
+
+    /// The same gate's monitor (if it has one, [`DetectorGate::with_monitor`]) also watching
+    /// an instruction that starts without the gate, a protocol episode's first, from its first
+    /// tick: the robot can fall on its first instruction alone, before any interruption.
+    pub fn monitoring_first_instructions(self) -> Self {
+        Self {
+            monitor_first: true,
             ..self
         }
     }
@@ -233,5 +247,9 @@ impl Gate for DetectorGate {
     ) -> Option<GentleBounds> {
         let (threshold, bounds) = self.monitor?;
         (!self.judge.stable_below(threshold, state, phase, embedding)).then_some(bounds)
+    }
+
+    fn watches_first_instruction(&self) -> bool {
+        self.monitor.is_some() && self.monitor_first
     }
 }

@@ -26,6 +26,8 @@ fn episode(failed: bool) -> EpisodeOutcome {
         fall_time: failed.then_some(0.12),
         seconds: 0.2,
         first_instruction: "stop".into(),
+        first_made_gentle_at_tick: None,
+        first_gentle_ticks: 0,
         interruptions: vec![
             InterruptionRecord {
                 time: 0.04,
@@ -525,5 +527,31 @@ fn the_detour_and_gentle_gates_step_aside_or_switch_slowly() -> anyhow::Result<(
         None,
         "no gate, no monitor"
     );
+
+    // An instruction started without the gate (a protocol episode's first) is watched once
+    // the interrupter is told, and only when the gate asks for it.
+    assert!(!watching.watches_first_instruction());
+    let mut watching_first = DetectorGate::new(Detector::load(&dir)?, 0.5)
+        .with_gentle_switch(bounds)
+        .with_monitor(0.5, bounds)
+        .monitoring_first_instructions();
+    assert!(watching_first.watches_first_instruction());
+    assert!(
+        !DetectorGate::new(Detector::load(&dir)?, 0.5)
+            .monitoring_first_instructions()
+            .watches_first_instruction(),
+        "nothing to watch with, without a monitor"
+    );
+    let mut first = Interrupter::default();
+    first.watch(0, turn.clone());
+    let mut resolutions = Vec::new();
+    for phase in [safe, risky, risky] {
+        resolutions.push(
+            first.resolve(Some(&mut watching_first), &state, phase, |_, _| {
+                panic!("nothing pending to switch to")
+            })?,
+        );
+    }
+    assert_eq!(resolutions, [None, made_gentle(0, 2), None]);
     Ok(())
 }
