@@ -88,6 +88,13 @@ struct Args {
     /// instructions keep the teacher's codes among many compositions.
     #[arg(long, default_value_t = 1)]
     own_repeats: usize,
+    /// Times each wording of a parallel composition of a side-step and a turn the other way
+    /// ("step right while turning left") is taught per epoch (1: as often as any other), so
+    /// that the encoder must tell apart wordings of the two such instructions, which the
+    /// order-aware embedding puts close together ("step right and turn left at the same time"
+    /// and its swap).
+    #[arg(long, default_value_t = 1)]
+    mixed_parallel_repeats: usize,
     /// Epochs.
     #[arg(long, default_value_t = 20)]
     epochs: usize,
@@ -253,7 +260,17 @@ fn main() -> anyhow::Result<()> {
             1
         };
         let own = std::iter::repeat_n(instruction, repeats - 1);
-        for wording in wordings.iter().chain(own) {
+        let wording_repeats = if args.mixed_parallel_repeats > 1
+            && paraphrase::Shape::of(instruction)?.turns_against_its_side_step()
+        {
+            args.mixed_parallel_repeats
+        } else {
+            1
+        };
+        let repeated = wordings
+            .iter()
+            .flat_map(|w| std::iter::repeat_n(w, wording_repeats));
+        for wording in repeated.chain(own) {
             examples.push(DistillationExample {
                 instruction: instruction.clone(),
                 program: program.clone(),
@@ -315,7 +332,7 @@ fn main() -> anyhow::Result<()> {
         "{elapsed_precise} [{bar:30}] epoch {pos}/{len} {msg}",
     )?);
     let provenance = format!(
-        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, fresh encoder {}, wide wordings keeping their own codes {}, single commands' wordings keeping their own codes {}, seed {}",
+        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, fresh encoder {}, wide wordings keeping their own codes {}, single commands' wordings keeping their own codes {}, mixed-direction parallels' wordings {} times, seed {}",
         instructions.len() - anchor_count,
         args.compositions,
         args.parallel_compositions,
@@ -334,6 +351,7 @@ fn main() -> anyhow::Result<()> {
         args.fresh_encoder,
         args.keep_wide_codes,
         args.keep_single_codes,
+        args.mixed_parallel_repeats.max(1),
         args.seed
     );
     for _ in 0..args.epochs {

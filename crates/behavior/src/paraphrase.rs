@@ -713,6 +713,18 @@ impl Shape {
             Self::Parallel(t, turn) => format!("{} while {}", say(t), turn.gerunds()[0]),
         }
     }
+
+    /// A parallel composition of a side-step and a turn the other way ("step right while
+    /// turning left"): the order-aware embedding puts its "... and ... at the same time"
+    /// wordings within a cosine of 0.995 of its swap's.
+    pub fn turns_against_its_side_step(&self) -> bool {
+        use Primitive::{StepLeft, StepRight, TurnLeft, TurnRight};
+        matches!(
+            self,
+            Self::Parallel(part, turn)
+                if matches!((part.primitive, turn), (StepLeft, TurnRight) | (StepRight, TurnLeft))
+        )
+    }
 }
 
 fn unknown(phrase: &str) -> ParseError {
@@ -1090,6 +1102,25 @@ pub fn broad_wordings(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_side_step_with_a_turn_the_other_way_is_told_apart() -> Result<(), ParseError> {
+        for (instruction, against) in [
+            ("step right while turning left", true),
+            ("step left for 2 seconds while turning right", true),
+            ("step left while turning left", false),
+            ("walk forward while turning left", false),
+            ("step right then turn left", false),
+            ("step right", false),
+        ] {
+            assert_eq!(
+                Shape::of(instruction)?.turns_against_its_side_step(),
+                against,
+                "{instruction}"
+            );
+        }
+        Ok(())
+    }
     use crate::augment::word_check;
     use crate::generator;
     use crate::grammar::Category;
