@@ -104,6 +104,7 @@ fn the_paraphrase_sets_are_new_language_with_canonical_meanings() {
         "paraphrases_fresh45.jsonl",
         "paraphrases_fresh46.jsonl",
         "paraphrases_fresh48.jsonl",
+        "paraphrases_fresh51.jsonl",
     ] {
         check_paraphrase_set(file);
     }
