@@ -24,7 +24,8 @@ use ilc::live::{
     plot_timeline, run_live, run_script,
 };
 use ilc::render::write_gif;
-use ilc::stack::{GateArgs, LoadedStack, StackArgs};
+use ilc::stack::{ClauseReadingEmbedder, GateArgs, LoadedStack, StackArgs};
+use ilc_language::Embedder;
 use ilc_sim::RobotSim;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -61,6 +62,11 @@ struct Args {
     /// Seed of the robot's randomised start and dynamics.
     #[arg(long, default_value_t = 3)]
     seed: u64,
+    /// Read every instruction as one sentence, as the transformer was trained, instead of
+    /// reading a composition outside the grammar clause by clause
+    /// (`ilc::stack::ClauseReadingEmbedder`).
+    #[arg(long)]
+    whole_sentences: bool,
     #[command(flatten)]
     stack: StackArgs,
     #[command(flatten)]
@@ -70,6 +76,8 @@ struct Args {
 /// What one run needs besides its instructions.
 struct Run<'a> {
     stack: &'a LoadedStack,
+    /// Reads compositions clause by clause before embedding (`None`: `--whole-sentences`).
+    clause_reader: Option<&'a ClauseReadingEmbedder<'a>>,
     check: &'a InstructionCheck,
     args: &'a Args,
     gate: GateArgs,
@@ -78,6 +86,14 @@ struct Run<'a> {
 type Frames = Vec<(Vec<ilc_sim::Shape>, [f64; 3], String)>;
 
 impl Run<'_> {
+    /// Embeds the instructions: the clause reader, or the stack's embedder.
+    fn embedder(&self) -> &dyn Embedder {
+        match self.clause_reader {
+            Some(reader) => reader,
+            None => &self.stack.embedder,
+        }
+    }
+
     fn session(&self, gate: bool) -> anyhow::Result<LiveSession<'_>> {
         let gate = if gate {
             let g = self.gate.gate(&self.stack.embedder)?;
@@ -122,7 +138,7 @@ impl Run<'_> {
         let mut frames = Frames::new();
         run_script(
             &mut session,
-            &self.stack.embedder,
+            self.embedder(),
             script,
             seconds,
             |s| {
@@ -149,7 +165,7 @@ impl Run<'_> {
         let mut frames = Frames::new();
         run_live(
             &mut session,
-            &self.stack.embedder,
+            self.embedder(),
             std::io::BufReader::new(std::io::stdin()),
             LiveOptions {
                 realtime: true,
@@ -183,12 +199,15 @@ impl Run<'_> {
         if !frames.is_empty() {
             write_gif(&out.join("robot.gif"), frames, 40)?;
         }
-        summarize(&timeline, out);
+        let readings = self.clause_reader.map(|r| r.readings()).unwrap_or_default();
+        summarize(&timeline, &readings, out);
         Ok(timeline)
     }
 }
 
-fn summarize(timeline: &Timeline, out: &Path) {
+/// Prints what happened to each instruction (with what it was read as, when `readings`, the
+/// clause reader's, has it) and whether the robot fell.
+fn summarize(timeline: &Timeline, readings: &[(String, String)], out: &Path) {
     println!(
         "{} ({}):",
         out.display(),
@@ -214,8 +233,13 @@ fn summarize(timeline: &Timeline, out: &Path) {
             .made_gentle_time
             .map(|t| format!(", made gentle at {t:.2} s"))
             .unwrap_or_default();
+        let read_as = readings
+            .iter()
+            .find(|(text, _)| text == r.text.trim())
+            .map(|(_, canonical)| format!(" (read as \"{canonical}\")"))
+            .unwrap_or_default();
         println!(
-            "  {:6.2} s  {:<40} {what}{made_gentle}",
+            "  {:6.2} s  {:<40} {what}{made_gentle}{read_as}",
             r.time,
             format!("\"{}\"", r.text)
         );
@@ -241,8 +265,14 @@ fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let stack = args.stack.load()?;
     let check = InstructionCheck::new(&stack.embedder)?;
+    let clause_reader = if args.whole_sentences {
+        None
+    } else {
+        Some(ClauseReadingEmbedder::new(&stack)?)
+    };
     let mut run = Run {
         stack: &stack,
+        clause_reader: clause_reader.as_ref(),
         check: &check,
         args: &args,
         gate: args.gate.clone(),

@@ -19,7 +19,6 @@ use ilc::stack::{DEFAULT_BEHAVIOR, DEFAULT_POLICY, LoadedStack, WeightPrecision}
 use ilc_behavior::controller::LanguageController;
 use ilc_behavior::generalization::{JudgedTick, run_trial};
 use ilc_behavior::{Category, generator, parse};
-use ilc_language::embed_in_framings;
 use ilc_policy::GruPolicy;
 use ilc_sim::CassieSim;
 use rand::SeedableRng;
@@ -73,6 +72,12 @@ struct Args {
     /// (`ilc_language::embed_in_framings`). Default: the text alone.
     #[arg(long)]
     framing: Vec<String>,
+    /// Read a composition outside the grammar clause by clause (`ilc_behavior::clauses`): split
+    /// at its connective, each clause read by the transformer's instruction encoder as the
+    /// nearest single instruction, and the grammar's canonical composition of the two embedded
+    /// instead. Each line's reading goes in the JSON (`read_as`).
+    #[arg(long)]
+    read_clauses: bool,
 }
 
 fn mean_and_spread(v: &[f64]) -> (f64, f64) {
@@ -128,6 +133,7 @@ fn main() -> anyhow::Result<()> {
         lines.push((t.to_string(), c.to_string(), program));
     }
     let mut per_line: Vec<Vec<f64>> = vec![Vec::new(); lines.len()];
+    let mut read_as: Vec<Option<String>> = vec![None; lines.len()];
     let mut trace_csv = String::from(
         "model,line,trial,tick,footsteps,target_x,target_y,target_turn,target_stop,predicted_x,predicted_y,predicted_turn,predicted_stop\n",
     );
@@ -141,9 +147,15 @@ fn main() -> anyhow::Result<()> {
         let mut sim = CassieSim::new(&loaded.model, loaded.sim.clone())?;
         let mut controller =
             LanguageController::new(&loaded.behavior, GruPolicy::load(&args.policy)?);
+        let reader = args
+            .read_clauses
+            .then(|| loaded.clause_reader())
+            .transpose()?;
         let mut model_scores = Vec::new();
         for (k, (text, _, program)) in lines.iter().enumerate() {
-            let embedding = embed_in_framings(&loaded.embedder, text, &args.framing)?;
+            let (embedding, reading) =
+                loaded.instruction_embedding(text, reader.as_ref(), &args.framing)?;
+            read_as[k] = reading.and_then(|r| r.canonical);
             for trial in 0..args.trials {
                 let seed = args
                     .seed
@@ -168,13 +180,14 @@ fn main() -> anyhow::Result<()> {
     }
     let mut categories: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     let mut line_reports = Vec::new();
-    for ((text, canonical, program), scores) in lines.iter().zip(&per_line) {
+    for (((text, canonical, program), scores), read_as) in lines.iter().zip(&per_line).zip(&read_as)
+    {
         let (mean, spread) = mean_and_spread(scores);
         categories
             .entry(format!("{:?}", program.category))
             .or_default()
             .extend(scores);
-        line_reports.push(serde_json::json!({ "text": text, "canonical": canonical, "category": format!("{:?}", program.category), "accuracy": mean, "spread": spread }));
+        line_reports.push(serde_json::json!({ "text": text, "canonical": canonical, "category": format!("{:?}", program.category), "accuracy": mean, "spread": spread, "read_as": read_as }));
     }
     let all: Vec<f64> = per_line.iter().flatten().copied().collect();
     let (overall, spread) = mean_and_spread(&all);
@@ -186,6 +199,7 @@ fn main() -> anyhow::Result<()> {
         "trials": args.trials,
         "transformer_weights": args.transformer_weights,
         "framings": args.framing,
+        "read_clauses": args.read_clauses,
         "behavior": args.behavior,
         "commands": args.commands,
         "grammar_sample": args.grammar_sample.map(|n| serde_json::json!({ "count": n, "category": format!("{:?}", args.grammar_category), "seed": args.seed })),

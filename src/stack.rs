@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use ilc_behavior::clauses::{ClauseReader, CompositionReading};
 use ilc_behavior::controller::GentleBounds;
 use ilc_behavior::training::TrainedBehavior;
 use ilc_behavior::transformer::Precision;
@@ -196,6 +197,63 @@ impl LoadedStack {
         })
     }
 
+    /// A reader of compositions clause by clause for this stack's transformer
+    /// ([`ClauseReader`]): every wording of every single instruction embedded and encoded.
+    ///
+    /// # Errors
+    /// Embedder and candle errors.
+    pub fn clause_reader(&self) -> anyhow::Result<ClauseReader> {
+        let wordings = ClauseReader::wordings();
+        let texts: Vec<&str> = wordings
+            .iter()
+            .map(|(_, wording)| wording.as_str())
+            .collect();
+        let embeddings = self
+            .embedder
+            .embed_batch(&texts)
+            .context("embedding the clause reader's wordings")?;
+        Ok(ClauseReader::new(&self.behavior, &embeddings)?)
+    }
+
+    /// `text` read clause by clause by `reader` ([`ClauseReader::read_instruction`]).
+    fn read_clauses(
+        &self,
+        reader: &ClauseReader,
+        text: &str,
+    ) -> Result<Option<CompositionReading>, ReadFailure> {
+        reader.read_instruction(&self.behavior, text, |clause| {
+            self.embedder.embed(clause).map_err(ReadFailure::from)
+        })
+    }
+
+    /// The embedding that drives the transformer for `text`, in `framings`
+    /// ([`ilc_language::embed_in_framings`]): with a `reader`, a composition outside the
+    /// grammar is read clause by clause and, when its clauses make an instruction of the
+    /// grammar, that canonical instruction is embedded instead; the reading is returned too.
+    ///
+    /// # Errors
+    /// Embedder and candle errors.
+    pub fn instruction_embedding(
+        &self,
+        text: &str,
+        reader: Option<&ClauseReader>,
+        framings: &[String],
+    ) -> anyhow::Result<(Vec<f32>, Option<CompositionReading>)> {
+        let reading = match reader {
+            Some(reader) => self
+                .read_clauses(reader, text)
+                .with_context(|| format!("reading '{text}' clause by clause"))?,
+            None => None,
+        };
+        let said = reading
+            .as_ref()
+            .and_then(|r| r.canonical.as_deref())
+            .unwrap_or(text);
+        let embedding = ilc_language::embed_in_framings(&self.embedder, said, framings)
+            .with_context(|| format!("embedding '{said}'"))?;
+        Ok((embedding, reading))
+    }
+
     /// The borrowed view the protocol runs on, stepping `lanes` episodes per thread in lockstep.
     pub fn stack(&self, lanes: usize) -> Stack<'_> {
         Stack {
@@ -206,6 +264,83 @@ impl LoadedStack {
             behavior: &self.behavior,
             embedder: &self.embedder,
         }
+    }
+}
+
+/// Why a text could not be read clause by clause.
+#[derive(Debug, thiserror::Error)]
+enum ReadFailure {
+    #[error(transparent)]
+    Language(#[from] ilc_language::LanguageError),
+    #[error(transparent)]
+    Behavior(#[from] ilc_behavior::training::BehaviorError),
+}
+
+/// The stack's embedder, reading each composition outside the grammar clause by clause first
+/// ([`LoadedStack::instruction_embedding`]): what the demo hands its live and scripted
+/// sessions. Its embeddings are those of the canonical instructions it reads, so no cache
+/// should key on its model id, which is the stack embedder's (the transformer checks it).
+pub struct ClauseReadingEmbedder<'a> {
+    stack: &'a LoadedStack,
+    reader: ClauseReader,
+    readings: std::sync::Mutex<Vec<(String, String)>>,
+}
+
+impl<'a> ClauseReadingEmbedder<'a> {
+    /// Wraps `stack`'s embedder with a [`LoadedStack::clause_reader`].
+    ///
+    /// # Errors
+    /// Embedder and candle errors.
+    pub fn new(stack: &'a LoadedStack) -> anyhow::Result<Self> {
+        Ok(Self {
+            stack,
+            reader: stack.clause_reader()?,
+            readings: std::sync::Mutex::new(Vec::new()),
+        })
+    }
+
+    /// Every text read as another instruction so far, with that instruction, in order.
+    pub fn readings(&self) -> Vec<(String, String)> {
+        self.readings
+            .lock()
+            .map(|readings| readings.clone())
+            .unwrap_or_default()
+    }
+}
+
+impl Embedder for ClauseReadingEmbedder<'_> {
+    fn dim(&self) -> usize {
+        self.stack.embedder.dim()
+    }
+
+    fn model_id(&self) -> &str {
+        self.stack.embedder.model_id()
+    }
+
+    fn mean_block_model_id(&self) -> Option<&str> {
+        self.stack.embedder.mean_block_model_id()
+    }
+
+    fn embed(&self, text: &str) -> Result<Vec<f32>, ilc_language::LanguageError> {
+        let reading = self.stack.read_clauses(&self.reader, text).map_err(|e| {
+            ilc_language::LanguageError::Prepare {
+                text: text.chars().take(80).collect(),
+                message: e.to_string(),
+            }
+        })?;
+        match reading.and_then(|r| r.canonical) {
+            Some(canonical) => {
+                if let Ok(mut readings) = self.readings.lock() {
+                    readings.push((text.to_string(), canonical.clone()));
+                }
+                self.stack.embedder.embed(&canonical)
+            }
+            None => self.stack.embedder.embed(text),
+        }
+    }
+
+    fn embed_batch(&self, texts: &[&str]) -> Result<Vec<Vec<f32>>, ilc_language::LanguageError> {
+        texts.iter().map(|text| self.embed(text)).collect()
     }
 }
 

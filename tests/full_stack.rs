@@ -6,8 +6,9 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use ilc::stack::{DEFAULT_POLICY, LoadedStack, load_embedder};
+use ilc::stack::{DEFAULT_BEHAVIOR, DEFAULT_POLICY, LoadedStack, load_embedder};
 use ilc_behavior::Oracle;
+use ilc_behavior::clauses::ClauseReader;
 use ilc_behavior::controller::{ControlError, LanguageController, LanguageLanes};
 use ilc_behavior::demonstrations::{
     Dataset, DatasetIndex, DemoEntry, FOOTSTEP_COUNT_CAP, InstructionDraw, STATE_DIM,
@@ -148,6 +149,53 @@ fn the_stack_embeds_as_its_transformer_was_trained() -> anyhow::Result<()> {
         error.to_string().contains("pooling=MeanAndHalfDifference"),
         "{error}"
     );
+    Ok(())
+}
+
+#[test]
+fn the_shipped_transformer_reads_mixed_direction_compositions_clause_by_clause()
+-> anyhow::Result<()> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let stack = LoadedStack::load(&policy_dir(), &root.join(DEFAULT_BEHAVIOR), None)?;
+    let reader = stack.clause_reader()?;
+    // Every transformer trained here reads the first two as their swaps whole.
+    for (text, canonical) in [
+        (
+            "step right and turn left at the same time",
+            "step right while turning left",
+        ),
+        (
+            "rotate clockwise while stepping to the left",
+            "step left while turning right",
+        ),
+        (
+            "after backing up for three steps, stop",
+            "walk backward for 3 steps then stop",
+        ),
+    ] {
+        let (embedding, reading) = stack.instruction_embedding(text, Some(&reader), &[])?;
+        let reading = reading.unwrap_or_else(|| panic!("'{text}' should split"));
+        assert_eq!(reading.canonical.as_deref(), Some(canonical), "{text}");
+        assert_eq!(embedding, stack.embedder.embed(canonical)?, "{text}");
+    }
+    // The grammar's own instructions and single commands are read whole.
+    for text in ["walk forward then turn left", "shuffle over to the left"] {
+        let (embedding, reading) = stack.instruction_embedding(text, Some(&reader), &[])?;
+        assert_eq!(reading, None, "{text}");
+        assert_eq!(embedding, stack.embedder.embed(text)?, "{text}");
+    }
+    // Misshapen inputs are typed errors.
+    assert!(matches!(
+        ClauseReader::new(&stack.behavior, &[vec![0.0; 768]]),
+        Err(BehaviorError::WordingCount { got: 1, .. })
+    ));
+    assert!(matches!(
+        reader.read(&stack.behavior, &[0.0; 3]),
+        Err(BehaviorError::EmbeddingSize {
+            expected: 768,
+            got: 3
+        })
+    ));
     Ok(())
 }
 

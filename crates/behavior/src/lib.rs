@@ -10,6 +10,7 @@
 //! several distilled instruction encoders.
 
 pub mod augment;
+pub mod clauses;
 pub mod controller;
 pub mod demonstrations;
 pub mod distillation;

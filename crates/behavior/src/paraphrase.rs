@@ -437,7 +437,7 @@ const ELISION_PROBABILITY: f64 = 0.3;
 const COUNT_FIRST_PROBABILITY: f64 = 0.2;
 /// Manners that keep a translation's heading ("step left *without turning*"), said after a part
 /// of a single or sequential wording, never of a parallel one, which turns.
-const STEADY_HEADING_MANNERS: [&str; 4] = [
+pub(crate) const STEADY_HEADING_MANNERS: [&str; 4] = [
     "without turning",
     "without rotating",
     "keeping your heading",
@@ -455,7 +455,7 @@ const FAST_MANNERS: [&str; 4] = [
 /// ([`manners`]).
 const MANNER_PROBABILITY: f64 = 0.15;
 /// Connectives for "then" beyond [`SEQUENCE_CONNECTIVES`] and [`EXTRA_SEQUENCE_CONNECTIVES`].
-const WIDE_SEQUENCE_CONNECTIVES: [&str; 9] = [
+pub(crate) const WIDE_SEQUENCE_CONNECTIVES: [&str; 9] = [
     " followed by ",
     ", and then ",
     "; then ",
@@ -467,21 +467,21 @@ const WIDE_SEQUENCE_CONNECTIVES: [&str; 9] = [
     " and when finished ",
 ];
 /// Connectives before a turn's gerund beyond [`PARALLEL_CONNECTIVES`].
-const WIDE_PARALLEL_CONNECTIVES: [&str; 4] = [
+pub(crate) const WIDE_PARALLEL_CONNECTIVES: [&str; 4] = [
     ", ",
     " while simultaneously ",
     " while concurrently ",
     ", simultaneously ",
 ];
 /// Conjunctions of a translation and a turn's imperative beyond [`PARALLEL_CONJUNCTIONS`].
-const WIDE_PARALLEL_CONJUNCTIONS: [(&str, &str); 5] = [
+pub(crate) const WIDE_PARALLEL_CONJUNCTIONS: [(&str, &str); 5] = [
     (" and ", " together"),
     (" and meanwhile ", ""),
     (" and ", " in parallel"),
     (" plus ", ""),
     (" and also ", " simultaneously"),
 ];
-const WIDE_PREFIXES: [&str; 11] = [
+pub(crate) const WIDE_PREFIXES: [&str; 11] = [
     "kindly ",
     "would you ",
     "robot, ",
@@ -496,7 +496,7 @@ const WIDE_PREFIXES: [&str; 11] = [
 ];
 /// Suffixes beyond [`SUFFIXES`]; "right" in " right now" and " right here" is an intensifier, not
 /// a direction.
-const WIDE_SUFFIXES: [&str; 9] = [
+pub(crate) const WIDE_SUFFIXES: [&str; 9] = [
     ", thank you",
     " if possible",
     " when ready",
@@ -765,7 +765,7 @@ fn pick<'a>(options: &[&'a str], rng: &mut impl Rng) -> &'a str {
 
 /// Every phrasing of `primitive` in `vocabulary`: for [`Vocabulary::Wide`] the grammar's,
 /// [`extra_phrasings`] and [`wide_phrasings`].
-fn all_phrasings(primitive: Primitive, vocabulary: Vocabulary) -> Vec<&'static str> {
+pub fn all_phrasings(primitive: Primitive, vocabulary: Vocabulary) -> Vec<&'static str> {
     match vocabulary {
         Vocabulary::Wide => [
             primitive.phrasings(),
@@ -779,7 +779,7 @@ fn all_phrasings(primitive: Primitive, vocabulary: Vocabulary) -> Vec<&'static s
 
 /// Every gerund of a turn in `vocabulary`: for [`Vocabulary::Wide`] the grammar's,
 /// [`extra_gerunds`] and [`wide_gerunds`].
-fn all_gerunds(turn: Primitive, vocabulary: Vocabulary) -> Vec<&'static str> {
+pub fn all_gerunds(turn: Primitive, vocabulary: Vocabulary) -> Vec<&'static str> {
     match vocabulary {
         Vocabulary::Wide => [turn.gerunds(), extra_gerunds(turn), wide_gerunds(turn)].concat(),
         Vocabulary::Broad => broad_gerunds(turn).to_vec(),
@@ -822,7 +822,7 @@ fn constraint_text(constraint: Constraint, rng: &mut impl Rng) -> String {
 
 /// The phrasing `phrase` with its first verb as a gerund ("back up": "backing up"); `None` when
 /// [`GERUNDS`] has no -ing form of that verb.
-fn gerund(phrase: &str) -> Option<String> {
+pub fn gerund(phrase: &str) -> Option<String> {
     let (verb, rest) = phrase.split_once(' ').unwrap_or((phrase, ""));
     let (_, ing) = GERUNDS.iter().find(|(v, _)| *v == verb)?;
     Some(format!("{ing} {rest}").trim_end().to_string())

@@ -89,6 +89,17 @@ pub enum BehaviorError {
     /// ([`crate::distillation::InstructionDistiller`]).
     #[error("cannot distil the instruction encoder: {0}")]
     NotDistillable(String),
+    /// An instruction embedding of the wrong size.
+    #[error(
+        "an instruction embedding has {got} values where the transformer reads {expected}; embed with the embedder its weights were trained with"
+    )]
+    EmbeddingSize { expected: usize, got: usize },
+    /// A [`crate::clauses::ClauseReader`] given another number of wording embeddings than it
+    /// has wordings.
+    #[error(
+        "{got} wording embeddings for the clause reader's {expected} wordings; embed every one of ClauseReader::wordings(), in order"
+    )]
+    WordingCount { expected: usize, got: usize },
     /// candle failed.
     #[error("candle: {0}")]
     Candle(#[from] candle_core::Error),

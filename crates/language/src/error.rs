@@ -142,6 +142,16 @@ pub enum LanguageError {
         got: usize,
     },
 
+    /// A wrapper that prepares a text before it is embedded (e.g. one that reads a command
+    /// clause by clause) failed.
+    #[error("could not prepare {text:?} for embedding: {message}")]
+    Prepare {
+        /// The text, shortened.
+        text: String,
+        /// What failed.
+        message: String,
+    },
+
     /// An embedder returned a different number of vectors than texts it was given.
     #[error("model {model_id} returned {got} embeddings for {expected} texts")]
     CountMismatch {

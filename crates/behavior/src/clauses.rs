@@ -1,0 +1,997 @@
+//! Reading a composition said in new words clause by clause.
+//!
+//! A sentence embedding blurs which direction goes with which verb: under MiniLM "step right and
+//! turn left at the same time" lies within a cosine of 0.995 of the same sentence with the two
+//! directions swapped, and every transformer trained here reads both the same way. Said alone,
+//! each part is easy: the transformer reads single commands in new words, and the grammar's own
+//! compositions, near-perfectly. So an instruction outside the grammar that joins two commands
+//! with a connective ("then", "after that", "followed by", "before", "after ...", "while",
+//! "as you", "... at the same time", a trailing gerund, a plain "and") is [`split`] there by
+//! rules over its text; each clause is read by the transformer's own instruction encoder as the
+//! nearest single instruction of the grammar ([`ClauseReader`]); and the two are put back
+//! together as the grammar's canonical composition ([`compose`]), whose embedding then drives
+//! the transformer. An instruction that does not split, or whose clauses do not make a valid
+//! composition, is left to the whole-sentence path.
+
+use candle_core::{Device, Tensor};
+
+use crate::augment;
+use crate::grammar::Primitive;
+use crate::paraphrase::{self, Constraint, Part, Shape, Vocabulary};
+use crate::parse;
+use crate::training::{BehaviorError, TrainedBehavior};
+
+/// How the two clauses of a split instruction are joined.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Relation {
+    /// One after the other ("A, then B", "B after A-ing").
+    Sequence,
+    /// At the same time ("A while B", "A, B-ing", "A and B at once").
+    Parallel,
+    /// A plain "and": at the same time when the clauses, each read as its nearest single
+    /// instruction, are a translation and an unconstrained turn; any other pair ("stop walking
+    /// and stay there") is left to the whole sentence.
+    And,
+}
+
+/// An instruction split at its connective into two clauses, in the order they are to run.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ClauseSplit {
+    /// The clause that runs first (for a parallel composition, the one said first).
+    pub first: String,
+    /// The other clause.
+    pub second: String,
+    /// How they are joined.
+    pub relation: Relation,
+}
+
+/// How a connective joins the text before it and the text after it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Join {
+    /// The text before runs first.
+    Sequence,
+    /// The text after runs first ("stop after walking forward").
+    Reversed,
+    /// At the same time.
+    Parallel,
+}
+
+/// Connectives beyond the paraphrase generator's ([`connectives`]), and how they join.
+const CONNECTIVES: [(&str, Join); 32] = [
+    (", and once that is done, ", Join::Sequence),
+    (" and once that is done, ", Join::Sequence),
+    (", and once you've done that, ", Join::Sequence),
+    (" and once you've done that, ", Join::Sequence),
+    (", once you've done that, ", Join::Sequence),
+    (" and once that's done, ", Join::Sequence),
+    (" and once that is done ", Join::Sequence),
+    (" and finish by ", Join::Sequence),
+    (" and end by ", Join::Sequence),
+    (" and follow that by ", Join::Sequence),
+    (" and follow up by ", Join::Sequence),
+    (", then ", Join::Sequence),
+    (" and after that ", Join::Sequence),
+    (", after that ", Join::Sequence),
+    (" after that ", Join::Sequence),
+    (", afterwards ", Join::Sequence),
+    (" afterwards ", Join::Sequence),
+    (", after which ", Join::Sequence),
+    (" after which ", Join::Sequence),
+    (", next ", Join::Sequence),
+    (" and finally ", Join::Sequence),
+    (", finally ", Join::Sequence),
+    (" and when you're done, ", Join::Sequence),
+    (" subsequently ", Join::Sequence),
+    (" before ", Join::Sequence),
+    (" once you've ", Join::Reversed),
+    (" once you have ", Join::Reversed),
+    (" after ", Join::Reversed),
+    (", as you ", Join::Parallel),
+    (" as you ", Join::Parallel),
+    (", all while ", Join::Parallel),
+    (", meanwhile ", Join::Parallel),
+];
+
+/// Every connective: [`CONNECTIVES`] and the paraphrase generator's (those of its sequences,
+/// its parallel compositions' connectives, and its conjunctions of a translation and a turn
+/// that need no ending; ", " before a gerund is [`split`]'s own rule).
+fn connectives() -> Vec<(&'static str, Join)> {
+    let sequence = augment::SEQUENCE_CONNECTIVES
+        .iter()
+        .chain(&augment::EXTRA_SEQUENCE_CONNECTIVES)
+        .chain(&paraphrase::WIDE_SEQUENCE_CONNECTIVES);
+    let parallel = augment::PARALLEL_CONNECTIVES
+        .iter()
+        .chain(&paraphrase::WIDE_PARALLEL_CONNECTIVES)
+        .copied()
+        .chain(
+            augment::PARALLEL_CONJUNCTIONS
+                .iter()
+                .chain(&paraphrase::WIDE_PARALLEL_CONJUNCTIONS)
+                .filter(|(_, ending)| ending.is_empty())
+                .map(|(conjunction, _)| *conjunction),
+        )
+        .filter(|connective| *connective != ", ");
+    CONNECTIVES
+        .into_iter()
+        .chain(sequence.map(|c| (*c, Join::Sequence)))
+        .chain(parallel.map(|c| (c, Join::Parallel)))
+        .collect()
+}
+
+/// Endings that make a plain "and" a sequence ("turn left and walk forward after that").
+const SEQUENCE_ENDINGS: [&str; 4] = [" after that", " afterwards", " afterward", " next"];
+
+/// Endings that make a plain "and" parallel ("step right and turn left at the same time"),
+/// beyond the endings of the paraphrase generator's conjunctions ([`together_endings`]).
+const TOGETHER_ENDINGS: [&str; 6] = [
+    " at the same time",
+    " all at once",
+    " at once",
+    " as well",
+    " too",
+    " in parallel",
+];
+
+/// [`TOGETHER_ENDINGS`] and the paraphrase generator's.
+fn together_endings() -> Vec<&'static str> {
+    let generated = augment::PARALLEL_CONJUNCTIONS
+        .iter()
+        .chain(&paraphrase::WIDE_PARALLEL_CONJUNCTIONS)
+        .map(|(_, ending)| *ending)
+        .filter(|ending| !ending.is_empty());
+    let mut endings: Vec<&str> = TOGETHER_ENDINGS.into_iter().chain(generated).collect();
+    endings.dedup();
+    endings
+}
+
+/// Words that say which way a turn goes: the clause read as the turn of a parallel
+/// composition has one ("go forward, keeping your heading" is no turn).
+const TURN_DIRECTIONS: [&str; 11] = [
+    "left",
+    "right",
+    "leftward",
+    "rightward",
+    "leftwards",
+    "rightwards",
+    "clockwise",
+    "counterclockwise",
+    "anticlockwise",
+    "port",
+    "starboard",
+];
+
+/// Whether `clause` says a direction a turn can go.
+fn says_turn_direction(clause: &str) -> bool {
+    clause
+        .split(|c: char| !c.is_alphanumeric())
+        .any(|word| TURN_DIRECTIONS.contains(&word))
+}
+
+/// Words at the end of an instruction or a clause that say nothing about the behavior (and,
+/// for [`clause`] and [`without_fillers`], the paraphrase generator's manners that keep a
+/// heading, " without turning", which only single commands and sequences take).
+const TRAILING_FILLERS: [&str; 7] = [
+    " as you go",
+    " as you move",
+    " as you do so",
+    " as you do",
+    " while you do",
+    " along the way",
+    " on the way",
+];
+
+/// Words that start a clause which leaves out its verb ("sidestep right, then to the left";
+/// "turn left for 2 seconds, then right for 2 seconds"): it takes the other clause's.
+const ELIDED_VERB_STARTS: [&str; 14] = [
+    "to",
+    "left",
+    "right",
+    "backward",
+    "backwards",
+    "forward",
+    "forwards",
+    "ahead",
+    "one",
+    "two",
+    "three",
+    "four",
+    "five",
+    "six",
+];
+
+/// Words at a clause's start that say nothing about the behavior.
+const LEADING_FILLERS: [&str; 16] = [
+    "first of all, ",
+    "first, ",
+    "first ",
+    "to begin, ",
+    "start by ",
+    "begin by ",
+    "then ",
+    "and ",
+    "also ",
+    "you finish ",
+    "you've finished ",
+    "you have finished ",
+    "you're done ",
+    "you've ",
+    "you have ",
+    "you ",
+];
+
+/// Lower case, `;` as `,`, no space before a comma, single spaces, no end punctuation.
+fn tidy(text: &str) -> String {
+    let lowered = text.to_lowercase().replace(';', ",").replace(" ,", ",");
+    let spaced = lowered.replace(',', ", ");
+    let single = spaced.split_whitespace().collect::<Vec<_>>().join(" ");
+    single
+        .trim_end_matches(['.', '!', '?', ','])
+        .trim()
+        .to_string()
+}
+
+/// `text` without the politeness and fillers around the whole instruction: the paraphrase
+/// generator's prefixes ("please ", "would you ") and suffixes (" for me", " right now"), the
+/// longest first, and [`TRAILING_FILLERS`].
+fn without_fillers(mut text: String) -> String {
+    let longest_first = |mut words: Vec<String>| {
+        words.sort_by_key(|w| std::cmp::Reverse(w.len()));
+        words
+    };
+    let prefixes = longest_first(
+        augment::PREFIXES
+            .iter()
+            .chain(&paraphrase::WIDE_PREFIXES)
+            .map(|p| p.to_string())
+            .collect(),
+    );
+    let suffixes = longest_first(
+        augment::SUFFIXES
+            .iter()
+            .chain(&paraphrase::WIDE_SUFFIXES)
+            .chain(&TRAILING_FILLERS)
+            .map(|s| s.to_string())
+            .chain(heading_manners())
+            .collect(),
+    );
+    loop {
+        let before = text.len();
+        if let Some(rest) = prefixes.iter().find_map(|p| text.strip_prefix(p.as_str())) {
+            text = rest.trim().to_string();
+        }
+        if let Some(rest) = suffixes.iter().find_map(|s| text.strip_suffix(s.as_str())) {
+            text = rest.trim().trim_end_matches(',').trim().to_string();
+        }
+        if text.len() == before {
+            return text;
+        }
+    }
+}
+
+/// Words ending in "-ing" that start a constraint, not a behavior ("lasting 3 seconds, ...").
+const CONSTRAINT_WORDS: [&str; 4] = ["during", "lasting", "taking", "spending"];
+
+/// The paraphrase generator's manners that keep a heading, as endings (" without turning").
+fn heading_manners() -> impl Iterator<Item = String> {
+    paraphrase::STEADY_HEADING_MANNERS
+        .iter()
+        .map(|manner| format!(" {manner}"))
+}
+
+/// Whether `text` starts with a gerund of a behavior ("turning left", "veering right").
+fn starts_with_gerund(text: &str) -> bool {
+    text.split(' ').next().is_some_and(|word| {
+        word.len() > 4 && word.ends_with("ing") && !CONSTRAINT_WORDS.contains(&word)
+    })
+}
+
+/// A clause without the fillers around it, or `None` when nothing is left.
+fn clause(text: &str) -> Option<String> {
+    let mut clause = text.trim().trim_matches(',').trim().to_string();
+    let endings: Vec<String> = TRAILING_FILLERS
+        .iter()
+        .chain(&together_endings())
+        .map(|e| e.to_string())
+        .chain(heading_manners())
+        .collect();
+    loop {
+        let before = clause.len();
+        for filler in LEADING_FILLERS {
+            if let Some(rest) = clause.strip_prefix(filler) {
+                clause = rest.trim().to_string();
+            }
+        }
+        for filler in &endings {
+            if let Some(rest) = clause.strip_suffix(filler.as_str()) {
+                clause = rest.trim().trim_end_matches(',').trim().to_string();
+            }
+        }
+        if clause.len() == before {
+            break;
+        }
+    }
+    if starts_with_gerund(&clause)
+        && let Some((gerund, _)) = clause.split_once(" as you ")
+    {
+        clause = gerund.to_string();
+    }
+    (!clause.is_empty()).then_some(clause)
+}
+
+/// `later` (said after `earlier`) with the verb of `earlier` when it leaves its own out.
+fn with_verb_of(earlier: &str, later: String) -> String {
+    let elided = later
+        .split(' ')
+        .next()
+        .is_some_and(|word| ELIDED_VERB_STARTS.contains(&word));
+    match earlier.split(' ').next() {
+        Some(verb) if elided => format!("{verb} {later}"),
+        _ => later,
+    }
+}
+
+/// The split of `before` and `after` (in the order said) joined by `join`.
+fn joined(before: &str, after: &str, join: Join, relation: Relation) -> Option<ClauseSplit> {
+    let before = clause(before)?;
+    let after = with_verb_of(&before, clause(after)?);
+    let (first, second) = match join {
+        Join::Reversed => (after, before),
+        Join::Sequence | Join::Parallel => (before, after),
+    };
+    Some(ClauseSplit {
+        first,
+        second,
+        relation,
+    })
+}
+
+/// A leading subordinate clause: "after X, Y", "once X, Y" (X then Y); "before X, Y" (Y then
+/// X); "while X, Y", "as X, Y", "X-ing ..., Y" (together).
+fn leading_clause(text: &str) -> Option<ClauseSplit> {
+    let (head, tail) = text.split_once(", ")?;
+    let sequence = |head: &str, tail: &str| {
+        Some(ClauseSplit {
+            first: clause(head)?,
+            second: clause(tail)?,
+            relation: Relation::Sequence,
+        })
+    };
+    if let Some(subordinate) = ["after ", "once "]
+        .iter()
+        .find_map(|l| head.strip_prefix(l))
+    {
+        return sequence(subordinate, tail);
+    }
+    if let Some(subordinate) = head.strip_prefix("before ") {
+        return sequence(tail, subordinate);
+    }
+    let subordinate = ["while ", "as "]
+        .iter()
+        .find_map(|l| head.strip_prefix(l))
+        .or(starts_with_gerund(head).then_some(head))?;
+    Some(ClauseSplit {
+        first: clause(subordinate)?,
+        second: clause(tail)?,
+        relation: Relation::Parallel,
+    })
+}
+
+/// The earliest connective in `text` (the longest of those starting there), with the text
+/// before and after it: ", " before a gerund ("walk forward, turning left") counts as a
+/// parallel connective, and "as you can" as none.
+fn earliest_connective(text: &str) -> Option<(&str, &str, Join)> {
+    let mut found: Option<(usize, usize, Join)> = None;
+    let mut consider = |start: usize, len: usize, join: Join| {
+        let better = found.is_none_or(|(s, l, _)| start < s || (start == s && len > l));
+        if better {
+            found = Some((start, len, join));
+        }
+    };
+    for (connective, join) in connectives() {
+        for (start, _) in text.match_indices(connective) {
+            let after = &text[start + connective.len()..];
+            if connective.ends_with("as you ") && (after == "can" || after.starts_with("can ")) {
+                continue;
+            }
+            consider(start, connective.len(), join);
+            break;
+        }
+    }
+    if let Some(start) = text
+        .match_indices(", ")
+        .map(|(start, _)| start)
+        .find(|&start| starts_with_gerund(&text[start + 2..]))
+    {
+        consider(start, 2, Join::Parallel);
+    }
+    found.map(|(start, len, join)| (&text[..start], &text[start + len..], join))
+}
+
+/// The two clauses of `text` and how they are joined, or `None` when it names one command (no
+/// connective, or an empty side). Connectives are the paraphrase generator's and
+/// [`CONNECTIVES`]; a plain "and" is [`Relation::Parallel`] before a [`together_endings`]
+/// ending, [`Relation::Sequence`] before a [`SEQUENCE_ENDINGS`] one, else [`Relation::And`].
+pub fn split(text: &str) -> Option<ClauseSplit> {
+    let text = without_fillers(tidy(text));
+    if let Some(split) = leading_clause(&text) {
+        return Some(split);
+    }
+    if let Some(rest) = SEQUENCE_ENDINGS
+        .iter()
+        .find_map(|end| text.strip_suffix(end))
+        && let Some((before, after)) = rest.split_once(" and ")
+    {
+        return joined(before, after, Join::Sequence, Relation::Sequence);
+    }
+    if let Some((before, after, join)) = earliest_connective(&text) {
+        let relation = match join {
+            Join::Parallel => Relation::Parallel,
+            Join::Sequence | Join::Reversed => Relation::Sequence,
+        };
+        return joined(before, after, join, relation);
+    }
+    let (before, after) = text.split_once(" and ")?;
+    let relation = if together_endings().iter().any(|end| after.ends_with(end)) {
+        Relation::Parallel
+    } else {
+        Relation::And
+    };
+    joined(before, after, Join::Parallel, relation)
+}
+
+/// Every single instruction of the grammar: the 8 primitives, then each with 1 to 6 seconds and
+/// 1 to 6 steps (104 in all).
+pub fn single_instructions() -> Vec<Part> {
+    let mut all: Vec<Part> = Primitive::ALL
+        .iter()
+        .map(|&primitive| Part {
+            primitive,
+            constraint: None,
+        })
+        .collect();
+    for primitive in Primitive::ALL {
+        for n in 1..=6 {
+            for constraint in [Constraint::Seconds(n), Constraint::Steps(n)] {
+                all.push(Part {
+                    primitive,
+                    constraint: Some(constraint),
+                });
+            }
+        }
+    }
+    all
+}
+
+/// The verb alone where it names the primitive: the grammar says "run" for running forward,
+/// and "walk" is its counterpart ("run for 3 seconds, then walk").
+fn bare_verb(primitive: Primitive) -> Option<&'static str> {
+    (primitive == Primitive::WalkForward).then_some("walk")
+}
+
+/// The wordings a clause is compared with for `part`, each also as a gerund where the
+/// paraphrase generator has one ([`paraphrase::gerund`]: "after backing up for 2 seconds").
+/// Unconstrained: every phrasing of both of the paraphrase generator's vocabularies
+/// ([`paraphrase::all_phrasings`]) and [`bare_verb`], and for a turn every gerund
+/// ([`paraphrase::all_gerunds`]) and every curved-path wording
+/// ([`paraphrase::curved_path_turns`]), since a clause is one part of a composition, where
+/// "veer left" is the turn. Constrained: the grammar's phrasings with the constraint in digits.
+pub fn wordings(part: Part) -> Vec<String> {
+    let phrasings: Vec<String> = match part.constraint {
+        None => {
+            let (curved, curved_gerunds) = paraphrase::curved_path_turns(part.primitive);
+            [Vocabulary::Wide, Vocabulary::Broad]
+                .into_iter()
+                .flat_map(|vocabulary| {
+                    let mut said = paraphrase::all_phrasings(part.primitive, vocabulary);
+                    said.extend(paraphrase::all_gerunds(part.primitive, vocabulary));
+                    said
+                })
+                .chain(curved.iter().chain(curved_gerunds).copied())
+                .chain(bare_verb(part.primitive))
+                .map(str::to_string)
+                .collect()
+        }
+        Some(_) => {
+            let canonical = Shape::Single(part).canonical();
+            let constraint = &canonical[part.primitive.phrasings()[0].len()..];
+            part.primitive
+                .phrasings()
+                .iter()
+                .map(|phrasing| format!("{phrasing}{constraint}"))
+                .collect()
+        }
+    };
+    let gerunds: Vec<String> = phrasings
+        .iter()
+        .filter_map(|phrasing| paraphrase::gerund(phrasing))
+        .collect();
+    let mut all = phrasings;
+    for gerund in gerunds {
+        if !all.contains(&gerund) {
+            all.push(gerund);
+        }
+    }
+    all
+}
+
+/// The canonical instruction of the grammar for `first` and `second` joined by `relation`, or
+/// `None` when they make no instruction of the grammar (two translations at once, a program
+/// longer than the 6 s context, a plain "and" of anything but a translation and an
+/// unconstrained turn). A parallel composition is said as the grammar says it, the translation
+/// while the turn, and a constraint said on the turn moves to the translation; two
+/// unconstrained parts of the same behavior in sequence are that behavior alone (the same
+/// targets at every tick).
+pub fn compose(first: Part, second: Part, relation: Relation) -> Option<String> {
+    let pair = if first.primitive.is_translation() {
+        (first, second)
+    } else {
+        (second, first)
+    };
+    let pair = Some(pair).filter(|(translation, turn)| {
+        translation.primitive.is_translation() && turn.primitive.is_turn()
+    });
+    let parallel = match relation {
+        Relation::Sequence => None,
+        Relation::Parallel => Some(pair?),
+        Relation::And => Some(pair.filter(|(_, turn)| turn.constraint.is_none())?),
+    };
+    let shape = match parallel {
+        Some((translation, turn)) => Shape::Parallel(
+            Part {
+                primitive: translation.primitive,
+                constraint: translation.constraint.or(turn.constraint),
+            },
+            turn.primitive,
+        ),
+        None if first == second && first.constraint.is_none() => Shape::Single(first),
+        None => Shape::Sequence(first, second),
+    };
+    let text = shape.canonical();
+    parse(&text).ok().map(|_| text)
+}
+
+/// A clause read as a single instruction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClauseReading {
+    /// The nearest single instruction.
+    pub instruction: Part,
+    /// Euclidean distance from the clause's code to that instruction's nearest wording's code.
+    pub distance: f32,
+}
+
+/// An instruction read clause by clause.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CompositionReading {
+    /// The grammar's canonical instruction it was read as; `None` when its clauses make none
+    /// (two translations at once, longer than the context), and the whole sentence is read.
+    pub canonical: Option<String>,
+    /// The first clause and how it was read.
+    pub first: (String, ClauseReading),
+    /// The second clause and how it was read.
+    pub second: (String, ClauseReading),
+}
+
+/// Reads clauses as single instructions with a transformer's own instruction encoder: the
+/// nearest, in the encoder's code (`[part_dim]`), of the codes of every wording of every single
+/// instruction ([`wordings`]).
+pub struct ClauseReader {
+    /// Each wording's instruction and code.
+    wordings: Vec<(Part, Vec<f32>)>,
+}
+
+/// The transformer's instruction codes `[N, part_dim]` of raw `embeddings`, row by row.
+fn codes(
+    behavior: &TrainedBehavior,
+    embeddings: &[Vec<f32>],
+) -> Result<Vec<Vec<f32>>, BehaviorError> {
+    let dim = behavior.config.model.embedding_dim;
+    let mut rows = Vec::with_capacity(embeddings.len() * dim);
+    for embedding in embeddings {
+        if embedding.len() != dim {
+            return Err(BehaviorError::EmbeddingSize {
+                expected: dim,
+                got: embedding.len(),
+            });
+        }
+        rows.extend(behavior.config.normalize_embedding(embedding));
+    }
+    let input = Tensor::from_vec(rows, (embeddings.len(), dim), &Device::Cpu)?;
+    Ok(behavior.model.encode_instruction(&input)?.to_vec2()?)
+}
+
+impl ClauseReader {
+    /// The wordings to embed for [`ClauseReader::new`], each with its instruction.
+    pub fn wordings() -> Vec<(Part, String)> {
+        single_instructions()
+            .into_iter()
+            .flat_map(|part| {
+                wordings(part)
+                    .into_iter()
+                    .map(move |wording| (part, wording))
+            })
+            .collect()
+    }
+
+    /// A reader for `behavior`, given the embeddings of [`ClauseReader::wordings`] in order
+    /// (by the embedder the transformer was trained with).
+    ///
+    /// # Errors
+    /// [`BehaviorError::EmbeddingSize`] for another number of embeddings or a misshapen one;
+    /// candle errors.
+    pub fn new(behavior: &TrainedBehavior, embeddings: &[Vec<f32>]) -> Result<Self, BehaviorError> {
+        let wordings = Self::wordings();
+        if embeddings.len() != wordings.len() {
+            return Err(BehaviorError::WordingCount {
+                expected: wordings.len(),
+                got: embeddings.len(),
+            });
+        }
+        let codes = codes(behavior, embeddings)?;
+        Ok(Self {
+            wordings: wordings
+                .into_iter()
+                .map(|(instruction, _)| instruction)
+                .zip(codes)
+                .collect(),
+        })
+    }
+
+    /// The clause with `code` (its instruction code) read as the nearest single instruction
+    /// that `admits`; `None` when none does.
+    fn nearest(&self, code: &[f32], admits: impl Fn(&Part) -> bool) -> Option<ClauseReading> {
+        self.wordings
+            .iter()
+            .filter(|(part, _)| admits(part))
+            .map(|(part, wording)| {
+                let squared: f32 = code.iter().zip(wording).map(|(a, b)| (a - b).powi(2)).sum();
+                ClauseReading {
+                    instruction: *part,
+                    distance: squared.sqrt(),
+                }
+            })
+            .min_by(|a, b| a.distance.total_cmp(&b.distance))
+    }
+
+    /// The clause with `embedding` read as the nearest single instruction.
+    ///
+    /// # Errors
+    /// [`BehaviorError::EmbeddingSize`] for an embedding of the wrong size; candle errors.
+    pub fn read(
+        &self,
+        behavior: &TrainedBehavior,
+        embedding: &[f32],
+    ) -> Result<ClauseReading, BehaviorError> {
+        let code = codes(behavior, &[embedding.to_vec()])?.remove(0);
+        self.nearest(&code, |_| true)
+            .ok_or(BehaviorError::WordingCount {
+                expected: Self::wordings().len(),
+                got: 0,
+            })
+    }
+
+    /// The two clauses (their texts and codes) read as a translation and a turn, whichever way
+    /// round is nearer in total: "slide right while rotating left" is a side-step and a turn
+    /// even when "slide right" alone lies nearest a turn. Only a clause that says a direction
+    /// ([`TURN_DIRECTIONS`]) can be the turn; `None` when neither does.
+    fn read_parallel(
+        &self,
+        first: (&str, &[f32]),
+        second: (&str, &[f32]),
+    ) -> Option<(ClauseReading, ClauseReading)> {
+        let translation = |part: &Part| part.primitive.is_translation();
+        let turn = |part: &Part| part.primitive.is_turn();
+        let translation_first = says_turn_direction(second.0)
+            .then(|| {
+                self.nearest(first.1, translation)
+                    .zip(self.nearest(second.1, turn))
+            })
+            .flatten();
+        let turn_first = says_turn_direction(first.0)
+            .then(|| {
+                self.nearest(first.1, turn)
+                    .zip(self.nearest(second.1, translation))
+            })
+            .flatten();
+        let total = |(a, b): &(ClauseReading, ClauseReading)| a.distance + b.distance;
+        match (translation_first, turn_first) {
+            (Some(a), Some(b)) => Some(if total(&b) < total(&a) { b } else { a }),
+            (a, b) => a.or(b),
+        }
+    }
+
+    /// `text` read clause by clause, or `None` when it is an instruction of the grammar (the
+    /// transformer reads those as they are) or does not split into two clauses. `embed` embeds
+    /// one clause with the transformer's embedder. The clauses of a sequence or a plain "and"
+    /// are each read as their nearest single instruction; those of a parallel composition as
+    /// the nearest translation and turn.
+    ///
+    /// # Errors
+    /// `embed`'s errors, and the reader's as [`BehaviorError`].
+    pub fn read_instruction<E: From<BehaviorError>>(
+        &self,
+        behavior: &TrainedBehavior,
+        text: &str,
+        mut embed: impl FnMut(&str) -> Result<Vec<f32>, E>,
+    ) -> Result<Option<CompositionReading>, E> {
+        if parse(text).is_ok() {
+            return Ok(None);
+        }
+        let Some(split) = split(text) else {
+            return Ok(None);
+        };
+        let embeddings = [embed(&split.first)?, embed(&split.second)?];
+        let [first, second]: [Vec<f32>; 2] =
+            codes(behavior, &embeddings)?
+                .try_into()
+                .map_err(|_| BehaviorError::WordingCount {
+                    expected: 2,
+                    got: 0,
+                })?;
+        let readings = match split.relation {
+            Relation::Parallel => {
+                self.read_parallel((&split.first, &first), (&split.second, &second))
+            }
+            Relation::Sequence | Relation::And => self
+                .nearest(&first, |_| true)
+                .zip(self.nearest(&second, |_| true)),
+        };
+        let Some((first, second)) = readings else {
+            return Ok(None);
+        };
+        Ok(Some(CompositionReading {
+            canonical: compose(first.instruction, second.instruction, split.relation),
+            first: (split.first, first),
+            second: (split.second, second),
+        }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn split_of(text: &str) -> (String, String, Relation) {
+        let split = split(text).unwrap_or_else(|| panic!("'{text}' should split"));
+        (split.first, split.second, split.relation)
+    }
+
+    fn part(primitive: Primitive, constraint: Option<Constraint>) -> Part {
+        Part {
+            primitive,
+            constraint,
+        }
+    }
+
+    #[test]
+    fn sequences_split_in_the_order_they_run() {
+        use Relation::Sequence;
+        let cases = [
+            (
+                "Walk ahead, then come to a halt.",
+                "walk ahead",
+                "come to a halt",
+            ),
+            ("first back up and then turn right", "back up", "turn right"),
+            (
+                "turn left, after which walk forward",
+                "turn left",
+                "walk forward",
+            ),
+            (
+                "run for two seconds followed by a left turn",
+                "run for two seconds",
+                "a left turn",
+            ),
+            ("stop after walking forward", "walking forward", "stop"),
+            (
+                "after backing up for three steps, stop",
+                "backing up for three steps",
+                "stop",
+            ),
+            (
+                "before you turn right, walk forward",
+                "walk forward",
+                "turn right",
+            ),
+            (
+                "sidestep left for one second before stopping",
+                "sidestep left for one second",
+                "stopping",
+            ),
+            (
+                "turn left and walk forward after that",
+                "turn left",
+                "walk forward",
+            ),
+            (
+                "back up and finish by moving left",
+                "back up",
+                "moving left",
+            ),
+        ];
+        for (text, first, second) in cases {
+            assert_eq!(
+                split_of(text),
+                (first.into(), second.into(), Sequence),
+                "{text}"
+            );
+        }
+    }
+
+    #[test]
+    fn parallel_compositions_and_plain_ands_split_without_their_fillers() {
+        use Relation::{And, Parallel};
+        let cases = [
+            (
+                "walk forward while you turn left",
+                "walk forward",
+                "turn left",
+                Parallel,
+            ),
+            (
+                "as you run forward, bear left",
+                "run forward",
+                "bear left",
+                Parallel,
+            ),
+            (
+                "while walking backward, turn to the left",
+                "walking backward",
+                "turn to the left",
+                Parallel,
+            ),
+            (
+                "turning right, keep going forward",
+                "turning right",
+                "keep going forward",
+                Parallel,
+            ),
+            (
+                "walk forward, turning left as you walk",
+                "walk forward",
+                "turning left",
+                Parallel,
+            ),
+            (
+                "shuffle left, turning right as you go",
+                "shuffle left",
+                "turning right",
+                Parallel,
+            ),
+            (
+                "step right and turn left at the same time",
+                "step right",
+                "turn left",
+                Parallel,
+            ),
+            (
+                "step right and turn right together",
+                "step right",
+                "turn right",
+                Parallel,
+            ),
+            ("go forward and bear right", "go forward", "bear right", And),
+        ];
+        for (text, first, second, relation) in cases {
+            assert_eq!(
+                split_of(text),
+                (first.into(), second.into(), relation),
+                "{text}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_clause_without_its_verb_takes_the_other_clauses() {
+        assert_eq!(
+            split_of("sidestep to the right, then to the left").1,
+            "sidestep to the left"
+        );
+        assert_eq!(
+            split_of("turn left for three seconds, then right for three seconds").1,
+            "turn right for three seconds"
+        );
+        assert_eq!(split_of("walk ahead and then back up").1, "back up");
+    }
+
+    #[test]
+    fn single_commands_do_not_split() {
+        for text in [
+            "walk forward",
+            "go as fast as you can",
+            "move a little to the left, sideways",
+            "stand still for a while",
+            "lasting 3 seconds, shimmy left",
+            "and",
+            "",
+        ] {
+            assert_eq!(split(text), None, "{text}");
+        }
+    }
+
+    #[test]
+    fn compositions_are_said_as_the_grammar_says_them() {
+        use Primitive::{RunForward, StepLeft, StepRight, Stop, TurnLeft, TurnRight, WalkForward};
+        let seconds = |n| Some(Constraint::Seconds(n));
+        assert_eq!(
+            compose(
+                part(WalkForward, seconds(2)),
+                part(TurnLeft, None),
+                Relation::Sequence
+            ),
+            Some("walk forward for 2 seconds then turn left".into())
+        );
+        assert_eq!(
+            compose(
+                part(TurnLeft, None),
+                part(StepRight, None),
+                Relation::Parallel
+            ),
+            Some("step right while turning left".into()),
+            "the turn said first is said second"
+        );
+        assert_eq!(
+            compose(
+                part(RunForward, None),
+                part(TurnRight, seconds(3)),
+                Relation::Parallel
+            ),
+            Some("run forward for 3 seconds while turning right".into()),
+            "the turn's constraint moves to the translation"
+        );
+        assert_eq!(
+            compose(part(StepLeft, None), part(TurnRight, None), Relation::And),
+            Some("step left while turning right".into())
+        );
+        assert_eq!(
+            compose(part(Stop, None), part(WalkForward, None), Relation::And),
+            None
+        );
+        assert_eq!(
+            compose(
+                part(StepLeft, None),
+                part(WalkForward, None),
+                Relation::Parallel
+            ),
+            None
+        );
+        assert_eq!(
+            compose(
+                part(WalkForward, seconds(4)),
+                part(RunForward, seconds(3)),
+                Relation::Sequence
+            ),
+            None,
+            "7 s is longer than the context"
+        );
+        assert_eq!(
+            compose(part(Stop, None), part(Stop, None), Relation::Sequence),
+            Some("stop".into())
+        );
+    }
+
+    #[test]
+    fn only_a_clause_that_says_a_direction_can_be_a_turn() {
+        assert!(says_turn_direction("rotating counterclockwise"));
+        assert!(says_turn_direction("bear to the right"));
+        assert!(!says_turn_direction("keeping your heading"));
+        assert!(!says_turn_direction("walking"));
+    }
+
+    #[test]
+    fn every_single_instruction_has_wordings_that_parse_to_it() {
+        let all = single_instructions();
+        assert_eq!(all.len(), 104);
+        for part in all {
+            let wordings = wordings(part);
+            let canonical = Shape::Single(part).canonical();
+            assert!(wordings.contains(&canonical), "{canonical}");
+            if part.constraint.is_some() {
+                for wording in wordings.iter().filter(|w| !w.contains("ing ")) {
+                    assert_eq!(parse(wording), parse(&canonical), "{wording}");
+                }
+            }
+        }
+    }
+}
