@@ -6,7 +6,9 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use ilc::stack::{DEFAULT_BEHAVIOR, DEFAULT_POLICY, LoadedStack, load_embedder};
+use ilc::stack::{
+    ClauseReadingEmbedder, DEFAULT_BEHAVIOR, DEFAULT_POLICY, LoadedStack, load_embedder,
+};
 use ilc_behavior::Oracle;
 use ilc_behavior::clauses::ClauseReader;
 use ilc_behavior::controller::{ControlError, LanguageController, LanguageLanes};
@@ -184,6 +186,21 @@ fn the_shipped_transformer_reads_mixed_direction_compositions_clause_by_clause()
         assert_eq!(reading, None, "{text}");
         assert_eq!(embedding, stack.embedder.embed(text)?, "{text}");
     }
+    // The demo's embedder reads the same way, and says what it read.
+    let demo_embedder = ClauseReadingEmbedder::new(&stack)?;
+    assert_eq!(demo_embedder.model_id(), stack.embedder.model_id());
+    let typed = "slide right and turn left at the same time";
+    assert_eq!(
+        demo_embedder.embed(typed)?,
+        stack.embedder.embed("step right while turning left")?
+    );
+    assert_eq!(
+        demo_embedder.readings(),
+        vec![(
+            typed.to_string(),
+            "step right while turning left".to_string()
+        )]
+    );
     // Misshapen inputs are typed errors.
     assert!(matches!(
         ClauseReader::new(&stack.behavior, &[vec![0.0; 768]]),

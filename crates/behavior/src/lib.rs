@@ -7,7 +7,8 @@
 //! [`training`], the 50 Hz language [`controller`] (transformer + locomotion policy) and the
 //! [`generalization`] evaluation on paraphrases; the wide [`paraphrase`] generator and the
 //! text-only [`distillation`] of the transformer's instruction encoder, and the [`ensemble`] of
-//! several distilled instruction encoders.
+//! several distilled instruction encoders; and the reading of a composition said in new words
+//! clause by clause ([`clauses`]), each clause by the transformer's own encoder.
 
 pub mod augment;
 pub mod clauses;
