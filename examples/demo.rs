@@ -185,7 +185,19 @@ impl Run<'_> {
         self.write(session.finish(), &frames, out)
     }
 
-    fn write(&self, timeline: Timeline, frames: &Frames, out: &Path) -> anyhow::Result<Timeline> {
+    fn write(
+        &self,
+        mut timeline: Timeline,
+        frames: &Frames,
+        out: &Path,
+    ) -> anyhow::Result<Timeline> {
+        let readings = self.clause_reader.map(|r| r.readings()).unwrap_or_default();
+        for record in &mut timeline.interruptions {
+            record.read_as = readings
+                .iter()
+                .find(|(text, _)| text == record.text.trim())
+                .map(|(_, canonical)| canonical.clone());
+        }
         std::fs::create_dir_all(out)?;
         std::fs::write(
             out.join("timeline.json"),
@@ -199,15 +211,14 @@ impl Run<'_> {
         if !frames.is_empty() {
             write_gif(&out.join("robot.gif"), frames, 40)?;
         }
-        let readings = self.clause_reader.map(|r| r.readings()).unwrap_or_default();
-        summarize(&timeline, &readings, out);
+        summarize(&timeline, out);
         Ok(timeline)
     }
 }
 
-/// Prints what happened to each instruction (with what it was read as, when `readings`, the
-/// clause reader's, has it) and whether the robot fell.
-fn summarize(timeline: &Timeline, readings: &[(String, String)], out: &Path) {
+/// Prints what happened to each instruction (and what it was read as, when it was read clause
+/// by clause) and whether the robot fell.
+fn summarize(timeline: &Timeline, out: &Path) {
     println!(
         "{} ({}):",
         out.display(),
@@ -233,10 +244,10 @@ fn summarize(timeline: &Timeline, readings: &[(String, String)], out: &Path) {
             .made_gentle_time
             .map(|t| format!(", made gentle at {t:.2} s"))
             .unwrap_or_default();
-        let read_as = readings
-            .iter()
-            .find(|(text, _)| text == r.text.trim())
-            .map(|(_, canonical)| format!(" (read as \"{canonical}\")"))
+        let read_as = r
+            .read_as
+            .as_ref()
+            .map(|canonical| format!(" (read as \"{canonical}\")"))
             .unwrap_or_default();
         println!(
             "  {:6.2} s  {:<40} {what}{made_gentle}{read_as}",

@@ -182,6 +182,10 @@ pub struct InstructionRecord {
     pub embedding_ms: Option<f64>,
     /// The refusal or the reason it was ignored.
     pub message: Option<String>,
+    /// The grammar instruction it was read as, when the caller's embedder read it clause by
+    /// clause (`ilc::stack::ClauseReadingEmbedder`, the demo's default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub read_as: Option<String>,
 }
 
 /// What happened, in order.
@@ -385,6 +389,7 @@ impl<'a> LiveSession<'a> {
             made_gentle_time: None,
             embedding_ms: None,
             message: None,
+            read_as: None,
         });
         self.event(EventKind::Received, Some(index));
         match InstructionCheck::check_text(text) {
