@@ -57,7 +57,7 @@ enum Join {
 }
 
 /// Connectives beyond the paraphrase generator's ([`connectives`]), and how they join.
-const CONNECTIVES: [(&str, Join); 32] = [
+const CONNECTIVES: [(&str, Join); 31] = [
     (", and once that is done, ", Join::Sequence),
     (" and once that is done, ", Join::Sequence),
     (", and once you've done that, ", Join::Sequence),
@@ -69,7 +69,6 @@ const CONNECTIVES: [(&str, Join); 32] = [
     (" and end by ", Join::Sequence),
     (" and follow that by ", Join::Sequence),
     (" and follow up by ", Join::Sequence),
-    (", then ", Join::Sequence),
     (" and after that ", Join::Sequence),
     (", after that ", Join::Sequence),
     (" after that ", Join::Sequence),
