@@ -17,9 +17,9 @@ use candle_core::{Device, Tensor};
 
 use crate::augment;
 use crate::grammar::Primitive;
-use crate::paraphrase::{self, Constraint, Part, Shape, Vocabulary};
-use crate::parse;
+use crate::paraphrase::{self, Part, Shape, Vocabulary};
 use crate::training::{BehaviorError, TrainedBehavior};
+use crate::{Category, generator, parse};
 
 /// How the two clauses of a split instruction are joined.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -439,79 +439,29 @@ pub fn split(text: &str) -> Option<ClauseSplit> {
     joined(before, after, Join::Parallel, relation)
 }
 
-/// Every single instruction of the grammar: the 8 primitives, then each with 1 to 6 seconds and
-/// 1 to 6 steps (104 in all).
-pub fn single_instructions() -> Vec<Part> {
-    let mut all: Vec<Part> = Primitive::ALL
-        .iter()
-        .map(|&primitive| Part {
-            primitive,
-            constraint: None,
-        })
-        .collect();
-    for primitive in Primitive::ALL {
-        for n in 1..=6 {
-            for constraint in [Constraint::Seconds(n), Constraint::Steps(n)] {
-                all.push(Part {
-                    primitive,
-                    constraint: Some(constraint),
-                });
-            }
-        }
-    }
-    all
-}
-
 /// The verb alone where it names the primitive: the grammar says "run" for running forward,
 /// and "walk" is its counterpart ("run for 3 seconds, then walk").
 fn bare_verb(primitive: Primitive) -> Option<&'static str> {
     (primitive == Primitive::WalkForward).then_some("walk")
 }
 
-/// The wordings a clause is compared with for `part`, each also as a gerund where the
-/// paraphrase generator has one ([`paraphrase::gerund`]: "after backing up for 2 seconds").
-/// Unconstrained: every phrasing of both of the paraphrase generator's vocabularies
-/// ([`paraphrase::all_phrasings`]) and [`bare_verb`], and for a turn every gerund
-/// ([`paraphrase::all_gerunds`]) and every curved-path wording
+/// The wordings of `primitive` alone that a clause is compared with: every phrasing of both of
+/// the paraphrase generator's vocabularies ([`paraphrase::all_phrasings`]) and [`bare_verb`],
+/// and for a turn every gerund ([`paraphrase::all_gerunds`]) and every curved-path wording
 /// ([`paraphrase::curved_path_turns`]), since a clause is one part of a composition, where
-/// "veer left" is the turn. Constrained: the grammar's phrasings with the constraint in digits.
-pub fn wordings(part: Part) -> Vec<String> {
-    let phrasings: Vec<String> = match part.constraint {
-        None => {
-            let (curved, curved_gerunds) = paraphrase::curved_path_turns(part.primitive);
-            [Vocabulary::Wide, Vocabulary::Broad]
-                .into_iter()
-                .flat_map(|vocabulary| {
-                    let mut said = paraphrase::all_phrasings(part.primitive, vocabulary);
-                    said.extend(paraphrase::all_gerunds(part.primitive, vocabulary));
-                    said
-                })
-                .chain(curved.iter().chain(curved_gerunds).copied())
-                .chain(bare_verb(part.primitive))
-                .map(str::to_string)
-                .collect()
-        }
-        Some(_) => {
-            let canonical = Shape::Single(part).canonical();
-            let constraint = &canonical[part.primitive.phrasings()[0].len()..];
-            part.primitive
-                .phrasings()
-                .iter()
-                .map(|phrasing| format!("{phrasing}{constraint}"))
-                .collect()
-        }
-    };
-    let gerunds: Vec<String> = phrasings
-        .iter()
-        .filter_map(|phrasing| paraphrase::gerund(phrasing))
-        .collect();
-    let mut all = phrasings;
-    for gerund in gerunds {
-        if !all.contains(&gerund) {
-            all.push(gerund);
-        }
-    }
-    all
+/// "veer left" is the turn.
+fn unconstrained_wordings(primitive: Primitive) -> Vec<&'static str> {
+    let (curved, curved_gerunds) = paraphrase::curved_path_turns(primitive);
+    [Vocabulary::Wide, Vocabulary::Broad]
+        .into_iter()
+        .flat_map(|vocabulary| {
+            let mut said = paraphrase::all_phrasings(primitive, vocabulary);
+            said.extend(paraphrase::all_gerunds(primitive, vocabulary));
+            said
+        })
+        .chain(curved.iter().chain(curved_gerunds).copied())
+        .chain(bare_verb(primitive))
+        .collect()
 }
 
 /// The canonical instruction of the grammar for `first` and `second` joined by `relation`, or
@@ -600,16 +550,38 @@ fn codes(
 }
 
 impl ClauseReader {
-    /// The wordings to embed for [`ClauseReader::new`], each with its instruction.
+    /// The wordings to embed for [`ClauseReader::new`], each with its single instruction:
+    /// [`unconstrained_wordings`] for the 8 primitives and the grammar's own constrained
+    /// instructions ([`generator::instructions`]), each also as a gerund where the paraphrase
+    /// generator has one ([`paraphrase::gerund`]: "after backing up for 2 seconds").
     pub fn wordings() -> Vec<(Part, String)> {
-        single_instructions()
-            .into_iter()
-            .flat_map(|part| {
-                wordings(part)
-                    .into_iter()
-                    .map(move |wording| (part, wording))
-            })
-            .collect()
+        let unconstrained = Primitive::ALL.into_iter().flat_map(|primitive| {
+            let part = Part {
+                primitive,
+                constraint: None,
+            };
+            unconstrained_wordings(primitive)
+                .into_iter()
+                .map(move |wording| (part, wording.to_string()))
+        });
+        let constrained = generator::instructions(Category::Constrained)
+            .iter()
+            .filter_map(|instruction| match Shape::of(instruction) {
+                Ok(Shape::Single(part)) => Some((part, instruction.clone())),
+                _ => None,
+            });
+        let said: Vec<(Part, String)> = unconstrained.chain(constrained).collect();
+        let gerunds: Vec<(Part, String)> = said
+            .iter()
+            .filter_map(|(part, wording)| Some((*part, paraphrase::gerund(wording)?)))
+            .collect();
+        let mut all = said;
+        for gerund in gerunds {
+            if !all.contains(&gerund) {
+                all.push(gerund);
+            }
+        }
+        all
     }
 
     /// A reader for `behavior`, given the embeddings of [`ClauseReader::wordings`] in order
@@ -749,6 +721,7 @@ impl ClauseReader {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::paraphrase::Constraint;
 
     fn split_of(text: &str) -> (String, String, Relation) {
         let split = split(text).unwrap_or_else(|| panic!("'{text}' should split"));
@@ -980,14 +953,28 @@ mod tests {
 
     #[test]
     fn every_single_instruction_has_wordings_that_parse_to_it() {
-        let all = single_instructions();
-        assert_eq!(all.len(), 104);
-        for part in all {
-            let wordings = wordings(part);
+        let wordings = ClauseReader::wordings();
+        let mut parts: Vec<Part> = Vec::new();
+        for (part, _) in &wordings {
+            if !parts.contains(part) {
+                parts.push(*part);
+            }
+        }
+        assert_eq!(
+            parts.len(),
+            104,
+            "8 primitives, each alone and with 12 constraints"
+        );
+        for part in parts {
             let canonical = Shape::Single(part).canonical();
-            assert!(wordings.contains(&canonical), "{canonical}");
+            let own: Vec<&String> = wordings
+                .iter()
+                .filter(|(p, _)| *p == part)
+                .map(|(_, w)| w)
+                .collect();
+            assert!(own.contains(&&canonical), "{canonical}");
             if part.constraint.is_some() {
-                for wording in wordings.iter().filter(|w| !w.contains("ing ")) {
+                for wording in own.iter().filter(|w| !w.contains("ing ")) {
                     assert_eq!(parse(wording), parse(&canonical), "{wording}");
                 }
             }
