@@ -60,6 +60,7 @@ fn main() -> anyhow::Result<()> {
     let start = Instant::now();
     let reader = loaded.clause_reader()?;
     let reader_ms = start.elapsed().as_secs_f64() * 1e3;
+    let reader_wordings = ClauseReader::wordings().len();
     let mut read_ms = Vec::new();
     let mut whole_ms = Vec::new();
     let mut counts: BTreeMap<String, Counts> = BTreeMap::new();
@@ -134,11 +135,10 @@ fn main() -> anyhow::Result<()> {
     }
     let (read_median, whole_median) = (median(&mut read_ms), median(&mut whole_ms));
     println!(
-        "reader of {} wordings built in {reader_ms:.0} ms; per line that splits, median {read_median:.2} ms read clause by clause and embedded, {whole_median:.2} ms embedded whole",
-        ClauseReader::wordings().len()
+        "reader of {reader_wordings} wordings built in {reader_ms:.0} ms; per line that splits, median {read_median:.2} ms read clause by clause and embedded, {whole_median:.2} ms embedded whole"
     );
     let report = serde_json::json!({
-        "reader_wordings": ClauseReader::wordings().len(),
+        "reader_wordings": reader_wordings,
         "reader_build_ms": reader_ms,
         "median_read_ms": read_median,
         "median_whole_sentence_ms": whole_median,
