@@ -62,8 +62,9 @@ struct Args {
     /// Seed of the robot's randomised start and dynamics.
     #[arg(long, default_value_t = 3)]
     seed: u64,
-    /// Read every instruction as one sentence, as the transformer was trained, instead of
-    /// reading a composition outside the grammar clause by clause
+    /// Embed every instruction as it was typed, as one sentence, instead of in its reading form
+    /// (`ilc_behavior::lexicon::reading_form`: tidy, untaught motion words in taught ones) with
+    /// a composition outside the grammar read clause by clause
     /// (`ilc::stack::ClauseReadingEmbedder`).
     #[arg(long)]
     whole_sentences: bool,

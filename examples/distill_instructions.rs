@@ -8,10 +8,12 @@
 //! `ilc_behavior::paraphrase` (the instruction itself first), are embedded, with `--anchors`
 //! more sampled compositions in their own wording only, and `--broad-wordings` more per taught
 //! instruction in verbs the wide banks lack; the encoder learns to give each wording its
-//! instruction's code (with `--keep-wide-codes`, only the broad wordings do: every other keeps the
+//! instruction's code (with `--keep-wide-codes`, only the broad and written wordings do: every other keeps the
 //! teacher's code of it; with `--keep-single-codes`, only the compositions' wordings do). `--behavior` may be an ensemble: its members' mean code is then both the
 //! target and the student. With `--fresh-encoder` the student starts from freshly drawn weights
-//! (seeded) instead of the teacher's: the teacher only gives the codes.
+//! (seeded) instead of the teacher's: the teacher only gives the codes. `--written-wordings`
+//! adds paraphrases written by people (or anyone but the generator) as more wordings of their
+//! single instructions.
 //!
 //! Writes `taught.txt` and `anchors.txt` (the instructions, one per line), `distillation.csv`
 //! (per epoch: training loss; held-out loss and program-probe accuracy, over all wordings and
@@ -30,6 +32,7 @@ use ilc_behavior::distillation::{
     DistillationConfig, DistillationExample, HeldOutFit, InstructionDistiller,
 };
 use ilc_behavior::grammar::Category;
+use ilc_behavior::lexicon::reading_form;
 use ilc_behavior::{generator, paraphrase};
 use ilc_language::{CachedEmbedder, Embedder, Pooling};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -73,8 +76,8 @@ struct Args {
     /// without them.
     #[arg(long, default_value_t = 0)]
     broad_wordings: usize,
-    /// Teach every wording but the broad ones the teacher's own code of it (learning without
-    /// forgetting), so that only the broad wordings move the encoder towards their
+    /// Teach every wording but the broad and written ones the teacher's own code of it
+    /// (learning without forgetting), so that only those move the encoder towards their
     /// instructions' codes and every wording the teacher reads keeps its meaning.
     #[arg(long, conflicts_with = "keep_single_codes")]
     keep_wide_codes: bool,
@@ -95,6 +98,15 @@ struct Args {
     /// and its swap).
     #[arg(long, default_value_t = 1)]
     mixed_parallel_repeats: usize,
+    /// JSON Lines of written paraphrases, `{"text": ..., "canonical": ...}` with a primitive or
+    /// constrained instruction as `canonical`: each text, in the stack's reading form
+    /// (`ilc_behavior::lexicon::reading_form`), is taught as one more wording of its
+    /// instruction, `--written-repeats` times per epoch.
+    #[arg(long)]
+    written_wordings: Option<PathBuf>,
+    /// Times each written wording is taught per epoch.
+    #[arg(long, default_value_t = 1)]
+    written_repeats: usize,
     /// Epochs.
     #[arg(long, default_value_t = 20)]
     epochs: usize,
@@ -137,6 +149,28 @@ struct Args {
     /// it from them.
     #[arg(long)]
     order_aware_pooling: bool,
+}
+
+/// The `(text, canonical)` pairs of a JSON Lines file of written paraphrases.
+fn written_wordings(path: &std::path::Path) -> anyhow::Result<Vec<(String, String)>> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading written wordings from {}", path.display()))?;
+    text.lines()
+        .enumerate()
+        .filter(|(_, line)| !line.trim().is_empty())
+        .map(|(k, line)| {
+            let value: serde_json::Value = serde_json::from_str(line)
+                .with_context(|| format!("{} line {}: not JSON", path.display(), k + 1))?;
+            match (value["text"].as_str(), value["canonical"].as_str()) {
+                (Some(text), Some(canonical)) => Ok((text.to_string(), canonical.to_string())),
+                _ => anyhow::bail!(
+                    "{} line {}: needs string fields \"text\" and \"canonical\"",
+                    path.display(),
+                    k + 1
+                ),
+            }
+        })
+        .collect()
 }
 
 /// The `draws` not in `taken`, sorted, each once.
@@ -223,6 +257,25 @@ fn main() -> anyhow::Result<()> {
             said.extend(broad);
         }
     }
+    let mut written_count = 0;
+    let mut written_texts = std::collections::HashSet::new();
+    if let Some(path) = &args.written_wordings {
+        for (text, canonical) in written_wordings(path)? {
+            let index = instructions
+                .iter()
+                .position(|i| *i == canonical && short.contains(i.as_str()))
+                .with_context(|| {
+                    format!(
+                        "{}: '{canonical}' is not a primitive or constrained instruction of the grammar",
+                        path.display()
+                    )
+                })?;
+            let said = reading_form(&text);
+            written_texts.insert(said.clone());
+            wordings[index].extend(std::iter::repeat_n(said, args.written_repeats.max(1)));
+            written_count += 1;
+        }
+    }
     wordings.extend(anchors.iter().map(|a| vec![a.clone()]));
     let anchor_count = anchors.len();
     instructions.extend(anchors);
@@ -276,7 +329,9 @@ fn main() -> anyhow::Result<()> {
                 program: program.clone(),
                 wording_embedding: by_text[wording.as_str()].clone(),
                 instruction_embedding: by_text[instruction.as_str()].clone(),
-                keep_own_code: (args.keep_wide_codes && !broad_texts.contains(wording))
+                keep_own_code: (args.keep_wide_codes
+                    && !broad_texts.contains(wording)
+                    && !written_texts.contains(wording))
                     || (args.keep_single_codes && short.contains(instruction.as_str())),
             });
         }
@@ -332,7 +387,7 @@ fn main() -> anyhow::Result<()> {
         "{elapsed_precise} [{bar:30}] epoch {pos}/{len} {msg}",
     )?);
     let provenance = format!(
-        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, fresh encoder {}, wide wordings keeping their own codes {}, single commands' wordings keeping their own codes {}, mixed-direction parallels' wordings {} times, seed {}",
+        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, fresh encoder {}, wide wordings keeping their own codes {}, single commands' wordings keeping their own codes {}, mixed-direction parallels' wordings {} times, {written_count} written wordings {} times ({}), seed {}",
         instructions.len() - anchor_count,
         args.compositions,
         args.parallel_compositions,
@@ -352,6 +407,10 @@ fn main() -> anyhow::Result<()> {
         args.keep_wide_codes,
         args.keep_single_codes,
         args.mixed_parallel_repeats.max(1),
+        args.written_repeats.max(1),
+        args.written_wordings
+            .as_ref()
+            .map_or("none".to_string(), |p| p.display().to_string()),
         args.seed
     );
     for _ in 0..args.epochs {

@@ -75,7 +75,9 @@ struct Args {
     /// Read a composition outside the grammar clause by clause (`ilc_behavior::clauses`): split
     /// at its connective, each clause read by the transformer's instruction encoder as the
     /// nearest single instruction, and the grammar's canonical composition of the two embedded
-    /// instead. Each line's reading goes in the JSON (`read_as`).
+    /// instead; and every other text embedded tidy (`ilc_behavior::clauses::tidy`: lower case,
+    /// no end punctuation), as the demo reads commands. Each line's reading goes in the JSON
+    /// (`read_as`).
     #[arg(long)]
     read_clauses: bool,
 }

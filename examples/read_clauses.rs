@@ -5,7 +5,9 @@
 //! Each line of `--commands` is `{"text": ..., "canonical": ...}`. For every text the example
 //! says whether it splits into two clauses (`ilc_behavior::clauses::split`), how the
 //! transformer's instruction encoder reads each clause, the canonical instruction it is read as,
-//! and whether that means the line's `canonical` program. Per category it counts the lines read
+//! and whether that means the line's `canonical` program; and the nearest single instruction
+//! to the text's embedding, whole (`nearest_single`) and as the stack reads it
+//! (`nearest_single_read`: its `reading_form`, or the composition it is read as). Per category it counts the lines read
 //! clause by clause and those read right; a single command read as a composition is a false
 //! split.
 
@@ -17,6 +19,7 @@ use anyhow::Context;
 use clap::Parser;
 use ilc::stack::{DEFAULT_BEHAVIOR, DEFAULT_POLICY, LoadedStack};
 use ilc_behavior::clauses::{ClauseReader, split};
+use ilc_behavior::lexicon::reading_form;
 use ilc_behavior::paraphrase::Shape;
 use ilc_behavior::parse;
 
@@ -92,7 +95,7 @@ fn main() -> anyhow::Result<()> {
             })?;
             let category = format!("{:?}", program.category);
             let start = Instant::now();
-            let (_, reading) = loaded.instruction_embedding(said, Some(&reader), &[])?;
+            let (read, reading) = loaded.instruction_embedding(said, Some(&reader), &[])?;
             let read_elapsed = start.elapsed().as_secs_f64() * 1e3;
             let read_as = reading.as_ref().and_then(|r| r.canonical.clone());
             let right = read_as
@@ -110,10 +113,13 @@ fn main() -> anyhow::Result<()> {
             }
             let nearest_single =
                 Shape::Single(reader.read(&loaded.behavior, &whole)?.instruction).canonical();
-            let split = split(said);
+            let nearest_single_read =
+                Shape::Single(reader.read(&loaded.behavior, &read)?.instruction).canonical();
+            let split = split(&reading_form(said));
             lines.push(serde_json::json!({
                 "file": path,
                 "text": said,
+                "reading_form": reading_form(said),
                 "canonical": canonical,
                 "category": category,
                 "split": split.map(|s| serde_json::json!({ "first": s.first, "second": s.second, "relation": format!("{:?}", s.relation) })),
@@ -124,6 +130,7 @@ fn main() -> anyhow::Result<()> {
                 ])),
                 "read_right": right,
                 "nearest_single": nearest_single,
+                "nearest_single_read": nearest_single_read,
             }));
         }
     }

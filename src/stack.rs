@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use ilc_behavior::clauses::{ClauseReader, CompositionReading};
 use ilc_behavior::controller::GentleBounds;
+use ilc_behavior::lexicon::reading_form;
 use ilc_behavior::training::TrainedBehavior;
 use ilc_behavior::transformer::Precision;
 use ilc_eval::grid::Stack;
@@ -37,10 +38,13 @@ pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 /// repeated verb left out ("turn left, then right"), then halfway back (`interpolate_behavior
 /// --fraction 0.5`; the body is unchanged); and since session 45 three such distillations
 /// of `ensemble39`'s encoders (seeds 40 to 42) with walks and side-steps also said "without
-/// turning" and runs "at top speed", their weights averaged and not taken back (`assets/behavior/ensemble45`).
+/// turning" and runs "at top speed", their weights averaged and not taken back
+/// (`assets/behavior/ensemble45`); since session 52 that soup's encoder also taught 757
+/// paraphrases of the single instructions written blind, every generator wording keeping its
+/// code (`distill_instructions --written-wordings --keep-wide-codes`, `assets/behavior/written52`).
 /// The shipped detectors, trained on mean-pooled embeddings, read its embeddings' mean block
 /// ([`GateArgs::config`]).
-pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/ensemble45";
+pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/written52";
 
 /// The command-line options that pick the stack, shared by the protocol examples.
 #[derive(Debug, Clone, clap::Args)]
@@ -229,7 +233,10 @@ impl LoadedStack {
     /// The embedding that drives the transformer for `text`, in `framings`
     /// ([`ilc_language::embed_in_framings`]): with a `reader`, a composition outside the
     /// grammar is read clause by clause and, when its clauses make an instruction of the
-    /// grammar, that canonical instruction is embedded instead; the reading is returned too.
+    /// grammar, that canonical instruction is embedded instead (the reading is returned too);
+    /// the text is read, and any other text embedded, in its [`reading_form`] (lower case, no
+    /// end punctuation, untaught motion words in taught ones). Without a reader, `text` is
+    /// embedded as it is.
     ///
     /// # Errors
     /// Embedder and candle errors.
@@ -239,16 +246,20 @@ impl LoadedStack {
         reader: Option<&ClauseReader>,
         framings: &[String],
     ) -> anyhow::Result<(Vec<f32>, Option<CompositionReading>)> {
-        let reading = match reader {
-            Some(reader) => self
-                .read_clauses(reader, text)
-                .with_context(|| format!("reading '{text}' clause by clause"))?,
-            None => None,
+        let (read, reading) = match reader {
+            Some(reader) => {
+                let read = reading_form(text);
+                let reading = self
+                    .read_clauses(reader, &read)
+                    .with_context(|| format!("reading '{text}' clause by clause"))?;
+                (read, reading)
+            }
+            None => (text.to_string(), None),
         };
         let said = reading
             .as_ref()
             .and_then(|r| r.canonical.as_deref())
-            .unwrap_or(text);
+            .unwrap_or(&read);
         let embedding = ilc_language::embed_in_framings(&self.embedder, said, framings)
             .with_context(|| format!("embedding '{said}'"))?;
         Ok((embedding, reading))
@@ -277,8 +288,8 @@ enum ReadFailure {
 }
 
 /// The stack's embedder, reading each composition outside the grammar clause by clause first
-/// ([`LoadedStack::instruction_embedding`]): what the demo hands its live and scripted
-/// sessions. Its embeddings are those of the canonical instructions it reads, so no cache
+/// and every other command in its [`reading_form`] ([`LoadedStack::instruction_embedding`]): what the demo
+/// hands its live and scripted sessions. Its embeddings are those of the canonical instructions it reads, so no cache
 /// should key on its model id, which is the stack embedder's (the transformer checks it).
 pub struct ClauseReadingEmbedder<'a> {
     stack: &'a LoadedStack,
@@ -322,7 +333,8 @@ impl Embedder for ClauseReadingEmbedder<'_> {
     }
 
     fn embed(&self, text: &str) -> Result<Vec<f32>, ilc_language::LanguageError> {
-        let reading = self.stack.read_clauses(&self.reader, text).map_err(|e| {
+        let read = reading_form(text);
+        let reading = self.stack.read_clauses(&self.reader, &read).map_err(|e| {
             ilc_language::LanguageError::Prepare {
                 text: text.chars().take(80).collect(),
                 message: e.to_string(),
@@ -335,7 +347,7 @@ impl Embedder for ClauseReadingEmbedder<'_> {
                 }
                 self.stack.embedder.embed(&canonical)
             }
-            None => self.stack.embedder.embed(text),
+            None => self.stack.embedder.embed(&read),
         }
     }
 

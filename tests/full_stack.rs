@@ -155,7 +155,7 @@ fn the_stack_embeds_as_its_transformer_was_trained() -> anyhow::Result<()> {
 }
 
 #[test]
-fn the_shipped_transformer_reads_mixed_direction_compositions_clause_by_clause()
+fn the_shipped_transformer_reads_commands_in_their_reading_form_and_compositions_clause_by_clause()
 -> anyhow::Result<()> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let stack = LoadedStack::load(&policy_dir(), &root.join(DEFAULT_BEHAVIOR), None)?;
@@ -180,12 +180,24 @@ fn the_shipped_transformer_reads_mixed_direction_compositions_clause_by_clause()
         assert_eq!(reading.canonical.as_deref(), Some(canonical), "{text}");
         assert_eq!(embedding, stack.embedder.embed(canonical)?, "{text}");
     }
-    // The grammar's own instructions and single commands are read whole.
-    for text in ["walk forward then turn left", "shuffle over to the left"] {
+    // The grammar's own instructions and single commands are read whole, in their reading
+    // form: tidy, and untaught motion words in taught ones.
+    for (text, read) in [
+        ("walk forward then turn left", "walk forward then turn left"),
+        ("shuffle over to the left", "shuffle over to the left"),
+        (
+            "Slide over to port, please!",
+            "sidestep over to the left, please",
+        ),
+        ("Pivot right on the spot.", "turn right in place"),
+    ] {
         let (embedding, reading) = stack.instruction_embedding(text, Some(&reader), &[])?;
         assert_eq!(reading, None, "{text}");
-        assert_eq!(embedding, stack.embedder.embed(text)?, "{text}");
+        assert_eq!(embedding, stack.embedder.embed(read)?, "{text}");
     }
+    // Without a reader the text is embedded as it is.
+    let (embedding, _) = stack.instruction_embedding("Pivot right.", None, &[])?;
+    assert_eq!(embedding, stack.embedder.embed("Pivot right.")?);
     // The demo's embedder reads the same way, and says what it read.
     let demo_embedder = ClauseReadingEmbedder::new(&stack)?;
     assert_eq!(demo_embedder.model_id(), stack.embedder.model_id());
@@ -193,6 +205,10 @@ fn the_shipped_transformer_reads_mixed_direction_compositions_clause_by_clause()
     assert_eq!(
         demo_embedder.embed(typed)?,
         stack.embedder.embed("step right while turning left")?
+    );
+    assert_eq!(
+        demo_embedder.embed("Scoot to starboard.")?,
+        stack.embedder.embed("sidestep to the right")?
     );
     assert_eq!(
         demo_embedder.readings(),

@@ -57,7 +57,7 @@ enum Join {
 }
 
 /// Connectives beyond the paraphrase generator's ([`connectives`]), and how they join.
-const CONNECTIVES: [(&str, Join); 31] = [
+const CONNECTIVES: [(&str, Join); 36] = [
     (", and once that is done, ", Join::Sequence),
     (" and once that is done, ", Join::Sequence),
     (", and once you've done that, ", Join::Sequence),
@@ -70,6 +70,11 @@ const CONNECTIVES: [(&str, Join); 31] = [
     (" and follow that by ", Join::Sequence),
     (" and follow up by ", Join::Sequence),
     (" and after that ", Join::Sequence),
+    (", after that, ", Join::Sequence),
+    (" after that, ", Join::Sequence),
+    (", and when that's done, ", Join::Sequence),
+    (" and when that's done, ", Join::Sequence),
+    (", when that's done, ", Join::Sequence),
     (", after that ", Join::Sequence),
     (" after that ", Join::Sequence),
     (", afterwards ", Join::Sequence),
@@ -170,7 +175,11 @@ fn says_turn_direction(clause: &str) -> bool {
 /// Words at the end of an instruction or a clause that say nothing about the behavior (and,
 /// for [`clause`] and [`without_fillers`], the paraphrase generator's manners that keep a
 /// heading, " without turning", which only single commands and sequences take).
-const TRAILING_FILLERS: [&str; 7] = [
+const TRAILING_FILLERS: [&str; 11] = [
+    " nice and slow",
+    " nice and easy",
+    " nice and steady",
+    " slow and steady",
     " as you go",
     " as you move",
     " as you do so",
@@ -219,8 +228,11 @@ const LEADING_FILLERS: [&str; 16] = [
     "you ",
 ];
 
-/// Lower case, `;` as `,`, no space before a comma, single spaces, no end punctuation.
-fn tidy(text: &str) -> String {
+/// `text` in the form the stack reads every command in: lower case, `;` as `,`, no space before a
+/// comma, single spaces, no end punctuation ("Slide to your right, please!" as "slide to your
+/// right, please"). Every wording the transformer is taught is in this form; the embedder is
+/// uncased already, but a final "." or "!" is a token of its own that moves the embedding.
+pub fn tidy(text: &str) -> String {
     let lowered = text.to_lowercase().replace(';', ",").replace(" ,", ",");
     let spaced = lowered.replace(',', ", ");
     let single = spaced.split_whitespace().collect::<Vec<_>>().join(" ");
@@ -781,6 +793,16 @@ mod tests {
                 "back up",
                 "moving left",
             ),
+            (
+                "back up three steps; after that, hold still",
+                "back up three steps",
+                "hold still",
+            ),
+            (
+                "spin clockwise, and when that's done, strafe left",
+                "spin clockwise",
+                "strafe left",
+            ),
         ];
         for (text, first, second) in cases {
             assert_eq!(
@@ -875,6 +897,7 @@ mod tests {
             "move a little to the left, sideways",
             "stand still for a while",
             "lasting 3 seconds, shimmy left",
+            "spin clockwise in place, nice and slow",
             "and",
             "",
         ] {

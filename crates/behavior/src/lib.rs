@@ -21,6 +21,7 @@ pub mod generalization;
 pub mod generator;
 pub mod grammar;
 pub mod interpolation;
+pub mod lexicon;
 mod oracle;
 pub mod paraphrase;
 mod parser;

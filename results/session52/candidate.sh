@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Session 52: a candidate transformer on paraphrase sets, read in the reading form
+# (eval_generalization --read-clauses), 8 trials, in two lanes.
+# Usage: results/session52/candidate.sh NAME FOLDER SET...
+# Output: results/session52/generalization_SET_NAME.{json,log}.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+name=$1 folder=$2
+shift 2
+run() {
+  for set in "$@"; do
+    file=assets/language/paraphrases_$set.jsonl
+    [ "$set" = dev ] && file=assets/language/paraphrases.jsonl
+    target/release/examples/eval_generalization --behavior "$folder" \
+      --commands "$file" --trials 8 --read-clauses \
+      --json "results/session52/generalization_${set}_$name.json" \
+      > "results/session52/generalization_${set}_$name.log" 2>&1
+    echo "$set $(tail -1 "results/session52/generalization_${set}_$name.log")"
+  done
+}
+sets=("$@") lane0=() lane1=()
+for i in "${!sets[@]}"; do
+  if (( i % 2 == 0 )); then lane0+=("${sets[$i]}"); else lane1+=("${sets[$i]}"); fi
+done
+run "${lane0[@]}" &
+[ ${#lane1[@]} -gt 0 ] && run "${lane1[@]}" &
+wait

@@ -1,0 +1,31 @@
+#!/usr/bin/env python3
+"""Session 52: the README's per-set table: overall / primitives per set for session 51's reading
+(ensemble45, compositions clause by clause), the reading form (ensemble45) and the written
+paraphrases' student (written52), all closed loop, 8 trials.
+
+Usage: results/session52/table.py   (from the repository root)
+"""
+import json
+import os
+
+SETS = ["fresh52", "fresh51", "fresh48", "fresh46", "fresh45", "fresh44", "fresh43", "fresh42",
+        "heldout", "fresh34", "fresh40", "fresh41", "dev", "dev2", "dev3", "dev4", "dev52"]
+
+
+def cell(path):
+    if not os.path.exists(path):
+        return "-"
+    lines = json.load(open(path))["lines"]
+    prim = [l["accuracy"] for l in lines if l["category"] == "Primitive"]
+    overall = 100 * sum(l["accuracy"] for l in lines) / len(lines)
+    return f"{overall:.2f} / {100 * sum(prim) / len(prim):.2f} %"
+
+
+print("| set | session 51's reading (`ensemble45`) | reading form (`ensemble45`) | reading form (`written52`) |")
+print("|---|---|---|---|")
+for s in SETS:
+    before = (f"results/session52/generalization_{s}_clauses51.json" if s == "fresh52"
+              else f"results/session51/generalization_{s}_clauses51.json")
+    name = {"dev": "`paraphrases`"}.get(s, f"`{s}`")
+    print(f"| {name} | {cell(before)} | {cell(f'results/session52/generalization_{s}_reading52.json')} "
+          f"| {cell(f'results/session52/generalization_{s}_written52.json')} |")
