@@ -107,6 +107,7 @@ fn the_paraphrase_sets_are_new_language_with_canonical_meanings() {
         "paraphrases_fresh51.jsonl",
         "paraphrases_fresh52.jsonl",
         "paraphrases_dev52.jsonl",
+        "paraphrases_fresh52b.jsonl",
     ] {
         check_paraphrase_set(file);
     }
