@@ -95,7 +95,8 @@ fn main() -> anyhow::Result<()> {
             })?;
             let category = format!("{:?}", program.category);
             let start = Instant::now();
-            let (read, reading) = loaded.instruction_embedding(said, Some(&reader), &[])?;
+            let (read_embedding, reading) =
+                loaded.instruction_embedding(said, Some(&reader), &[])?;
             let read_elapsed = start.elapsed().as_secs_f64() * 1e3;
             let read_as = reading.as_ref().and_then(|r| r.canonical.clone());
             let right = read_as
@@ -114,12 +115,14 @@ fn main() -> anyhow::Result<()> {
             let nearest_single =
                 Shape::Single(reader.read(&loaded.behavior, &whole)?.instruction).canonical();
             let nearest_single_read =
-                Shape::Single(reader.read(&loaded.behavior, &read)?.instruction).canonical();
-            let split = split(&reading_form(said));
+                Shape::Single(reader.read(&loaded.behavior, &read_embedding)?.instruction)
+                    .canonical();
+            let read_text = reading_form(said);
+            let split = split(&read_text);
             lines.push(serde_json::json!({
                 "file": path,
                 "text": said,
-                "reading_form": reading_form(said),
+                "reading_form": read_text,
                 "canonical": canonical,
                 "category": category,
                 "split": split.map(|s| serde_json::json!({ "first": s.first, "second": s.second, "relation": format!("{:?}", s.relation) })),

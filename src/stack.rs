@@ -219,15 +219,23 @@ impl LoadedStack {
         Ok(ClauseReader::new(&self.behavior, &embeddings)?)
     }
 
-    /// `text` read clause by clause by `reader` ([`ClauseReader::read_instruction`]).
-    fn read_clauses(
+    /// `text` as the stack reads it with `reader`: the text that drives the transformer (the
+    /// canonical instruction a composition is read as clause by clause,
+    /// [`ClauseReader::read_instruction`], or else `text`'s [`reading_form`]) and the reading.
+    fn read(
         &self,
         reader: &ClauseReader,
         text: &str,
-    ) -> Result<Option<CompositionReading>, ReadFailure> {
-        reader.read_instruction(&self.behavior, text, |clause| {
+    ) -> Result<(String, Option<CompositionReading>), ReadFailure> {
+        let read = reading_form(text);
+        let reading = reader.read_instruction(&self.behavior, &read, |clause| {
             self.embedder.embed(clause).map_err(ReadFailure::from)
-        })
+        })?;
+        let said = reading
+            .as_ref()
+            .and_then(|r| r.canonical.clone())
+            .unwrap_or(read);
+        Ok((said, reading))
     }
 
     /// The embedding that drives the transformer for `text`, in `framings`
@@ -246,21 +254,13 @@ impl LoadedStack {
         reader: Option<&ClauseReader>,
         framings: &[String],
     ) -> anyhow::Result<(Vec<f32>, Option<CompositionReading>)> {
-        let (read, reading) = match reader {
-            Some(reader) => {
-                let read = reading_form(text);
-                let reading = self
-                    .read_clauses(reader, &read)
-                    .with_context(|| format!("reading '{text}' clause by clause"))?;
-                (read, reading)
-            }
+        let (said, reading) = match reader {
+            Some(reader) => self
+                .read(reader, text)
+                .with_context(|| format!("reading '{text}' clause by clause"))?,
             None => (text.to_string(), None),
         };
-        let said = reading
-            .as_ref()
-            .and_then(|r| r.canonical.as_deref())
-            .unwrap_or(&read);
-        let embedding = ilc_language::embed_in_framings(&self.embedder, said, framings)
+        let embedding = ilc_language::embed_in_framings(&self.embedder, &said, framings)
             .with_context(|| format!("embedding '{said}'"))?;
         Ok((embedding, reading))
     }
@@ -333,22 +333,18 @@ impl Embedder for ClauseReadingEmbedder<'_> {
     }
 
     fn embed(&self, text: &str) -> Result<Vec<f32>, ilc_language::LanguageError> {
-        let read = reading_form(text);
-        let reading = self.stack.read_clauses(&self.reader, &read).map_err(|e| {
+        let (said, reading) = self.stack.read(&self.reader, text).map_err(|e| {
             ilc_language::LanguageError::Prepare {
                 text: text.chars().take(80).collect(),
                 message: e.to_string(),
             }
         })?;
-        match reading.and_then(|r| r.canonical) {
-            Some(canonical) => {
-                if let Ok(mut readings) = self.readings.lock() {
-                    readings.push((text.to_string(), canonical.clone()));
-                }
-                self.stack.embedder.embed(&canonical)
-            }
-            None => self.stack.embedder.embed(&read),
+        if reading.is_some_and(|r| r.canonical.is_some())
+            && let Ok(mut readings) = self.readings.lock()
+        {
+            readings.push((text.to_string(), said.clone()));
         }
+        self.stack.embedder.embed(&said)
     }
 
     fn embed_batch(&self, texts: &[&str]) -> Result<Vec<Vec<f32>>, ilc_language::LanguageError> {

@@ -92,7 +92,6 @@ const TAUGHT_WORDS: [(&[&str], &str); 64] = [
 /// the last word of the sequence it ends ("to port, then" as "to the left, then").
 pub fn in_taught_words(text: &str) -> String {
     let words: Vec<&str> = text.split(' ').filter(|w| !w.is_empty()).collect();
-    let bare = |word: &str| word.trim_end_matches(',').to_string();
     let mut said: Vec<String> = Vec::with_capacity(words.len());
     let mut at = 0;
     while at < words.len() {
@@ -105,7 +104,8 @@ pub fn in_taught_words(text: &str) -> String {
                         |(offset, (expected, word))| {
                             let last = offset + 1 == sequence.len();
                             // Only the sequence's last word may carry a comma.
-                            (last || !word.ends_with(',')) && bare(word) == *expected
+                            (last || !word.ends_with(','))
+                                && word.trim_end_matches(',') == *expected
                         },
                     )
             })
