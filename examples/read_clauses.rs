@@ -9,7 +9,8 @@
 //! to the text's embedding, whole (`nearest_single`) and as the stack reads it
 //! (`nearest_single_read`: its `reading_form`, or the composition it is read as). Per category it counts the lines read
 //! clause by clause and those read right; a single command read as a composition is a false
-//! split.
+//! split. `in_grammar_as_typed` / `in_grammar_read` say whether the text, as typed or in its
+//! reading form, is already an instruction of the grammar (a paraphrase set should have none).
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -123,6 +124,8 @@ fn main() -> anyhow::Result<()> {
                 "file": path,
                 "text": said,
                 "reading_form": read_text,
+                "in_grammar_as_typed": parse(said).is_ok(),
+                "in_grammar_read": parse(&read_text).is_ok(),
                 "canonical": canonical,
                 "category": category,
                 "split": split.map(|s| serde_json::json!({ "first": s.first, "second": s.second, "relation": format!("{:?}", s.relation) })),

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # Session 52: a candidate transformer on paraphrase sets, read in the reading form
 # (eval_generalization --read-clauses), 8 trials, in two lanes.
-# Usage: results/session52/candidate.sh NAME FOLDER SET...
-# Output: results/session52/generalization_SET_NAME.{json,log}.
+# Usage: [OUT=DIR] results/session52/candidate.sh NAME FOLDER SET...
+# Output: DIR/generalization_SET_NAME.{json,log} (DIR: results/session52 unless OUT is set).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-name=$1 folder=$2
+name=$1 folder=$2 out=${OUT:-results/session52}
 shift 2
 run() {
   for set in "$@"; do
@@ -13,9 +13,9 @@ run() {
     [ "$set" = dev ] && file=assets/language/paraphrases.jsonl
     target/release/examples/eval_generalization --behavior "$folder" \
       --commands "$file" --trials 8 --read-clauses \
-      --json "results/session52/generalization_${set}_$name.json" \
-      > "results/session52/generalization_${set}_$name.log" 2>&1
-    echo "$set $(tail -1 "results/session52/generalization_${set}_$name.log")"
+      --json "$out/generalization_${set}_$name.json" \
+      > "$out/generalization_${set}_$name.log" 2>&1
+    echo "$set $(tail -1 "$out/generalization_${set}_$name.log")"
   done
 }
 sets=("$@") lane0=() lane1=()
