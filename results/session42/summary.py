@@ -8,7 +8,7 @@ import json
 import sys
 from collections import defaultdict
 
-UNSEEN = ("heldout", "fresh34", "fresh40", "fresh41", "fresh42", "fresh43", "fresh44", "fresh45", "fresh46", "fresh48", "fresh51", "fresh52", "fresh52b", "fresh53")
+UNSEEN = ("heldout", "fresh34", "fresh40", "fresh41", "fresh42", "fresh43", "fresh44", "fresh45", "fresh46", "fresh48", "fresh51", "fresh52", "fresh52b", "fresh53", "fresh53c")
 groups = {"all": defaultdict(list), "unseen": defaultdict(list)}
 for path in sys.argv[1:]:
     data = json.load(open(path))

@@ -110,6 +110,7 @@ fn the_paraphrase_sets_are_new_language_with_canonical_meanings() {
         "paraphrases_fresh52b.jsonl",
         "paraphrases_fresh53.jsonl",
         "paraphrases_dev53.jsonl",
+        "paraphrases_fresh53c.jsonl",
     ] {
         check_paraphrase_set(file);
     }
