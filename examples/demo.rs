@@ -218,7 +218,7 @@ impl Run<'_> {
 }
 
 /// Prints what happened to each instruction (and what it was read as, when it was read clause
-/// by clause) and whether the robot fell.
+/// by clause or in other words) and whether the robot fell.
 fn summarize(timeline: &Timeline, out: &Path) {
     println!(
         "{} ({}):",

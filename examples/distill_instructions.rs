@@ -28,11 +28,13 @@ use anyhow::Context;
 use clap::Parser;
 use ilc::embed_with_bar;
 use ilc::stack::load_embedder;
+use ilc_behavior::clauses::{labelled_clauses, split};
 use ilc_behavior::distillation::{
     DistillationConfig, DistillationExample, HeldOutFit, InstructionDistiller,
 };
 use ilc_behavior::grammar::Category;
 use ilc_behavior::lexicon::reading_form;
+use ilc_behavior::paraphrase::Shape;
 use ilc_behavior::{generator, paraphrase};
 use ilc_language::{CachedEmbedder, Embedder, Pooling};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -98,12 +100,16 @@ struct Args {
     /// and its swap).
     #[arg(long, default_value_t = 1)]
     mixed_parallel_repeats: usize,
-    /// JSON Lines of written paraphrases, `{"text": ..., "canonical": ...}` with a primitive or
-    /// constrained instruction as `canonical`: each text, in the stack's reading form
-    /// (`ilc_behavior::lexicon::reading_form`), is taught as one more wording of its
-    /// instruction, `--written-repeats` times per epoch.
+    /// JSON Lines of written paraphrases, `{"text": ..., "canonical": ...}` (may be given more
+    /// than once): each text, in the stack's reading form (`ilc_behavior::lexicon::reading_form`),
+    /// is taught as one more wording of its instruction, `--written-repeats` times per epoch; a
+    /// composition is taught clause by clause, each clause as a wording of the single
+    /// instruction it says (`ilc_behavior::clauses::labelled_clauses`), as the stack reads it;
+    /// one that does not split at all, whole, as a wording of its composition (read whole by the
+    /// stack too); one that splits otherwise than its canonical instruction is joined is listed
+    /// in `written_unsplit.txt` and not taught.
     #[arg(long)]
-    written_wordings: Option<PathBuf>,
+    written_wordings: Vec<PathBuf>,
     /// Times each written wording is taught per epoch.
     #[arg(long, default_value_t = 1)]
     written_repeats: usize,
@@ -259,23 +265,52 @@ fn main() -> anyhow::Result<()> {
     }
     let mut written_count = 0;
     let mut written_texts = std::collections::HashSet::new();
-    if let Some(path) = &args.written_wordings {
+    let mut unsplit = Vec::new();
+    for path in &args.written_wordings {
         for (text, canonical) in written_wordings(path)? {
-            let index = instructions
-                .iter()
-                .position(|i| *i == canonical && short.contains(i.as_str()))
-                .with_context(|| {
+            let said = reading_form(&text);
+            let taught = if short.contains(canonical.as_str()) {
+                vec![(canonical.clone(), said)]
+            } else if let Some(clauses) = labelled_clauses(&said, &canonical) {
+                clauses
+                    .into_iter()
+                    .map(|(part, clause)| (Shape::Single(part).canonical(), clause))
+                    .collect()
+            } else {
+                ilc_behavior::parse(&canonical).with_context(|| {
                     format!(
-                        "{}: '{canonical}' is not a primitive or constrained instruction of the grammar",
+                        "{}: '{canonical}' is not an instruction of the grammar",
                         path.display()
                     )
                 })?;
-            let said = reading_form(&text);
-            written_texts.insert(said.clone());
-            wordings[index].extend(std::iter::repeat_n(said, args.written_repeats.max(1)));
+                if split(&said).is_some() {
+                    unsplit.push(format!("{text}\t{canonical}"));
+                    continue;
+                }
+                vec![(canonical.clone(), said)]
+            };
+            for (instruction, said) in taught {
+                let index = match instructions.iter().position(|i| *i == instruction) {
+                    Some(index) => index,
+                    None => {
+                        instructions.push(instruction.clone());
+                        wordings.push(vec![instruction]);
+                        instructions.len() - 1
+                    }
+                };
+                written_texts.insert(said.clone());
+                wordings[index].extend(std::iter::repeat_n(said, args.written_repeats.max(1)));
+            }
             written_count += 1;
         }
     }
+    if !unsplit.is_empty() {
+        eprintln!(
+            "{} written compositions split otherwise than their canonical instruction is joined (not taught; listed in written_unsplit.txt)",
+            unsplit.len()
+        );
+    }
+    anchors.retain(|a| !instructions.contains(a));
     wordings.extend(anchors.iter().map(|a| vec![a.clone()]));
     let anchor_count = anchors.len();
     instructions.extend(anchors);
@@ -351,7 +386,11 @@ fn main() -> anyhow::Result<()> {
             .with_context(|| format!("starting from {}", args.behavior.display()))?;
     std::fs::create_dir_all(&args.out)?;
     let (taught, anchored) = instructions.split_at(instructions.len() - anchor_count);
-    for (name, list) in [("taught.txt", taught), ("anchors.txt", anchored)] {
+    for (name, list) in [
+        ("taught.txt", taught),
+        ("anchors.txt", anchored),
+        ("written_unsplit.txt", &unsplit),
+    ] {
         std::fs::write(args.out.join(name), list.join("\n") + "\n")?;
     }
     let csv_path = args.out.join("distillation.csv");
@@ -387,7 +426,7 @@ fn main() -> anyhow::Result<()> {
         "{elapsed_precise} [{bar:30}] epoch {pos}/{len} {msg}",
     )?);
     let provenance = format!(
-        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, fresh encoder {}, wide wordings keeping their own codes {}, single commands' wordings keeping their own codes {}, mixed-direction parallels' wordings {} times, {written_count} written wordings {} times ({}), seed {}",
+        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, fresh encoder {}, wide wordings keeping their own codes {}, single commands' wordings keeping their own codes {}, mixed-direction parallels' wordings {} times, {written_count} written wordings (compositions clause by clause) {} times ({}), seed {}",
         instructions.len() - anchor_count,
         args.compositions,
         args.parallel_compositions,
@@ -408,9 +447,15 @@ fn main() -> anyhow::Result<()> {
         args.keep_single_codes,
         args.mixed_parallel_repeats.max(1),
         args.written_repeats.max(1),
-        args.written_wordings
-            .as_ref()
-            .map_or("none".to_string(), |p| p.display().to_string()),
+        if args.written_wordings.is_empty() {
+            "none".to_string()
+        } else {
+            args.written_wordings
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        },
         args.seed
     );
     for _ in 0..args.epochs {

@@ -80,6 +80,12 @@ struct Args {
     /// (`read_as`).
     #[arg(long)]
     read_clauses: bool,
+    /// Run only these lines of `--commands` (numbered from 1 among its non-empty lines, comma
+    /// separated), each with the seeds it has in a run of the whole file, so that their results
+    /// can stand in for the same lines of such a run (after a change that touches only them).
+    /// Each line's report gives its number (`line`).
+    #[arg(long, value_delimiter = ',')]
+    lines: Vec<usize>,
 }
 
 fn mean_and_spread(v: &[f64]) -> (f64, f64) {
@@ -134,6 +140,12 @@ fn main() -> anyhow::Result<()> {
         })?;
         lines.push((t.to_string(), c.to_string(), program));
     }
+    if let Some(bad) = args.lines.iter().find(|&&n| n == 0 || n > lines.len()) {
+        bail!(
+            "--lines {bad}: the commands have {} lines, numbered from 1",
+            lines.len()
+        );
+    }
     let mut per_line: Vec<Vec<f64>> = vec![Vec::new(); lines.len()];
     let mut read_as: Vec<Option<String>> = vec![None; lines.len()];
     let mut trace_csv = String::from(
@@ -155,6 +167,9 @@ fn main() -> anyhow::Result<()> {
             .transpose()?;
         let mut model_scores = Vec::new();
         for (k, (text, _, program)) in lines.iter().enumerate() {
+            if !args.lines.is_empty() && !args.lines.contains(&(k + 1)) {
+                continue;
+            }
             let (embedding, reading) =
                 loaded.instruction_embedding(text, reader.as_ref(), &args.framing)?;
             read_as[k] = reading.and_then(|r| r.canonical);
@@ -182,14 +197,18 @@ fn main() -> anyhow::Result<()> {
     }
     let mut categories: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     let mut line_reports = Vec::new();
-    for (((text, canonical, program), scores), read_as) in lines.iter().zip(&per_line).zip(&read_as)
+    for (k, (((text, canonical, program), scores), read_as)) in
+        lines.iter().zip(&per_line).zip(&read_as).enumerate()
     {
+        if scores.is_empty() {
+            continue;
+        }
         let (mean, spread) = mean_and_spread(scores);
         categories
             .entry(format!("{:?}", program.category))
             .or_default()
             .extend(scores);
-        line_reports.push(serde_json::json!({ "text": text, "canonical": canonical, "category": format!("{:?}", program.category), "accuracy": mean, "spread": spread, "read_as": read_as }));
+        line_reports.push(serde_json::json!({ "text": text, "canonical": canonical, "category": format!("{:?}", program.category), "accuracy": mean, "spread": spread, "read_as": read_as, "line": k + 1 }));
     }
     let all: Vec<f64> = per_line.iter().flatten().copied().collect();
     let (overall, spread) = mean_and_spread(&all);
@@ -214,7 +233,7 @@ fn main() -> anyhow::Result<()> {
     println!(
         "overall accuracy {:.2} % over {} lines x {} trials x {} models",
         100.0 * overall,
-        lines.len(),
+        line_reports.len(),
         args.trials,
         args.behavior.len()
     );

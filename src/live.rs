@@ -182,8 +182,9 @@ pub struct InstructionRecord {
     pub embedding_ms: Option<f64>,
     /// The refusal or the reason it was ignored.
     pub message: Option<String>,
-    /// The grammar instruction it was read as, when the caller's embedder read it clause by
-    /// clause (`ilc::stack::ClauseReadingEmbedder`, the demo's default).
+    /// What it was read as, when the caller's embedder read it otherwise than typed: a
+    /// composition as the grammar's instruction, clause by clause, or a command in its reading
+    /// form (`ilc::stack::ClauseReadingEmbedder`, the demo's default).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub read_as: Option<String>,
 }

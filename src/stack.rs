@@ -310,7 +310,9 @@ impl<'a> ClauseReadingEmbedder<'a> {
         })
     }
 
-    /// Every text read as another instruction so far, with that instruction, in order.
+    /// Every text read otherwise than typed so far (a composition as the grammar's canonical
+    /// instruction, or a command with untaught words in taught ones: its [`reading_form`]), with
+    /// what it was read as, in order.
     pub fn readings(&self) -> Vec<(String, String)> {
         self.readings
             .lock()
@@ -339,9 +341,9 @@ impl Embedder for ClauseReadingEmbedder<'_> {
                 message: e.to_string(),
             }
         })?;
-        if reading.is_some_and(|r| r.canonical.is_some())
-            && let Ok(mut readings) = self.readings.lock()
-        {
+        let read_otherwise = reading.is_some_and(|r| r.canonical.is_some())
+            || said != ilc_behavior::clauses::tidy(text);
+        if read_otherwise && let Ok(mut readings) = self.readings.lock() {
             readings.push((text.to_string(), said.clone()));
         }
         self.stack.embedder.embed(&said)

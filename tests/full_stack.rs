@@ -198,7 +198,7 @@ fn the_shipped_transformer_reads_commands_in_their_reading_form_and_compositions
     // Without a reader the text is embedded as it is.
     let (embedding, _) = stack.instruction_embedding("Pivot right.", None, &[])?;
     assert_eq!(embedding, stack.embedder.embed("Pivot right.")?);
-    // The demo's embedder reads the same way, and says what it read.
+    // The demo's embedder reads the same way, and says what it read otherwise than typed.
     let demo_embedder = ClauseReadingEmbedder::new(&stack)?;
     assert_eq!(demo_embedder.model_id(), stack.embedder.model_id());
     let typed = "slide right and turn left at the same time";
@@ -212,10 +212,16 @@ fn the_shipped_transformer_reads_commands_in_their_reading_form_and_compositions
     );
     assert_eq!(
         demo_embedder.readings(),
-        vec![(
-            typed.to_string(),
-            "step right while turning left".to_string()
-        )]
+        vec![
+            (
+                typed.to_string(),
+                "step right while turning left".to_string()
+            ),
+            (
+                "Scoot to starboard.".to_string(),
+                "sidestep to the right".to_string()
+            )
+        ]
     );
     // Misshapen inputs are typed errors.
     assert!(matches!(

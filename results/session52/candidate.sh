@@ -1,17 +1,18 @@
 #!/usr/bin/env bash
 # Session 52: a candidate transformer on paraphrase sets, read in the reading form
 # (eval_generalization --read-clauses), 8 trials, in two lanes.
-# Usage: [OUT=DIR] results/session52/candidate.sh NAME FOLDER SET...
+# Usage: [OUT=DIR] [EVAL=BINARY] results/session52/candidate.sh NAME FOLDER SET...
 # Output: DIR/generalization_SET_NAME.{json,log} (DIR: results/session52 unless OUT is set).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 name=$1 folder=$2 out=${OUT:-results/session52}
+eval=${EVAL:-target/release/examples/eval_generalization}
 shift 2
 run() {
   for set in "$@"; do
     file=assets/language/paraphrases_$set.jsonl
     [ "$set" = dev ] && file=assets/language/paraphrases.jsonl
-    target/release/examples/eval_generalization --behavior "$folder" \
+    "$eval" --behavior "$folder" \
       --commands "$file" --trials 8 --read-clauses \
       --json "$out/generalization_${set}_$name.json" \
       > "$out/generalization_${set}_$name.log" 2>&1

@@ -57,8 +57,21 @@ enum Join {
 }
 
 /// Connectives beyond the paraphrase generator's ([`connectives`]), and how they join.
-const CONNECTIVES: [(&str, Join); 36] = [
+const CONNECTIVES: [(&str, Join); 50] = [
     (", and once that is done, ", Join::Sequence),
+    (", once that is done, ", Join::Sequence),
+    (", once that's done, ", Join::Sequence),
+    (", when you're done, ", Join::Sequence),
+    (" when you're done, ", Join::Sequence),
+    (", and when you've done that, ", Join::Sequence),
+    (" and when you've done that, ", Join::Sequence),
+    (", when you've done that, ", Join::Sequence),
+    (", and when the time's up, ", Join::Sequence),
+    (" and when the time's up, ", Join::Sequence),
+    (" and follow that with ", Join::Sequence),
+    (" and follow it up with ", Join::Sequence),
+    (" and follow with ", Join::Sequence),
+    (" and finish with ", Join::Sequence),
     (" and once that is done, ", Join::Sequence),
     (", and once you've done that, ", Join::Sequence),
     (" and once you've done that, ", Join::Sequence),
@@ -81,6 +94,7 @@ const CONNECTIVES: [(&str, Join); 36] = [
     (" afterwards ", Join::Sequence),
     (", after which ", Join::Sequence),
     (" after which ", Join::Sequence),
+    (", next, ", Join::Sequence),
     (", next ", Join::Sequence),
     (" and finally ", Join::Sequence),
     (", finally ", Join::Sequence),
@@ -228,18 +242,46 @@ const LEADING_FILLERS: [&str; 16] = [
     "you ",
 ];
 
-/// `text` in the form the stack reads every command in: lower case, `;` as `,`, no space before a
-/// comma, single spaces, no end punctuation ("Slide to your right, please!" as "slide to your
-/// right, please"). Every wording the transformer is taught is in this form; the embedder is
-/// uncased already, but a final "." or "!" is a token of its own that moves the embedding.
+/// `text` in the form the stack reads every command in: lower case, `;` and a sentence's end
+/// within it (". ", "! ", "? ") as `,`, no space before a comma, single spaces, no end
+/// punctuation ("Slide to your right, please!" as "slide to your right, please"; "Back up. Then
+/// stop." as "back up, then stop"). Every wording the transformer is taught is in this form; the
+/// embedder is uncased already, but a final "." or "!" is a token of its own that moves the
+/// embedding.
 pub fn tidy(text: &str) -> String {
-    let lowered = text.to_lowercase().replace(';', ",").replace(" ,", ",");
+    let lowered = sentence_ends_as_commas(&text.to_lowercase())
+        .replace(';', ",")
+        .replace(" ,", ",");
     let spaced = lowered.replace(',', ", ");
     let single = spaced.split_whitespace().collect::<Vec<_>>().join(" ");
     single
         .trim_end_matches(['.', '!', '?', ','])
         .trim()
         .to_string()
+}
+
+/// `text` with every run of ".", "!" and "?" that a space follows as ","; a final run, and
+/// one inside a word or number ("2.5"), is kept.
+fn sentence_ends_as_commas(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        if !matches!(c, '.' | '!' | '?') {
+            out.push(c);
+            continue;
+        }
+        let mut run = String::from(c);
+        while let Some(&next @ ('.' | '!' | '?')) = chars.peek() {
+            run.push(next);
+            chars.next();
+        }
+        if chars.peek().is_some_and(|next| next.is_whitespace()) {
+            out.push(',');
+        } else {
+            out.push_str(&run);
+        }
+    }
+    out
 }
 
 /// `text` without the politeness and fillers around the whole instruction: the paraphrase
@@ -512,6 +554,62 @@ pub fn compose(first: Part, second: Part, relation: Relation) -> Option<String> 
     parse(&text).ok().map(|_| text)
 }
 
+/// Word beginnings of verbs and nouns that say a turn ("turning", "rotate", "spin", "veer"): of
+/// the two clauses of a parallel composition, the turn is the one with such a word.
+const TURN_WORDS: [&str; 16] = [
+    "turn",
+    "rotat",
+    "spin",
+    "pivot",
+    "veer",
+    "curv",
+    "arc",
+    "swing",
+    "swivel",
+    "circl",
+    "wheel",
+    "bank",
+    "bend",
+    "bear",
+    "drift",
+    "clockwise",
+];
+
+/// Whether `clause` has a word that says a turn ([`TURN_WORDS`]; "counterclockwise" and
+/// "anticlockwise" too).
+fn says_turn(clause: &str) -> bool {
+    clause.split(|c: char| !c.is_alphanumeric()).any(|word| {
+        TURN_WORDS.iter().any(|turn| word.starts_with(turn)) || word.ends_with("clockwise")
+    })
+}
+
+/// The two clauses of `text`, a composition said in new words, each with the part of
+/// `canonical` (the grammar's composition with the same meaning) that it says: written
+/// compositions labelled clause by clause, to teach the clause reader their wordings. `None`
+/// when `canonical` is not a composition of the grammar or `text` does not [`split`] the way it
+/// is joined: no split, a sequence split as parallel or the other way round (a plain "and" may
+/// be either), or, for a parallel one, not exactly one clause saying a turn ([`TURN_WORDS`]).
+pub fn labelled_clauses(text: &str, canonical: &str) -> Option<[(Part, String); 2]> {
+    let split = split(text)?;
+    match (Shape::of(canonical).ok()?, split.relation) {
+        (Shape::Sequence(first, second), Relation::Sequence | Relation::And) => {
+            Some([(first, split.first), (second, split.second)])
+        }
+        (Shape::Parallel(translation, turn), Relation::Parallel | Relation::And) => {
+            let turn = Part {
+                primitive: turn,
+                constraint: None,
+            };
+            match (says_turn(&split.first), says_turn(&split.second)) {
+                (false, true) => Some([(translation, split.first), (turn, split.second)]),
+                (true, false) => Some([(turn, split.first), (translation, split.second)]),
+                _ => None,
+            }
+        }
+        _ => None,
+    }
+}
+
 /// A clause read as a single instruction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClauseReading {
@@ -748,6 +846,59 @@ mod tests {
     }
 
     #[test]
+    fn written_compositions_are_labelled_clause_by_clause() {
+        let walk = part(Primitive::WalkForward, None);
+        let turn_left = part(Primitive::TurnLeft, None);
+        let cases = [
+            (
+                "after backing up for three steps, stop",
+                "walk backward for 3 steps then stop",
+                Some([
+                    (
+                        part(Primitive::WalkBackward, Some(Constraint::Steps(3))),
+                        "backing up for three steps",
+                    ),
+                    (part(Primitive::Stop, None), "stop"),
+                ]),
+            ),
+            (
+                "spin to the left as you head forward",
+                "walk forward while turning left",
+                Some([(turn_left, "spin to the left"), (walk, "head forward")]),
+            ),
+            (
+                "head forward while you turn left",
+                "walk forward while turning left",
+                Some([(walk, "head forward"), (turn_left, "turn left")]),
+            ),
+            (
+                "walk forward then turn left",
+                "walk forward while turning left",
+                None,
+            ),
+            (
+                "turn left while walking forward",
+                "turn left then walk forward",
+                None,
+            ),
+            ("march on", "walk forward then stop", None),
+            (
+                "turn right and come to a stop",
+                "turn right then stop",
+                Some([
+                    (part(Primitive::TurnRight, None), "turn right"),
+                    (part(Primitive::Stop, None), "come to a stop"),
+                ]),
+            ),
+        ];
+        for (text, canonical, expected) in cases {
+            let expected =
+                expected.map(|pair| pair.map(|(part, clause)| (part, clause.to_string())));
+            assert_eq!(labelled_clauses(text, canonical), expected, "{text}");
+        }
+    }
+
+    #[test]
     fn sequences_split_in_the_order_they_run() {
         use Relation::Sequence;
         let cases = [
@@ -755,6 +906,21 @@ mod tests {
                 "Walk ahead, then come to a halt.",
                 "walk ahead",
                 "come to a halt",
+            ),
+            (
+                "Walk forward. Once that's done, reverse!",
+                "walk forward",
+                "reverse",
+            ),
+            (
+                "Rotate clockwise... Next, back up.",
+                "rotate clockwise",
+                "back up",
+            ),
+            (
+                "do a sidestep to the right and follow it up with a right turn",
+                "do a sidestep to the right",
+                "a right turn",
             ),
             ("first back up and then turn right", "back up", "turn right"),
             (

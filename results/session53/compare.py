@@ -1,0 +1,76 @@
+#!/usr/bin/env python3
+"""Session 53: one transformer's closed-loop runs against another's, line by line (both read in
+the reading form, eval_generalization --read-clauses, 8 trials; results/session52/candidate.sh).
+Per set and per group: accuracy per category, overall, and the paired gain per line with its
+standard error. The rule sets of results/session53/written.sh first (dev53, dev52, the twelve
+unseen sets of session 52), then the blind test sets (fresh52b, fresh53) and the rest.
+
+A run NAME of set S is results/session53/generalization_S_NAME.json, else session 52's.
+
+Usage: results/session53/compare.py BEFORE AFTER   (e.g. written52 written53)
+"""
+import json
+import math
+import os
+import sys
+
+BEFORE, AFTER = sys.argv[1], sys.argv[2]
+UNSEEN = ["fresh51", "fresh48", "fresh46", "fresh45", "fresh44", "fresh43", "fresh42",
+          "heldout", "fresh34", "fresh40", "fresh41", "fresh52"]
+DEV = ["dev", "dev2", "dev3", "dev4"]
+TEST = ["fresh52b", "fresh53"]
+CATEGORIES = ["Primitive", "Constrained", "Composition"]
+
+
+def load(s, name):
+    for session in ("session53", "session52"):
+        path = f"results/{session}/generalization_{s}_{name}.json"
+        if os.path.exists(path):
+            return json.load(open(path))["lines"]
+    return None
+
+
+def summary(lines):
+    out = {}
+    for c in CATEGORIES:
+        v = [l["accuracy"] for l in lines if l["category"] == c]
+        out[c] = 100 * sum(v) / len(v) if v else float("nan")
+    out["overall"] = 100 * sum(l["accuracy"] for l in lines) / len(lines)
+    return out
+
+
+def fmt(s):
+    return (f"{s['overall']:6.2f} % (prim {s['Primitive']:6.2f}, constr {s['Constrained']:6.2f}, "
+            f"comp {s['Composition']:6.2f})")
+
+
+def paired(b, a):
+    d = [100 * (y["accuracy"] - x["accuracy"]) for x, y in zip(b, a)]
+    m = sum(d) / len(d)
+    se = math.sqrt(sum((x - m) ** 2 for x in d) / (len(d) - 1) / len(d)) if len(d) > 1 else 0
+    return m, se
+
+
+def compare(name, sets):
+    bs, as_ = [], []
+    for s in sets:
+        b, a = load(s, BEFORE), load(s, AFTER)
+        if a is None or b is None:
+            print(f"{name}: {s} not run yet")
+            return
+        for x, y in zip(b, a):
+            assert x["text"] == y["text"], s
+        bs += b
+        as_ += a
+    m, se = paired(bs, as_)
+    print(f"{name} ({len(as_)} lines): {fmt(summary(bs))} -> {fmt(summary(as_))}; "
+          f"{m:+.2f} points per line (standard error {se:.2f})")
+
+
+print(f"{BEFORE} -> {AFTER}")
+for s in ["dev53", "dev52"] + UNSEEN + TEST + DEV:
+    compare(f"{s:8s}", [s])
+compare("the twelve unseen sets", UNSEEN)
+compare("the blind test sets", TEST)
+compare("the fourteen unseen sets", UNSEEN + TEST)
+compare("all twenty sets", UNSEEN + TEST + DEV + ["dev52", "dev53"])
