@@ -36,3 +36,7 @@ print(','.join(str(k + 1) for k, (a, b) in enumerate(zip(old, new))
   python3 results/session53/merge_lines.py "$base" "runs/lines_${set}_$name.json" "$merged"
   echo "$set: lines $lines rerun"
 done
+# The rule for this session's reader, set before any of its results: it ships if, with the
+# transformer that ships, dev53 gains more than one standard error per line and dev52 and the
+# older development sets (dev, dev2, dev3, dev4) lose no more than one; and the twelve unseen
+# sets of session 52 lose no more than one. The blind test sets are reported either way.

@@ -12,10 +12,153 @@
 
 use crate::clauses::tidy;
 
-/// `text` in the form the stack reads a command in: [`tidy`], then [`in_taught_words`]
-/// ("Slide over to port, please!" as "sidestep over to the left, please").
+/// `text` in the form the stack reads a command in: [`tidy`], [`without_context`], then
+/// [`in_taught_words`] ("Slide over to port, please!" as "sidestep over to the left, please";
+/// "You're in the way; back up, there's a cart coming." as "back up").
 pub fn reading_form(text: &str) -> String {
-    in_taught_words(&tidy(text))
+    in_taught_words(&without_context(&tidy(text)))
+}
+
+/// Words that start a clause saying how things are, not what to do ("you're blocking the
+/// door", "there's a bike coming").
+const STATEMENT_STARTS: [&str; 14] = [
+    "you're",
+    "you are",
+    "there's",
+    "there is",
+    "there are",
+    "it's",
+    "it is",
+    "we're",
+    "we are",
+    "i'm",
+    "they're",
+    "that's",
+    "he's",
+    "she's",
+];
+
+/// Subjects other than the robot: a clause after "while", "until", "as", "when", "because",
+/// "like" or "so" that has one says what others do or why ("while the geese cross").
+const OTHER_SUBJECTS: [&str; 20] = [
+    "the",
+    "we",
+    "i",
+    "they",
+    "he",
+    "she",
+    "it",
+    "my",
+    "our",
+    "his",
+    "her",
+    "their",
+    "this",
+    "that",
+    "everyone",
+    "everybody",
+    "people",
+    "someone",
+    "somebody",
+    "nobody",
+];
+
+/// Conjunctions that start a clause about something else when another subject follows.
+const SUBORDINATORS: [&str; 7] = ["while", "until", "as", "when", "because", "like", "since"];
+
+/// Words that start a clause saying what not to do ("and don't turn round"): a negation adds no
+/// motion to a command of this grammar.
+const NEGATIONS: [&str; 4] = ["don't", "dont", "do not", "never"];
+
+/// Whether `text` starts with the word or words `start`.
+fn starts_with_words(text: &str, start: &str) -> bool {
+    text.strip_prefix(start)
+        .is_some_and(|rest| rest.is_empty() || rest.starts_with([' ', ',']))
+}
+
+/// Whether `clause` starts with a subject of its own ([`OTHER_SUBJECTS`] but "that"; with
+/// `robot`, "you" and the like too) or a negation.
+fn starts_with_subject_or_negation(clause: &str, robot: bool) -> bool {
+    let robot_words: &[&str] = if robot {
+        &["you", "you're", "you'll", "your", "that"]
+    } else {
+        &[]
+    };
+    OTHER_SUBJECTS
+        .iter()
+        .filter(|w| **w != "that")
+        .chain(robot_words)
+        .chain(&NEGATIONS)
+        .any(|w| starts_with_words(clause, w))
+}
+
+/// Whether the clause starting at `rest` (after a space) says something besides the command: a
+/// statement, a negation, a purpose with another subject or a negation ("so the cart can
+/// pass", "so don't go any further"; "so you face the door" says where the robot ends up, and
+/// stays), or a subordinate clause about others ("while the geese cross").
+fn is_context(rest: &str, after_comma: bool) -> bool {
+    let starts = |words: &[&str]| words.iter().any(|w| starts_with_words(rest, w));
+    if after_comma && starts(&STATEMENT_STARTS) {
+        return true;
+    }
+    if starts(&NEGATIONS)
+        || ["and", "but"].iter().any(|conjunction| {
+            rest.strip_prefix(conjunction)
+                .and_then(|r| r.strip_prefix(' '))
+                .is_some_and(|r| NEGATIONS.iter().any(|n| starts_with_words(r, n)))
+        })
+    {
+        return true;
+    }
+    if let Some(purpose) = rest.strip_prefix("so ") {
+        return starts_with_subject_or_negation(purpose, false);
+    }
+    SUBORDINATORS.iter().any(|conjunction| {
+        rest.strip_prefix(conjunction)
+            .and_then(|r| r.strip_prefix(' '))
+            .is_some_and(|r| {
+                *conjunction == "because" || OTHER_SUBJECTS.iter().any(|w| starts_with_words(r, w))
+            })
+    })
+}
+
+/// `text` (as [`tidy`] leaves it) without what it says besides the command: a leading
+/// statement ("you're blocking the lift doors, back up") or reason before ", so" and a command
+/// ("the gate's swinging in, so shift right"), and every clause that [`is_context`] up to the
+/// next comma ("back up, there's a bike coming", "shift right, and don't turn round", "stand
+/// still while the geese cross, then walk on"). A text that would be left empty is kept whole.
+pub fn without_context(text: &str) -> String {
+    let mut text = text.to_string();
+    while let Some((head, tail)) = text.split_once(", ") {
+        let statement = STATEMENT_STARTS.iter().any(|w| starts_with_words(head, w))
+            && !head.contains(" going to ");
+        if !statement || tail.is_empty() {
+            break;
+        }
+        text = tail.to_string();
+    }
+    if let Some(at) = text.find(", so ") {
+        let command = &text[at + ", so ".len()..];
+        if !command.is_empty() && !starts_with_subject_or_negation(command, true) {
+            text = command.to_string();
+        }
+    }
+    let mut at = 0;
+    while let Some(offset) = text[at..].find(' ') {
+        let space = at + offset;
+        let after_comma = text[..space].ends_with(',');
+        let rest = &text[space + 1..];
+        if space > 0 && is_context(rest, after_comma) {
+            let end = rest.find(", ").map_or(text.len(), |e| space + 1 + e);
+            let kept = format!("{}{}", text[..space].trim_end_matches(','), &text[end..]);
+            if !kept.trim().is_empty() {
+                text = kept;
+                continue;
+            }
+        }
+        at = space + 1;
+    }
+    text
 }
 
 /// Word sequences and what they are said as, the longer of two that start alike first.
@@ -164,6 +307,65 @@ mod tests {
     }
 
     #[test]
+    fn what_is_said_besides_the_command_is_left_out() {
+        for (text, command) in [
+            (
+                "you're blocking the lift doors, back up for two seconds, please",
+                "back up for two seconds, please",
+            ),
+            (
+                "the gate's swinging in, so shift sideways to your right a bit, and don't turn round",
+                "shift sideways to your right a bit",
+            ),
+            (
+                "back up, you're standing in the middle of the court",
+                "back up",
+            ),
+            (
+                "take three little side-steps to your left so the wheelchair can get past",
+                "take three little side-steps to your left",
+            ),
+            (
+                "stand still for two seconds while the geese cross, then carry on walking ahead",
+                "stand still for two seconds, then carry on walking ahead",
+            ),
+            (
+                "rotate in place to your right for five steps, like the kids do in the routine",
+                "rotate in place to your right for five steps",
+            ),
+            (
+                "cut, hold it there and don't move until we reset",
+                "cut, hold it there",
+            ),
+            ("walk forward because i said so", "walk forward"),
+            (
+                "halt, the sensors are ahead, so don't go any further",
+                "halt, the sensors are ahead",
+            ),
+        ] {
+            assert_eq!(without_context(text), command, "'{text}'");
+        }
+    }
+
+    #[test]
+    fn commands_alone_are_kept_whole() {
+        for text in [
+            "walk forward while turning left",
+            "step left as you turn right",
+            "after backing up for 3 steps, stop",
+            "so, walk forward",
+            "you're going to walk forward, then stop",
+            "turn right until you face the door",
+            "turn so you face more to the left",
+            "rotate, so you're facing the barn",
+            "there's a wall",
+            "",
+        ] {
+            assert_eq!(without_context(text), text, "'{text}'");
+        }
+    }
+
+    #[test]
     fn commas_stay_and_split_sequences() {
         assert_eq!(
             in_taught_words("edge over to starboard, sideways"),
@@ -197,6 +399,7 @@ mod tests {
                 crate::grammar::Category::Constrained,
             ))
         {
+            assert_eq!(without_context(instruction), *instruction);
             let said = in_taught_words(instruction);
             assert_eq!(
                 parse(&said).ok(),

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Session 53: a candidate transformer (runs/NAME_s40) as assets/behavior/NAME, and the checks a
+# new default transformer gets (session 52's ship.sh): the grammar in closed loop (100 sampled
+# instructions per category, 4 trials), the grammar's 40 parallel commands, grid shard 0 with the
+# default policy (results/session42/ship_checks.sh), and the demo's scenario.
+# Usage: results/session53/ship.sh NAME
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+name=$1
+folder=assets/behavior/$name
+mkdir -p "$folder"
+cp "runs/${name}_s40/behavior.json" "runs/${name}_s40/behavior.safetensors" "$folder/"
+OUT=results/session53 results/session42/ship_checks.sh "$name" "$folder"
+target/release/examples/demo --no-record --behavior "$folder" > "results/session53/demo_$name.txt" 2>&1
+tail -3 "results/session53/demo_$name.txt"
