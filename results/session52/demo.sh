@@ -3,14 +3,18 @@
 # --whole-sentences, no gate; then the transformer's most frequent command in each
 # instruction's window after its first 0.5 s (timeline.json).
 # Output: results/session52/demo_reading.txt.
+# Usage: results/session52/demo.sh [SCRIPT OUTPUT TAG] (session 53: reading_demo53.script,
+# results/session53/demo_reading.txt, 53)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-script=results/session52/reading_demo.script
+script=${1:-results/session52/reading_demo.script}
+output=${2:-results/session52/demo_reading.txt}
+tag=${3:-52}
 {
-  target/release/examples/demo --script "$script" --no-gate --no-record --out runs/demo_reading52
+  target/release/examples/demo --script "$script" --no-gate --no-record --out "runs/demo_reading$tag"
   target/release/examples/demo --script "$script" --no-gate --no-record --whole-sentences \
-    --out runs/demo_whole52
-  for run in runs/demo_reading52 runs/demo_whole52; do
+    --out "runs/demo_whole$tag"
+  for run in "runs/demo_reading$tag" "runs/demo_whole$tag"; do
     python3 - "$run" <<'PY'
 import collections, json, sys
 timeline = json.load(open(f"{sys.argv[1]}/timeline.json"))
@@ -22,4 +26,4 @@ for k, item in enumerate(timeline["interruptions"]):
     print(f"{sys.argv[1]}: '{item['text']}': command (x, y, turn) {command} on {n} of {len(ticks)} ticks")
 PY
   done
-} 2>&1 | tee results/session52/demo_reading.txt
+} 2>&1 | tee "$output"

@@ -3,7 +3,7 @@
 the reading form, eval_generalization --read-clauses, 8 trials; results/session52/candidate.sh).
 Per set and per group: accuracy per category, overall, and the paired gain per line with its
 standard error. The rule sets of results/session53/written.sh first (dev53, dev52, the twelve
-unseen sets of session 52), then the blind test sets (fresh52b, fresh53) and the rest.
+unseen sets of session 52), then the blind test sets (fresh52b, fresh53, fresh53c) and the rest.
 
 A run NAME of set S is results/session53/generalization_S_NAME.json, else session 52's.
 
@@ -18,7 +18,7 @@ BEFORE, AFTER = sys.argv[1], sys.argv[2]
 UNSEEN = ["fresh51", "fresh48", "fresh46", "fresh45", "fresh44", "fresh43", "fresh42",
           "heldout", "fresh34", "fresh40", "fresh41", "fresh52"]
 DEV = ["dev", "dev2", "dev3", "dev4"]
-TEST = ["fresh52b", "fresh53"]
+TEST = ["fresh52b", "fresh53", "fresh53c"]
 CATEGORIES = ["Primitive", "Constrained", "Composition"]
 
 
@@ -72,5 +72,5 @@ for s in ["dev53", "dev52"] + UNSEEN + TEST + DEV:
     compare(f"{s:8s}", [s])
 compare("the twelve unseen sets", UNSEEN)
 compare("the blind test sets", TEST)
-compare("the fourteen unseen sets", UNSEEN + TEST)
-compare("all twenty sets", UNSEEN + TEST + DEV + ["dev52", "dev53"])
+compare("the fifteen unseen sets", UNSEEN + TEST)
+compare("all twenty-one sets", UNSEEN + TEST + DEV + ["dev52", "dev53"])
