@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Session 52: the demo on reading_demo.script with the reading form (the default) and with
-# --whole-sentences, no gate; then the transformer's most frequent command in each
+# --whole-sentences, no gate; then the transformer's two most frequent commands in each
 # instruction's window after its first 0.5 s (timeline.json).
 # Output: results/session52/demo_reading.txt.
 # Usage: results/session52/demo.sh [SCRIPT OUTPUT TAG] (session 53: reading_demo53.script,
@@ -22,8 +22,11 @@ for k, item in enumerate(timeline["interruptions"]):
     ticks = [t for t in timeline["ticks"] if t["instruction"] == k]
     ticks = ticks[25:]
     counts = collections.Counter(tuple(round(c, 2) for c in t["command"]) for t in ticks)
-    command, n = counts.most_common(1)[0]
-    print(f"{sys.argv[1]}: '{item['text']}': command (x, y, turn) {command} on {n} of {len(ticks)} ticks")
+    if not counts:
+        print(f"{sys.argv[1]}: '{item['text']}': not executed")
+        continue
+    sent = "; ".join(f"{command} on {n}" for command, n in counts.most_common(2))
+    print(f"{sys.argv[1]}: '{item['text']}': command (x, y, turn) {sent} of {len(ticks)} ticks")
 PY
   done
 } 2>&1 | tee "$output"

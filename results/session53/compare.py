@@ -71,6 +71,9 @@ print(f"{BEFORE} -> {AFTER}")
 for s in ["dev53", "dev52"] + UNSEEN + TEST + DEV:
     compare(f"{s:8s}", [s])
 compare("the twelve unseen sets", UNSEEN)
+run = [s for s in UNSEEN if load(s, BEFORE) is not None and load(s, AFTER) is not None]
+if 0 < len(run) < len(UNSEEN):
+    compare(f"the {len(run)} unseen sets run so far ({', '.join(run)})", run)
 compare("the blind test sets", TEST)
 compare("the fifteen unseen sets", UNSEEN + TEST)
 compare("all twenty-one sets", UNSEEN + TEST + DEV + ["dev52", "dev53"])

@@ -20,7 +20,7 @@ cd "$(dirname "$0")/../.."
 }
 case $1 in
   rule) sets=(dev53 dev52) ;;
-  unseen) sets=(fresh51 fresh48 fresh46 fresh45 fresh44 fresh43 fresh42 heldout fresh34 fresh40 fresh41 fresh52) ;;
+  unseen) sets=(fresh51 fresh48 fresh45 fresh43 fresh42 fresh41 heldout fresh34 fresh40 fresh46 fresh44 fresh52) ;;
   blind) sets=(fresh52b fresh53 fresh53c) ;;
   *) echo "rule, unseen or blind" >&2; exit 1 ;;
 esac
