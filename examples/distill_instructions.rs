@@ -6,7 +6,8 @@
 //! Every primitive and constrained grammar instruction, `--compositions` sampled compositions
 //! and `--parallel-compositions` sampled parallel ones, each in `--wordings` wordings from
 //! `ilc_behavior::paraphrase` (the instruction itself first), are embedded, with `--anchors`
-//! more sampled compositions in their own wording only, and `--broad-wordings` more per taught
+//! more sampled compositions (with `--canonical-anchors`, every composition said canonically too)
+//! in their own wording only, and `--broad-wordings` more per taught
 //! instruction in verbs the wide banks lack; the encoder learns to give each wording its
 //! instruction's code (with `--keep-wide-codes`, only the broad and written wordings do: every other keeps the
 //! teacher's code of it; with `--keep-single-codes`, only the compositions' wordings do). `--behavior` may be an ensemble: its members' mean code is then both the
@@ -63,6 +64,13 @@ struct Args {
     /// codes of the grammar where the teacher had them.
     #[arg(long, default_value_t = 0)]
     anchors: usize,
+    /// Anchor, beside `--anchors`, every composition of the grammar said canonically (each
+    /// part in its primitive's first phrasing, digits, "then" / "while" and the first gerund:
+    /// `ilc_behavior::paraphrase::Shape::canonical`), in its own wording: the clause reader
+    /// sends every composition it reads to the transformer in that wording, so none of them
+    /// may drift from the teacher's code.
+    #[arg(long)]
+    canonical_anchors: bool,
     /// Share of a primitive or constrained instruction's wordings that say it as a gerund in a
     /// frame ("continue rotating right for 3 seconds"), so that a turn's gerund is not only ever
     /// heard beside a translation. Those instructions' wordings are then drawn from a random
@@ -230,8 +238,14 @@ fn main() -> anyhow::Result<()> {
         }
     }
     let paraphrased: std::collections::HashSet<String> = instructions.iter().cloned().collect();
+    let canonical = generator::instructions(Category::Composition)
+        .iter()
+        .map(String::as_str)
+        .filter(|i| args.canonical_anchors && Shape::of(i).is_ok_and(|s| s.canonical() == *i));
     let mut anchors = new_distinct(
-        (0..args.anchors).map(|_| generator::sample(Category::Composition, &mut rng)),
+        (0..args.anchors)
+            .map(|_| generator::sample(Category::Composition, &mut rng))
+            .chain(canonical),
         &paraphrased,
     );
     let mut parallel_rng = ChaCha8Rng::seed_from_u64(args.seed);
@@ -426,13 +440,14 @@ fn main() -> anyhow::Result<()> {
         "{elapsed_precise} [{bar:30}] epoch {pos}/{len} {msg}",
     )?);
     let provenance = format!(
-        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording, primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, fresh encoder {}, wide wordings keeping their own codes {}, single commands' wordings keeping their own codes {}, mixed-direction parallels' wordings {} times, {written_count} written wordings (compositions clause by clause) {} times ({}), seed {}",
+        "instruction encoder distilled by distill_instructions on {} instructions ({} compositions and {} more parallel ones sampled, {parallel_count} of them new) in {} wide wordings and {} broad ones each and {} anchor compositions in their own wording (every canonical one among them: {}), primitive and constrained instructions' own wordings {} times and said as gerunds in a share {} of their wordings ({train} training / {held_out} held-out wordings), embedder {}, adapter {} (0: none added), {} epochs, batch {}, lr {}, probe weight {}, embedding noise {}, fresh encoder {}, wide wordings keeping their own codes {}, single commands' wordings keeping their own codes {}, mixed-direction parallels' wordings {} times, {written_count} written wordings (compositions clause by clause) {} times ({}), seed {}",
         instructions.len() - anchor_count,
         args.compositions,
         args.parallel_compositions,
         args.wordings,
         args.broad_wordings,
         anchor_count,
+        args.canonical_anchors,
         args.own_repeats.max(1),
         args.single_gerunds,
         embedder.model_id(),

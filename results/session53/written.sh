@@ -26,14 +26,20 @@
 # no part in the rule. (Not trained in session 53; written53's weights were lost, and this
 # session's code teaches every written wording in another reading form: results/session53/
 # written_r.sh.)
-# Usage: results/session53/written.sh [b]   (output runs/written53_s40 or runs/written53b_s40)
+#
+# With the argument a (session 54): written53a, the recipe of written53 (written52 and written53
+# taught) with every composition said canonically anchored at the teacher's code as well
+# (distill_instructions --canonical-anchors); its rule is in results/session54/written_a.sh.
+# Usage: results/session53/written.sh [a|b]   (output runs/written53_s40, runs/written53a_s40 or
+# runs/written53b_s40)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-[ -z "${1:-}" ] || [ "$1" = b ] || { echo "usage: $0 [b]" >&2; exit 1; }
+case ${1:-} in '' | a | b) ;; *) echo "usage: $0 [a|b]" >&2; exit 1 ;; esac
 name=written53${1:-}
 out=runs/${name}_s40
-wordings=(--written-wordings assets/language/written52.jsonl --written-wordings assets/language/written53.jsonl)
-[ "${1:-}" = b ] && wordings+=(--written-wordings assets/language/written53b.jsonl)
+options=(--written-wordings assets/language/written52.jsonl --written-wordings assets/language/written53.jsonl)
+[ "${1:-}" = b ] && options+=(--written-wordings assets/language/written53b.jsonl)
+[ "${1:-}" = a ] && options+=(--canonical-anchors)
 [ -e "$out/behavior.safetensors" ] && [ "$(tail -n +2 "$out/distillation.csv" | wc -l)" -ge 4 ] ||
   ./target/release/examples/distill_instructions \
     --behavior assets/behavior/ensemble45 --out "$out" \
@@ -41,6 +47,6 @@ wordings=(--written-wordings assets/language/written52.jsonl --written-wordings 
     --anchors 4000 --single-gerunds 0.5 --own-repeats 8 --epochs 4 \
     --learning-rate 3e-4 --probe-weight 1.0 --embedding-cache runs/cache40.bin \
     --seed 40 --order-aware-pooling --keep-wide-codes \
-    "${wordings[@]}" --written-repeats 8
+    "${options[@]}" --written-repeats 8
 cp "$out/distillation.csv" results/session53/${name}_s40_distillation.csv
 cp "$out/written_unsplit.txt" results/session53/${name}_unsplit.txt
