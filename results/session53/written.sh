@@ -30,13 +30,14 @@
 # With the argument a (session 54): written53a, the recipe of written53 (written52 and written53
 # taught) with every composition said canonically anchored at the teacher's code as well
 # (distill_instructions --canonical-anchors); its rule is in results/session54/written_a.sh.
-# Usage: results/session53/written.sh [a|b]   (output runs/written53_s40, runs/written53a_s40 or
-# runs/written53b_s40)
+# Usage: [OUT_DIR=DIR] results/session53/written.sh [a|b]   (output runs/written53_s40,
+# runs/written53a_s40 or runs/written53b_s40 unless OUT_DIR is set; a second run to another DIR
+# checks that training is bit for bit the same: cmp the two behavior.safetensors)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 case ${1:-} in '' | a | b) ;; *) echo "usage: $0 [a|b]" >&2; exit 1 ;; esac
 name=written53${1:-}
-out=runs/${name}_s40
+out=${OUT_DIR:-runs/${name}_s40}
 options=(--written-wordings assets/language/written52.jsonl --written-wordings assets/language/written53.jsonl)
 [ "${1:-}" = b ] && options+=(--written-wordings assets/language/written53b.jsonl)
 [ "${1:-}" = a ] && options+=(--canonical-anchors)
