@@ -5,7 +5,7 @@ Per set and per group: accuracy per category, overall, and the paired gain per l
 standard error. The rule sets of results/session53/written.sh first (dev53, dev52, the twelve
 unseen sets of session 52), then the blind test sets (fresh52b, fresh53, fresh53c) and the rest.
 
-A run NAME of set S is results/session54/ or results/session53/generalization_S_NAME.json, else session 52's.
+A run NAME of set S is results/session56/, session54/ or session53/generalization_S_NAME.json, else session 52's.
 
 Usage: results/session53/compare.py BEFORE AFTER   (e.g. written52 written53)
 """
@@ -23,7 +23,7 @@ CATEGORIES = ["Primitive", "Constrained", "Composition"]
 
 
 def load(s, name):
-    for session in ("session54", "session53", "session52"):
+    for session in ("session56", "session54", "session53", "session52"):
         path = f"results/{session}/generalization_{s}_{name}.json"
         if os.path.exists(path):
             return json.load(open(path))["lines"]

@@ -30,17 +30,19 @@
 # With the argument a (session 54): written53a, the recipe of written53 (written52 and written53
 # taught) with every composition said canonically anchored at the teacher's code as well
 # (distill_instructions --canonical-anchors); its rule is in results/session54/written_a.sh.
-# Usage: [OUT_DIR=DIR] results/session53/written.sh [a|b]   (output runs/written53_s40,
-# runs/written53a_s40 or runs/written53b_s40 unless OUT_DIR is set; a second run to another DIR
+# With the argument ab (session 56): written53ab, written53b's lines with written53a's canonical
+# anchors; its rule is in results/session56/written_ab.sh.
+# Usage: [OUT_DIR=DIR] results/session53/written.sh [a|b|ab]   (output runs/written53_s40,
+# runs/written53a_s40, runs/written53b_s40 or runs/written53ab_s40 unless OUT_DIR is set; a second run to another DIR
 # checks that training is bit for bit the same: cmp the two behavior.safetensors)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-case ${1:-} in '' | a | b) ;; *) echo "usage: $0 [a|b]" >&2; exit 1 ;; esac
+case ${1:-} in '' | a | b | ab) ;; *) echo "usage: $0 [a|b|ab]" >&2; exit 1 ;; esac
 name=written53${1:-}
 out=${OUT_DIR:-runs/${name}_s40}
 options=(--written-wordings assets/language/written52.jsonl --written-wordings assets/language/written53.jsonl)
-[ "${1:-}" = b ] && options+=(--written-wordings assets/language/written53b.jsonl)
-[ "${1:-}" = a ] && options+=(--canonical-anchors)
+[[ "${1:-}" = *b ]] && options+=(--written-wordings assets/language/written53b.jsonl)
+[[ "${1:-}" = a* ]] && options+=(--canonical-anchors)
 [ -e "$out/behavior.safetensors" ] && [ "$(tail -n +2 "$out/distillation.csv" | wc -l)" -ge 4 ] ||
   ./target/release/examples/distill_instructions \
     --behavior assets/behavior/ensemble45 --out "$out" \
