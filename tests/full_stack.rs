@@ -174,6 +174,15 @@ fn the_shipped_transformer_reads_commands_in_their_reading_form_and_compositions
             "after backing up for three steps, stop",
             "walk backward for 3 steps then stop",
         ),
+        // A clause is read as what its words admit: a turning verb is a turn, "stop" a stop.
+        (
+            "shuffle sideways to the right for two steps, then turn to your left toward the door",
+            "step right for 2 steps then turn left",
+        ),
+        (
+            "sprint ahead for two seconds, then stop right at the line",
+            "run forward for 2 seconds then stop",
+        ),
     ] {
         let (embedding, reading) = stack.instruction_embedding(text, Some(&reader), &[])?;
         let reading = reading.unwrap_or_else(|| panic!("'{text}' should split"));

@@ -8,7 +8,7 @@
 # into that transformer's runs by session 53's reader (NAME_r) as NAME_w. A line whose reading
 # does not change scores the same under both readers (the same embedding, the same seeds).
 # Usage: results/session56/reader.sh NAME FOLDER OLD_BIN_DIR SET...
-#   (OLD_BIN_DIR holds session 55's read_clauses; results/session53/generalization_SET_NAME_r.json
+#   (OLD_BIN_DIR, e.g. runs/bin55 (binaries find MuJoCo two folders up), holds session 55's read_clauses; results/session53/generalization_SET_NAME_r.json
 #   must exist for every SET)
 #
 # The rule for this reader, set here before any of its results: with written52 (the default),

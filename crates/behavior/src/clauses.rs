@@ -610,6 +610,142 @@ pub fn labelled_clauses(text: &str, canonical: &str) -> Option<[(Part, String); 
     }
 }
 
+/// Words before a clause's verb that say nothing of which behavior it is ("please turn ...",
+/// "slowly back up").
+const BEFORE_VERB: [&str; 14] = [
+    "please",
+    "now",
+    "just",
+    "simply",
+    "kindly",
+    "then",
+    "and",
+    "next",
+    "finally",
+    "slowly",
+    "gently",
+    "carefully",
+    "quickly",
+    "immediately",
+];
+
+/// Clause starts (after [`BEFORE_VERB`] words) that say to stand still: "freeze for the
+/// blackout", "stop right on the line".
+const STOP_STARTS: [&str; 16] = [
+    "stop",
+    "freeze",
+    "halt",
+    "pause",
+    "wait",
+    "stand still",
+    "hold still",
+    "keep still",
+    "stay still",
+    "stay put",
+    "stand there",
+    "hold your position",
+    "hold position",
+    "come to a stop",
+    "come to a halt",
+    "come to a standstill",
+];
+
+/// Words that say travel forward or back: a clause that says one is no turn or stop on the spot
+/// whatever its verb ("two seconds of walking forward" said after "turn left for two seconds"
+/// takes the verb "turn").
+const TRAVEL_WORDS: [&str; 5] = ["forward", "forwards", "ahead", "backward", "backwards"];
+
+/// Stems of the verbs that, at a clause's start, say a turn on the spot: "turn to your left
+/// toward the pigpen".
+const TURN_VERBS: [&str; 5] = ["turn", "rotat", "spin", "pivot", "swivel"];
+
+/// Words that say a side-step ("side step" and "side-step" as two words too).
+const SIDEWAYS_WORDS: [&str; 8] = [
+    "sideways",
+    "sidestep",
+    "sidesteps",
+    "sidestepping",
+    "crab",
+    "crabwalk",
+    "sidle",
+    "sidling",
+];
+
+/// Stems of the words that say running, and of those that say walking.
+const RUN_STEMS: [&str; 4] = ["run", "jog", "sprint", "dash"];
+const WALK_STEMS: [&str; 4] = ["walk", "stroll", "ambl", "march"];
+
+/// Words that, just before a running word, say not to run ("no running", "don't jog").
+const NEGATIONS: [&str; 5] = ["no", "not", "t", "without", "never"];
+
+/// What a clause's own words say it is, beside its code: a clause of a composition is read as
+/// the nearest single instruction its words admit ([`WordCues::admits`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct WordCues {
+    /// It starts by saying to stand still ([`STOP_STARTS`]) and says no motion.
+    stop: bool,
+    /// It starts with a turning verb ([`TURN_VERBS`]) and says no travel.
+    turn: bool,
+    /// It says sideways ([`SIDEWAYS_WORDS`]).
+    sideways: bool,
+    /// It says running, not negated ([`RUN_STEMS`]).
+    run: bool,
+    /// It says walking ([`WALK_STEMS`]).
+    walk: bool,
+}
+
+impl WordCues {
+    /// The cues of `clause` (lower case, as [`split`] gives it).
+    fn of(clause: &str) -> Self {
+        let words: Vec<&str> = clause
+            .split(|c: char| !c.is_alphanumeric())
+            .filter(|word| !word.is_empty())
+            .collect();
+        let verb_at = words
+            .iter()
+            .position(|word| !BEFORE_VERB.contains(word))
+            .unwrap_or(words.len());
+        let from_verb = words[verb_at..].join(" ");
+        let starts = |start: &&str| {
+            from_verb
+                .strip_prefix(*start)
+                .is_some_and(|rest| rest.is_empty() || rest.starts_with(' '))
+        };
+        let said = |stems: &[&str], k: usize| stems.iter().any(|stem| words[k].starts_with(stem));
+        let negated = |k: usize| k > 0 && NEGATIONS.contains(&words[k - 1]);
+        let sideways = words.iter().any(|word| SIDEWAYS_WORDS.contains(word))
+            || words.windows(2).any(|pair| pair == ["side", "step"]);
+        let run = (0..words.len()).any(|k| said(&RUN_STEMS, k) && !negated(k));
+        let walk = (0..words.len()).any(|k| said(&WALK_STEMS, k));
+        let on_the_spot =
+            !(sideways || run || walk || words.iter().any(|word| TRAVEL_WORDS.contains(word)));
+        Self {
+            stop: on_the_spot && STOP_STARTS.iter().any(|start| starts(start)),
+            turn: on_the_spot
+                && words
+                    .get(verb_at)
+                    .is_some_and(|verb| TURN_VERBS.iter().any(|stem| verb.starts_with(stem))),
+            sideways,
+            run,
+            walk,
+        }
+    }
+
+    /// Whether a clause with these cues can be `part`: only a stop if it starts by saying to
+    /// stand still, only a turn if it starts with a turning verb (either of them only when it
+    /// says no travel, [`TRAVEL_WORDS`], walking, running or sideways), only a side-step if it says
+    /// sideways, not a walk forward if it says running and no walking, not a run if it says
+    /// walking and no running.
+    fn admits(self, part: &Part) -> bool {
+        let primitive = part.primitive;
+        !(self.stop && primitive != Primitive::Stop
+            || self.turn && !primitive.is_turn()
+            || self.sideways && !matches!(primitive, Primitive::StepLeft | Primitive::StepRight)
+            || self.run && !self.walk && primitive == Primitive::WalkForward
+            || self.walk && !self.run && primitive == Primitive::RunForward)
+    }
+}
+
 /// A clause read as a single instruction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClauseReading {
@@ -718,6 +854,20 @@ impl ClauseReader {
         })
     }
 
+    /// The clause `text` with `code` (its instruction code) read as the nearest single
+    /// instruction that `admits` and its words admit ([`WordCues`]), or, when its words admit
+    /// none of those, the nearest that `admits`; `None` when none does.
+    fn nearest_said(
+        &self,
+        text: &str,
+        code: &[f32],
+        admits: impl Fn(&Part) -> bool,
+    ) -> Option<ClauseReading> {
+        let cues = WordCues::of(text);
+        self.nearest(code, |part| admits(part) && cues.admits(part))
+            .or_else(|| self.nearest(code, admits))
+    }
+
     /// The clause with `code` (its instruction code) read as the nearest single instruction
     /// that `admits`; `None` when none does.
     fn nearest(&self, code: &[f32], admits: impl Fn(&Part) -> bool) -> Option<ClauseReading> {
@@ -764,14 +914,14 @@ impl ClauseReader {
         let turn = |part: &Part| part.primitive.is_turn();
         let translation_first = says_turn_direction(second.0)
             .then(|| {
-                self.nearest(first.1, translation)
-                    .zip(self.nearest(second.1, turn))
+                self.nearest_said(first.0, first.1, translation)
+                    .zip(self.nearest_said(second.0, second.1, turn))
             })
             .flatten();
         let turn_first = says_turn_direction(first.0)
             .then(|| {
-                self.nearest(first.1, turn)
-                    .zip(self.nearest(second.1, translation))
+                self.nearest_said(first.0, first.1, turn)
+                    .zip(self.nearest_said(second.0, second.1, translation))
             })
             .flatten();
         let total = |(a, b): &(ClauseReading, ClauseReading)| a.distance + b.distance;
@@ -814,8 +964,8 @@ impl ClauseReader {
                 self.read_parallel((&split.first, &first), (&split.second, &second))
             }
             Relation::Sequence | Relation::And => self
-                .nearest(&first, |_| true)
-                .zip(self.nearest(&second, |_| true)),
+                .nearest_said(&split.first, &first, |_| true)
+                .zip(self.nearest_said(&split.second, &second, |_| true)),
         };
         let Some((first, second)) = readings else {
             return Ok(None);
@@ -1130,6 +1280,38 @@ mod tests {
             compose(part(Stop, None), part(Stop, None), Relation::Sequence),
             Some("stop".into())
         );
+    }
+
+    #[test]
+    fn a_clause_is_read_as_what_its_words_admit() {
+        let stop = part(Primitive::Stop, None);
+        let turn_left = part(Primitive::TurnLeft, Some(Constraint::Steps(3)));
+        let step_left = part(Primitive::StepLeft, None);
+        let walk = part(Primitive::WalkForward, None);
+        let run = part(Primitive::RunForward, None);
+        let cases = [
+            ("stop right on the line", stop, step_left),
+            ("please freeze for the blackout", stop, walk),
+            ("turn to your left toward the pigpen", turn_left, step_left),
+            ("slowly rotate for three steps", turn_left, walk),
+            ("turn two seconds of walking forward", walk, run),
+            ("stop two seconds of walking", walk, run),
+            ("slide sideways to the left", step_left, walk),
+            ("side-step to your left", step_left, turn_left),
+            ("jog ahead along the path", run, walk),
+            ("slow down to a normal walk", walk, run),
+            ("walk on, no running", walk, run),
+        ];
+        for (clause, admitted, refused) in cases {
+            let cues = WordCues::of(clause);
+            assert!(cues.admits(&admitted), "'{clause}' should admit {admitted:?}");
+            assert!(!cues.admits(&refused), "'{clause}' should not admit {refused:?}");
+        }
+        // Words that say nothing admit everything; running and walking said together, both.
+        let nothing = WordCues::of("head over to the door");
+        assert!([stop, turn_left, step_left, walk, run].iter().all(|p| nothing.admits(p)));
+        let both = WordCues::of("walk at a jogging pace");
+        assert!(both.admits(&walk) && both.admits(&run));
     }
 
     #[test]

@@ -63,8 +63,54 @@ const OTHER_SUBJECTS: [&str; 20] = [
     "nobody",
 ];
 
-/// Conjunctions that start a clause about something else when another subject follows.
-const SUBORDINATORS: [&str; 7] = ["while", "until", "as", "when", "because", "like", "since"];
+/// Conjunctions (and "during") that start a clause about something else when another subject
+/// follows ("during the monologue").
+const SUBORDINATORS: [&str; 8] = [
+    "while", "until", "as", "when", "because", "like", "since", "during",
+];
+
+/// Words after a one-word subject that make it a clause about someone else ("so grandma can
+/// see you", "so dad has room").
+const AUXILIARIES: [&str; 12] = [
+    "can", "could", "will", "would", "won't", "may", "might", "is", "isn't", "has", "gets", "doesn't",
+];
+
+/// Starts of an aside to the robot that asks for no motion of this grammar: a warning ("mind the
+/// calf"), a heading kept ("keep facing the lens": the grammar's side-steps and straight walks
+/// keep the heading anyway) or leave for others ("let the dog sniff you").
+const ASIDES: [&str; 13] = [
+    "mind",
+    "watch out",
+    "watch your",
+    "careful",
+    "be careful",
+    "look out",
+    "keep facing",
+    "keep looking",
+    "let the",
+    "let them",
+    "let him",
+    "let her",
+    "let me",
+];
+
+/// Words that say which way to move or turn: a purpose said after one ("turn left so you're
+/// facing the barn") adds nothing to the command, while one after a bare "rotate" says which way.
+const DIRECTIONS: [&str; 13] = [
+    "left",
+    "right",
+    "leftward",
+    "rightward",
+    "clockwise",
+    "counterclockwise",
+    "forward",
+    "forwards",
+    "ahead",
+    "backward",
+    "backwards",
+    "back",
+    "sideways",
+];
 
 /// Words that start a clause saying what not to do ("and don't turn round"): a negation adds no
 /// motion to a command of this grammar.
@@ -76,9 +122,17 @@ fn starts_with_words(text: &str, start: &str) -> bool {
         .is_some_and(|rest| rest.is_empty() || rest.starts_with([' ', ',']))
 }
 
-/// Whether `clause` starts with a subject of its own ([`OTHER_SUBJECTS`] but "that"; with
-/// `robot`, "you" and the like too) or a negation.
+/// Whether `clause` starts with a subject of its own ([`OTHER_SUBJECTS`] but "that", or any one
+/// word before an [`AUXILIARIES`] verb: "grandma can"; with `robot`, "you" and the like too) or a
+/// negation.
 fn starts_with_subject_or_negation(clause: &str, robot: bool) -> bool {
+    let mut words = clause.split(' ');
+    if let (Some(subject), Some(verb)) = (words.next(), words.next())
+        && subject != "you"
+        && AUXILIARIES.contains(&verb)
+    {
+        return true;
+    }
     let robot_words: &[&str] = if robot {
         &["you", "you're", "you'll", "your", "that"]
     } else {
@@ -92,26 +146,40 @@ fn starts_with_subject_or_negation(clause: &str, robot: bool) -> bool {
         .any(|w| starts_with_words(clause, w))
 }
 
-/// Whether the clause starting at `rest` (after a space) says something besides the command: a
-/// statement, a negation, a purpose with another subject or a negation ("so the cart can
-/// pass", "so don't go any further"; "so you face the door" says where the robot ends up, and
-/// stays), or a subordinate clause about others ("while the geese cross").
-fn is_context(rest: &str, after_comma: bool) -> bool {
+/// Whether `text` has one of `words` as a word.
+fn says_any(text: &str, words: &[&str]) -> bool {
+    text.split(|c: char| !c.is_alphanumeric())
+        .any(|word| words.contains(&word))
+}
+
+/// Whether the clause starting at `rest` (after a space; `before` is the text before it) says
+/// something besides the command: a statement, a negation, an aside ([`ASIDES`], after a comma
+/// or "and"), a purpose with another subject or a negation ("so the cart can pass", "so don't
+/// go any further"), a purpose of the robot's after a direction ("turn left so you're facing
+/// the barn"; after a bare "rotate", "so you face the door" says which way, and stays), or a
+/// subordinate clause about others ("while the geese cross").
+fn is_context(before: &str, rest: &str, after_comma: bool) -> bool {
     let starts = |words: &[&str]| words.iter().any(|w| starts_with_words(rest, w));
-    if after_comma && starts(&STATEMENT_STARTS) {
+    if after_comma && (starts(&STATEMENT_STARTS) || starts(&ASIDES)) {
         return true;
     }
     if starts(&NEGATIONS)
         || ["and", "but"].iter().any(|conjunction| {
             rest.strip_prefix(conjunction)
                 .and_then(|r| r.strip_prefix(' '))
-                .is_some_and(|r| NEGATIONS.iter().any(|n| starts_with_words(r, n)))
+                .is_some_and(|r| {
+                    NEGATIONS
+                        .iter()
+                        .chain(&ASIDES)
+                        .any(|n| starts_with_words(r, n))
+                })
         })
     {
         return true;
     }
     if let Some(purpose) = rest.strip_prefix("so ") {
-        return starts_with_subject_or_negation(purpose, false);
+        return starts_with_subject_or_negation(purpose, false)
+            || starts_with_subject_or_negation(purpose, true) && says_any(before, &DIRECTIONS);
     }
     SUBORDINATORS.iter().any(|conjunction| {
         rest.strip_prefix(conjunction)
@@ -122,8 +190,9 @@ fn is_context(rest: &str, after_comma: bool) -> bool {
     })
 }
 
-/// `text` (as [`tidy`] leaves it) without what it says besides the command: a leading
-/// statement ("you're blocking the lift doors, back up") or reason before ", so" and a command
+/// `text` (as [`tidy`] leaves it) without what it says besides the command: a label before a
+/// colon ("big exit: dash ahead"), a leading statement ("you're blocking the lift doors, back
+/// up") or reason before ", so" and a command
 /// ("the gate's swinging in, so shift right"), and every clause that [`is_context`] up to the
 /// next comma ("back up, there's a bike coming", "shift right, and don't turn round", "stand
 /// still while the geese cross, then walk on"). A text that would be left empty is kept whole.
@@ -137,6 +206,11 @@ pub fn without_context(text: &str) -> String {
         }
         text = tail.to_string();
     }
+    if let Some((_, command)) = text.rsplit_once(": ")
+        && !command.is_empty()
+    {
+        text = command.to_string();
+    }
     if let Some(at) = text.find(", so ") {
         let command = &text[at + ", so ".len()..];
         if !command.is_empty() && !starts_with_subject_or_negation(command, true) {
@@ -148,7 +222,7 @@ pub fn without_context(text: &str) -> String {
         let space = at + offset;
         let after_comma = text[..space].ends_with(',');
         let rest = &text[space + 1..];
-        if space > 0 && is_context(rest, after_comma) {
+        if space > 0 && is_context(&text[..space], rest, after_comma) {
             let end = rest.find(", ").map_or(text.len(), |e| space + 1 + e);
             let kept = format!("{}{}", text[..space].trim_end_matches(','), &text[end..]);
             if !kept.trim().is_empty() {
@@ -341,6 +415,22 @@ mod tests {
             (
                 "halt, the sensors are ahead, so don't go any further",
                 "halt, the sensors are ahead",
+            ),
+            (
+                "turn in place to your left so you're facing the barn",
+                "turn in place to your left",
+            ),
+            ("turn to your left so grandma can see you", "turn to your left"),
+            (
+                "back out of the stall, two steps, and mind the calf",
+                "back out of the stall, two steps",
+            ),
+            ("sidestep to your left and keep facing the lens", "sidestep to your left"),
+            ("hold still for one second and let the dog sniff you", "hold still for one second"),
+            ("running test: jog ahead for six steps", "jog ahead for six steps"),
+            (
+                "turn left for six steps during the monologue",
+                "turn left for six steps",
             ),
         ] {
             assert_eq!(without_context(text), command, "'{text}'");
