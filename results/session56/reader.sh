@@ -5,11 +5,12 @@
 # walk, "a normal walk" not a run) against session 53's, for one transformer, on every
 # paraphrase set: the lines whose reading changes (read_clauses with both binaries) are rerun with
 # this session's eval_generalization --lines (the seeds of a run of the whole set) and merged
-# into that transformer's runs by session 53's reader (NAME_r) as NAME_w. A line whose reading
+# into that transformer's runs by session 53's reader (NAME_r, or BASE) as NAME_w. A line whose reading
 # does not change scores the same under both readers (the same embedding, the same seeds).
-# Usage: results/session56/reader.sh NAME FOLDER OLD_BIN_DIR SET...
-#   (OLD_BIN_DIR, e.g. runs/bin55 (binaries find MuJoCo two folders up), holds session 55's read_clauses; results/session53/generalization_SET_NAME_r.json
-#   must exist for every SET)
+# Usage: [BASE=RUN] results/session56/reader.sh NAME FOLDER OLD_BIN_DIR SET...
+#   (OLD_BIN_DIR, e.g. runs/bin55 (binaries find MuJoCo two folders up), holds session 55's read_clauses;
+#   results/session53/ or session56/generalization_SET_RUN.json must exist for every SET, RUN being
+#   BASE, by default NAME_r)
 #
 # The rule for this reader, set here before any of its results: with written52 (the default),
 # it ships if dev53 gains more than one standard error per line, dev52 and the older development
@@ -31,7 +32,7 @@ old = json.load(open('runs/read_old_$set.json'))['lines']
 new = json.load(open('runs/read_new_$set.json'))['lines']
 print(','.join(str(k + 1) for k, (a, b) in enumerate(zip(old, new))
                if (a['reading_form'], a['read_as']) != (b['reading_form'], b['read_as'])))")
-  base=results/session53/generalization_${set}_${name}_r.json
+  base=$(ls results/session5[36]/generalization_${set}_${BASE:-${name}_r}.json | tail -1)
   merged=results/session56/generalization_${set}_${name}_w.json
   if [ -z "$lines" ]; then
     cp "$base" "$merged"
