@@ -43,7 +43,7 @@ out=${OUT_DIR:-runs/${name}_s40}
 options=(--written-wordings assets/language/written52.jsonl --written-wordings assets/language/written53.jsonl)
 [[ "${1:-}" = *b ]] && options+=(--written-wordings assets/language/written53b.jsonl)
 [[ "${1:-}" = a* ]] && options+=(--canonical-anchors)
-[ -e "$out/behavior.safetensors" ] && [ "$(tail -n +2 "$out/distillation.csv" | wc -l)" -ge 4 ] ||
+[ -e "$out/behavior.safetensors" ] && [ "$(tail -n +2 "$out/distillation.csv" | wc -l)" -ge 5 ] ||
   ./target/release/examples/distill_instructions \
     --behavior assets/behavior/ensemble45 --out "$out" \
     --compositions 3000 --parallel-compositions 600 --wordings 8 --broad-wordings 0 \
