@@ -41,10 +41,13 @@ pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 /// turning" and runs "at top speed", their weights averaged and not taken back
 /// (`assets/behavior/ensemble45`); since session 52 that soup's encoder also taught 757
 /// paraphrases of the single instructions written blind, every generator wording keeping its
-/// code (`distill_instructions --written-wordings --keep-wide-codes`, `assets/behavior/written52`).
+/// code (`distill_instructions --written-wordings --keep-wide-codes`, `assets/behavior/written52`);
+/// since session 56 taught 1,632 more written lines as well (commands in context and two-move
+/// commands, clause by clause) with every canonical composition of the grammar kept at its code
+/// (`--canonical-anchors`, `assets/behavior/written53ab`).
 /// The shipped detectors, trained on mean-pooled embeddings, read its embeddings' mean block
 /// ([`GateArgs::config`]).
-pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/written52";
+pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/written53ab";
 
 /// The command-line options that pick the stack, shared by the protocol examples.
 #[derive(Debug, Clone, clap::Args)]

@@ -720,7 +720,7 @@ impl WordCues {
         let on_the_spot =
             !(sideways || run || walk || words.iter().any(|word| TRAVEL_WORDS.contains(word)));
         Self {
-            stop: on_the_spot && STOP_STARTS.iter().any(|start| starts(start)),
+            stop: on_the_spot && STOP_STARTS.iter().any(starts),
             turn: on_the_spot
                 && words
                     .get(verb_at)
@@ -1304,12 +1304,22 @@ mod tests {
         ];
         for (clause, admitted, refused) in cases {
             let cues = WordCues::of(clause);
-            assert!(cues.admits(&admitted), "'{clause}' should admit {admitted:?}");
-            assert!(!cues.admits(&refused), "'{clause}' should not admit {refused:?}");
+            assert!(
+                cues.admits(&admitted),
+                "'{clause}' should admit {admitted:?}"
+            );
+            assert!(
+                !cues.admits(&refused),
+                "'{clause}' should not admit {refused:?}"
+            );
         }
         // Words that say nothing admit everything; running and walking said together, both.
         let nothing = WordCues::of("head over to the door");
-        assert!([stop, turn_left, step_left, walk, run].iter().all(|p| nothing.admits(p)));
+        assert!(
+            [stop, turn_left, step_left, walk, run]
+                .iter()
+                .all(|p| nothing.admits(p))
+        );
         let both = WordCues::of("walk at a jogging pace");
         assert!(both.admits(&walk) && both.admits(&run));
     }

@@ -72,7 +72,8 @@ const SUBORDINATORS: [&str; 8] = [
 /// Words after a one-word subject that make it a clause about someone else ("so grandma can
 /// see you", "so dad has room").
 const AUXILIARIES: [&str; 12] = [
-    "can", "could", "will", "would", "won't", "may", "might", "is", "isn't", "has", "gets", "doesn't",
+    "can", "could", "will", "would", "won't", "may", "might", "is", "isn't", "has", "gets",
+    "doesn't",
 ];
 
 /// Starts of an aside to the robot that asks for no motion of this grammar: a warning ("mind the
@@ -420,14 +421,26 @@ mod tests {
                 "turn in place to your left so you're facing the barn",
                 "turn in place to your left",
             ),
-            ("turn to your left so grandma can see you", "turn to your left"),
+            (
+                "turn to your left so grandma can see you",
+                "turn to your left",
+            ),
             (
                 "back out of the stall, two steps, and mind the calf",
                 "back out of the stall, two steps",
             ),
-            ("sidestep to your left and keep facing the lens", "sidestep to your left"),
-            ("hold still for one second and let the dog sniff you", "hold still for one second"),
-            ("running test: jog ahead for six steps", "jog ahead for six steps"),
+            (
+                "sidestep to your left and keep facing the lens",
+                "sidestep to your left",
+            ),
+            (
+                "hold still for one second and let the dog sniff you",
+                "hold still for one second",
+            ),
+            (
+                "running test: jog ahead for six steps",
+                "jog ahead for six steps",
+            ),
             (
                 "turn left for six steps during the monologue",
                 "turn left for six steps",
