@@ -179,11 +179,15 @@ const TURN_DIRECTIONS: [&str; 11] = [
     "starboard",
 ];
 
+/// Whether `text` has one of `words` as a word.
+pub(crate) fn says_any(text: &str, words: &[&str]) -> bool {
+    text.split(|c: char| !c.is_alphanumeric())
+        .any(|word| words.contains(&word))
+}
+
 /// Whether `clause` says a direction a turn can go.
 fn says_turn_direction(clause: &str) -> bool {
-    clause
-        .split(|c: char| !c.is_alphanumeric())
-        .any(|word| TURN_DIRECTIONS.contains(&word))
+    says_any(clause, &TURN_DIRECTIONS)
 }
 
 /// Words at the end of an instruction or a clause that say nothing about the behavior (and,
@@ -676,11 +680,11 @@ const RUN_STEMS: [&str; 4] = ["run", "jog", "sprint", "dash"];
 const WALK_STEMS: [&str; 4] = ["walk", "stroll", "ambl", "march"];
 
 /// Words that, just before a running word, say not to run ("no running", "don't jog").
-const NEGATIONS: [&str; 5] = ["no", "not", "t", "without", "never"];
+const RUN_NEGATIONS: [&str; 5] = ["no", "not", "t", "without", "never"];
 
 /// What a clause's own words say it is, beside its code: a clause of a composition is read as
 /// the nearest single instruction its words admit ([`WordCues::admits`]).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 struct WordCues {
     /// It starts by saying to stand still ([`STOP_STARTS`]) and says no motion.
     stop: bool,
@@ -712,13 +716,12 @@ impl WordCues {
                 .is_some_and(|rest| rest.is_empty() || rest.starts_with(' '))
         };
         let said = |stems: &[&str], k: usize| stems.iter().any(|stem| words[k].starts_with(stem));
-        let negated = |k: usize| k > 0 && NEGATIONS.contains(&words[k - 1]);
-        let sideways = words.iter().any(|word| SIDEWAYS_WORDS.contains(word))
+        let negated = |k: usize| k > 0 && RUN_NEGATIONS.contains(&words[k - 1]);
+        let sideways = says_any(clause, &SIDEWAYS_WORDS)
             || words.windows(2).any(|pair| pair == ["side", "step"]);
         let run = (0..words.len()).any(|k| said(&RUN_STEMS, k) && !negated(k));
         let walk = (0..words.len()).any(|k| said(&WALK_STEMS, k));
-        let on_the_spot =
-            !(sideways || run || walk || words.iter().any(|word| TRAVEL_WORDS.contains(word)));
+        let on_the_spot = !(sideways || run || walk || says_any(clause, &TRAVEL_WORDS));
         Self {
             stop: on_the_spot && STOP_STARTS.iter().any(starts),
             turn: on_the_spot

@@ -10,7 +10,7 @@
 //! (`assets/language/paraphrases_dev52.jsonl` and the earlier development sets); words the
 //! wide banks already teach ("spin", "sidle", "clockwise") are not in it.
 
-use crate::clauses::tidy;
+use crate::clauses::{says_any, tidy};
 
 /// `text` in the form the stack reads a command in: [`tidy`], [`without_context`], then
 /// [`in_taught_words`] ("Slide over to port, please!" as "sidestep over to the left, please";
@@ -145,12 +145,6 @@ fn starts_with_subject_or_negation(clause: &str, robot: bool) -> bool {
         .chain(robot_words)
         .chain(&NEGATIONS)
         .any(|w| starts_with_words(clause, w))
-}
-
-/// Whether `text` has one of `words` as a word.
-fn says_any(text: &str, words: &[&str]) -> bool {
-    text.split(|c: char| !c.is_alphanumeric())
-        .any(|word| words.contains(&word))
 }
 
 /// Whether the clause starting at `rest` (after a space; `before` is the text before it) says
