@@ -7,7 +7,9 @@
 # this session's eval_generalization --lines (the seeds of a run of the whole set) and merged
 # into that transformer's runs by session 53's reader (NAME_r, or BASE) as NAME_w. A line whose reading
 # does not change scores the same under both readers (the same embedding, the same seeds).
-# Usage: [BASE=RUN] results/session56/reader.sh NAME FOLDER OLD_BIN_DIR SET...
+# Usage: [BASE=RUN] [OUT=DIR] results/session56/reader.sh NAME FOLDER OLD_BIN_DIR SET...
+#   (output DIR/generalization_SET_NAME_w.json, DIR results/session56 unless OUT is set; session
+#   57 reused this script with OUT=results/session57 for its reader against session 56's)
 #   (OLD_BIN_DIR, e.g. runs/bin55 (binaries find MuJoCo two folders up), holds session 55's read_clauses;
 #   results/session53/ or session56/generalization_SET_RUN.json must exist for every SET, RUN being
 #   BASE, by default NAME_r)
@@ -19,7 +21,7 @@
 # fresh53c) are reported either way and take no part in it.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-name=$1 folder=$2 old=$3
+name=$1 folder=$2 old=$3 out=${OUT:-results/session56}
 shift 3
 for set in "$@"; do
   file=assets/language/paraphrases_$set.jsonl
@@ -32,8 +34,8 @@ old = json.load(open('runs/read_old_$set.json'))['lines']
 new = json.load(open('runs/read_new_$set.json'))['lines']
 print(','.join(str(k + 1) for k, (a, b) in enumerate(zip(old, new))
                if (a['reading_form'], a['read_as']) != (b['reading_form'], b['read_as'])))")
-  base=$(ls results/session5[36]/generalization_${set}_${BASE:-${name}_r}.json | tail -1)
-  merged=results/session56/generalization_${set}_${name}_w.json
+  base=$(ls results/session5[3-9]/generalization_${set}_${BASE:-${name}_r}.json | tail -1)
+  merged=$out/generalization_${set}_${name}_w.json
   if [ -z "$lines" ]; then
     cp "$base" "$merged"
     echo "$set: no reading changes"
