@@ -5,7 +5,9 @@ Per set and per group: accuracy per category, overall, and the paired gain per l
 standard error. The rule sets of results/session53/written.sh first (dev53, dev52, the twelve
 unseen sets of session 52), then the blind test sets (fresh52b, fresh53, fresh53c) and the rest.
 
-A run NAME of set S is results/session56/, session54/ or session53/generalization_S_NAME.json, else session 52's.
+A run NAME of set S is results/session57/, session56/, session54/ or
+session53/generalization_S_NAME.json, else session 52's. Session 57 added its development set
+dev57 and its blind test set fresh57.
 
 Usage: results/session53/compare.py BEFORE AFTER   (e.g. written52 written53)
 """
@@ -23,7 +25,7 @@ CATEGORIES = ["Primitive", "Constrained", "Composition"]
 
 
 def load(s, name):
-    for session in ("session56", "session54", "session53", "session52"):
+    for session in ("session57", "session56", "session54", "session53", "session52"):
         path = f"results/{session}/generalization_{s}_{name}.json"
         if os.path.exists(path):
             return json.load(open(path))["lines"]
@@ -68,7 +70,7 @@ def compare(name, sets):
 
 
 print(f"{BEFORE} -> {AFTER}")
-for s in ["dev53", "dev52"] + UNSEEN + TEST + DEV:
+for s in ["dev57", "dev53", "dev52"] + UNSEEN + TEST + ["fresh57"] + DEV:
     compare(f"{s:8s}", [s])
 compare("the twelve unseen sets", UNSEEN)
 run = [s for s in UNSEEN if load(s, BEFORE) is not None and load(s, AFTER) is not None]
@@ -76,4 +78,5 @@ if 0 < len(run) < len(UNSEEN):
     compare(f"the {len(run)} unseen sets run so far ({', '.join(run)})", run)
 compare("the blind test sets", TEST)
 compare("the fifteen unseen sets", UNSEEN + TEST)
+compare("the four test sets (fresh57 and the three above)", TEST + ["fresh57"])
 compare("all twenty-one sets", UNSEEN + TEST + DEV + ["dev52", "dev53"])

@@ -32,17 +32,22 @@
 # (distill_instructions --canonical-anchors); its rule is in results/session54/written_a.sh.
 # With the argument ab (session 56): written53ab, written53b's lines with written53a's canonical
 # anchors; its rule is in results/session56/written_ab.sh.
-# Usage: [OUT_DIR=DIR] results/session53/written.sh [a|b|ab]   (output runs/written53_s40,
+# With the argument 57 (session 57): written57, written53ab's recipe with written57's 800 lines
+# (written blind, how a move is to be done and commands in context) taught as well; its rule is
+# in results/session57/written57.sh, and its loss curve and unsplit lines go to results/session57.
+# Usage: [OUT_DIR=DIR] results/session53/written.sh [a|b|ab|57]   (output runs/written53_s40,
 # runs/written53a_s40, runs/written53b_s40 or runs/written53ab_s40 unless OUT_DIR is set; a second run to another DIR
 # checks that training is bit for bit the same: cmp the two behavior.safetensors)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-case ${1:-} in '' | a | b | ab) ;; *) echo "usage: $0 [a|b|ab]" >&2; exit 1 ;; esac
-name=written53${1:-}
+case ${1:-} in '' | a | b | ab | 57) ;; *) echo "usage: $0 [a|b|ab|57]" >&2; exit 1 ;; esac
+name=written53${1:-} record=results/session53
+[ "${1:-}" = 57 ] && name=written57 record=results/session57
 out=${OUT_DIR:-runs/${name}_s40}
 options=(--written-wordings assets/language/written52.jsonl --written-wordings assets/language/written53.jsonl)
-[[ "${1:-}" = *b ]] && options+=(--written-wordings assets/language/written53b.jsonl)
-[[ "${1:-}" = a* ]] && options+=(--canonical-anchors)
+[[ "${1:-}" = *b || "${1:-}" = 57 ]] && options+=(--written-wordings assets/language/written53b.jsonl)
+[[ "${1:-}" = a* || "${1:-}" = 57 ]] && options+=(--canonical-anchors)
+[ "${1:-}" = 57 ] && options+=(--written-wordings assets/language/written57.jsonl)
 [ -e "$out/behavior.safetensors" ] && [ "$(tail -n +2 "$out/distillation.csv" | wc -l)" -ge 5 ] ||
   ./target/release/examples/distill_instructions \
     --behavior assets/behavior/ensemble45 --out "$out" \
@@ -51,5 +56,5 @@ options=(--written-wordings assets/language/written52.jsonl --written-wordings a
     --learning-rate 3e-4 --probe-weight 1.0 --embedding-cache runs/cache40.bin \
     --seed 40 --order-aware-pooling --keep-wide-codes \
     "${options[@]}" --written-repeats 8
-cp "$out/distillation.csv" results/session53/${name}_s40_distillation.csv
-cp "$out/written_unsplit.txt" results/session53/${name}_unsplit.txt
+cp "$out/distillation.csv" $record/${name}_s40_distillation.csv
+cp "$out/written_unsplit.txt" $record/${name}_unsplit.txt

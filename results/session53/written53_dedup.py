@@ -9,8 +9,10 @@ one outside the grammar.
 Usage (from the repository root):
   results/session53/written53_dedup.py written53 people context pairs
   results/session53/written53_dedup.py written53b week scenes
+  RAW=results/session57/written57_raw results/session53/written53_dedup.py written57 single pairs
 """
 import glob
+import os
 import json
 import re
 import sys
@@ -27,7 +29,7 @@ files = glob.glob("assets/language/paraphrases*.jsonl") + [
 seen = {norm(json.loads(l)["text"]) for f in files for l in open(f) if l.strip()}
 kept, dropped = [], 0
 for name in names:
-    for line in open(f"results/session53/written53_raw_{name}.jsonl"):
+    for line in open(f"{os.environ.get('RAW', 'results/session53/written53_raw')}_{name}.jsonl"):
         if not line.strip():
             continue
         d = json.loads(line)

@@ -193,7 +193,7 @@ fn says_turn_direction(clause: &str) -> bool {
 /// Words at the end of an instruction or a clause that say nothing about the behavior (and,
 /// for [`clause`] and [`without_fillers`], the paraphrase generator's manners that keep a
 /// heading, " without turning", which only single commands and sequences take).
-const TRAILING_FILLERS: [&str; 11] = [
+const TRAILING_FILLERS: [&str; 13] = [
     " nice and slow",
     " nice and easy",
     " nice and steady",
@@ -201,6 +201,8 @@ const TRAILING_FILLERS: [&str; 11] = [
     " as you go",
     " as you move",
     " as you do so",
+    " as you do that",
+    " as you do it",
     " as you do",
     " while you do",
     " along the way",
@@ -468,7 +470,9 @@ fn earliest_connective(text: &str) -> Option<(&str, &str, Join)> {
 /// The two clauses of `text` and how they are joined, or `None` when it names one command (no
 /// connective, or an empty side). Connectives are the paraphrase generator's and
 /// [`CONNECTIVES`]; a plain "and" is [`Relation::Parallel`] before a [`together_endings`]
-/// ending, [`Relation::Sequence`] before a [`SEQUENCE_ENDINGS`] one, else [`Relation::And`].
+/// ending, [`Relation::Sequence`] before a [`SEQUENCE_ENDINGS`] one, else [`Relation::And`];
+/// without an "and", a "but" between a turn and a clause that says none, neither negated, is
+/// [`Relation::And`] too ("sidestep left but rotate right").
 pub fn split(text: &str) -> Option<ClauseSplit> {
     let text = without_fillers(tidy(text));
     if let Some(split) = leading_clause(&text) {
@@ -488,13 +492,18 @@ pub fn split(text: &str) -> Option<ClauseSplit> {
         };
         return joined(before, after, join, relation);
     }
-    let (before, after) = text.split_once(" and ")?;
-    let relation = if together_endings().iter().any(|end| after.ends_with(end)) {
-        Relation::Parallel
-    } else {
-        Relation::And
-    };
-    joined(before, after, Join::Parallel, relation)
+    if let Some((before, after)) = text.split_once(" and ") {
+        let relation = if together_endings().iter().any(|end| after.ends_with(end)) {
+            Relation::Parallel
+        } else {
+            Relation::And
+        };
+        return joined(before, after, Join::Parallel, relation);
+    }
+    let (before, after) = text.split_once(" but ")?;
+    let one_turn = says_turn(before) != says_turn(after);
+    let negated = says_any(before, &NEGATING_WORDS) || says_any(after, &NEGATING_WORDS);
+    (one_turn && !negated).then(|| joined(before, after, Join::Parallel, Relation::And))?
 }
 
 /// The verb alone where it names the primitive: the grammar says "run" for running forward,
@@ -679,8 +688,9 @@ const SIDEWAYS_WORDS: [&str; 8] = [
 const RUN_STEMS: [&str; 4] = ["run", "jog", "sprint", "dash"];
 const WALK_STEMS: [&str; 4] = ["walk", "stroll", "ambl", "march"];
 
-/// Words that, just before a running word, say not to run ("no running", "don't jog").
-const RUN_NEGATIONS: [&str; 5] = ["no", "not", "t", "without", "never"];
+/// Words that say not to ("no running", "don't jog", "but don't turn"): just before a running
+/// word they say not to run, and a "but" with one in either side joins no two moves.
+const NEGATING_WORDS: [&str; 5] = ["no", "not", "t", "without", "never"];
 
 /// What a clause's own words say it is, beside its code: a clause of a composition is read as
 /// the nearest single instruction its words admit ([`WordCues::admits`]).
@@ -716,7 +726,7 @@ impl WordCues {
                 .is_some_and(|rest| rest.is_empty() || rest.starts_with(' '))
         };
         let said = |stems: &[&str], k: usize| stems.iter().any(|stem| words[k].starts_with(stem));
-        let negated = |k: usize| k > 0 && RUN_NEGATIONS.contains(&words[k - 1]);
+        let negated = |k: usize| k > 0 && NEGATING_WORDS.contains(&words[k - 1]);
         let sideways = says_any(clause, &SIDEWAYS_WORDS)
             || words.windows(2).any(|pair| pair == ["side", "step"]);
         let run = (0..words.len()).any(|k| said(&RUN_STEMS, k) && !negated(k));
@@ -1185,6 +1195,18 @@ mod tests {
                 Parallel,
             ),
             ("go forward and bear right", "go forward", "bear right", And),
+            (
+                "slide left but rotate to your right as you do it",
+                "slide left",
+                "rotate to your right",
+                And,
+            ),
+            (
+                "back up and rotate left as you do that",
+                "back up",
+                "rotate left",
+                And,
+            ),
         ];
         for (text, first, second, relation) in cases {
             assert_eq!(
@@ -1217,6 +1239,8 @@ mod tests {
             "stand still for a while",
             "lasting 3 seconds, shimmy left",
             "spin clockwise in place, nice and slow",
+            "slide right but don't turn your body",
+            "advance, but mind the rebar sticking out on the left",
             "and",
             "",
         ] {
