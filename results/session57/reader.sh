@@ -3,7 +3,9 @@
 # written53ab. Two changes: "as you do it" and "as you do that" end a clause as "as you do so"
 # does (a filler, not the connective "as you"), and, in a text with no "and", a "but" between a
 # clause that says a turn and one that says none, neither negated, joins two moves as a plain
-# "and" does ("sidestep left but rotate to your right as you do it"). Only the lines whose
+# "and" does ("sidestep left but rotate to your right as you do it"), where both clauses say a
+# direction (not "like a pirouette but slow", a training line of written57 read before any
+# result, which this condition was added for). Only the lines whose
 # reading changes are rerun (results/session56/reader.sh), merged into session 56's runs of
 # written53ab (written53ab_w; dev57 and fresh57 run in this session with session 56's
 # binaries, runs/bin56).

@@ -17,6 +17,7 @@ use candle_core::{Device, Tensor};
 
 use crate::augment;
 use crate::grammar::Primitive;
+use crate::lexicon;
 use crate::paraphrase::{self, Part, Shape, Vocabulary};
 use crate::training::{BehaviorError, TrainedBehavior};
 use crate::{Category, generator, parse};
@@ -471,8 +472,9 @@ fn earliest_connective(text: &str) -> Option<(&str, &str, Join)> {
 /// connective, or an empty side). Connectives are the paraphrase generator's and
 /// [`CONNECTIVES`]; a plain "and" is [`Relation::Parallel`] before a [`together_endings`]
 /// ending, [`Relation::Sequence`] before a [`SEQUENCE_ENDINGS`] one, else [`Relation::And`];
-/// without an "and", a "but" between a turn and a clause that says none, neither negated, is
-/// [`Relation::And`] too ("sidestep left but rotate right").
+/// without an "and", a "but" between a turn and a clause that says none, each saying a
+/// direction and neither negated, is [`Relation::And`] too ("sidestep left but rotate right";
+/// not "pirouette right, but slow").
 pub fn split(text: &str) -> Option<ClauseSplit> {
     let text = without_fillers(tidy(text));
     if let Some(split) = leading_clause(&text) {
@@ -502,8 +504,12 @@ pub fn split(text: &str) -> Option<ClauseSplit> {
     }
     let (before, after) = text.split_once(" but ")?;
     let one_turn = says_turn(before) != says_turn(after);
+    let directed = [before, after]
+        .iter()
+        .all(|side| says_any(side, &lexicon::DIRECTIONS));
     let negated = says_any(before, &NEGATING_WORDS) || says_any(after, &NEGATING_WORDS);
-    (one_turn && !negated).then(|| joined(before, after, Join::Parallel, Relation::And))?
+    (one_turn && directed && !negated)
+        .then(|| joined(before, after, Join::Parallel, Relation::And))?
 }
 
 /// The verb alone where it names the primitive: the grammar says "run" for running forward,
@@ -1241,6 +1247,7 @@ mod tests {
             "spin clockwise in place, nice and slow",
             "slide right but don't turn your body",
             "advance, but mind the rebar sticking out on the left",
+            "turn to the right in place, like a pirouette but slow",
             "and",
             "",
         ] {

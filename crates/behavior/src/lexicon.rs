@@ -97,7 +97,7 @@ const ASIDES: [&str; 13] = [
 
 /// Words that say which way to move or turn: a purpose said after one ("turn left so you're
 /// facing the barn") adds nothing to the command, while one after a bare "rotate" says which way.
-const DIRECTIONS: [&str; 13] = [
+pub(crate) const DIRECTIONS: [&str; 13] = [
     "left",
     "right",
     "leftward",
