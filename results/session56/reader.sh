@@ -9,7 +9,8 @@
 # does not change scores the same under both readers (the same embedding, the same seeds).
 # Usage: [BASE=RUN] [OUT=DIR] results/session56/reader.sh NAME FOLDER OLD_BIN_DIR SET...
 #   (output DIR/generalization_SET_NAME_w.json, DIR results/session56 unless OUT is set; session
-#   57 reused this script with OUT=results/session57 for its reader against session 56's)
+#   57 reused this script with OUT=results/session57 for its readers, and NEW=DIR for binaries
+#   built elsewhere than target/release/examples)
 #   (OLD_BIN_DIR, e.g. runs/bin55 (binaries find MuJoCo two folders up), holds session 55's read_clauses;
 #   results/session53/ or session56/generalization_SET_RUN.json must exist for every SET, RUN being
 #   BASE, by default NAME_r)
@@ -21,13 +22,13 @@
 # fresh53c) are reported either way and take no part in it.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-name=$1 folder=$2 old=$3 out=${OUT:-results/session56}
+name=$1 folder=$2 old=$3 out=${OUT:-results/session56} new=${NEW:-target/release/examples}
 shift 3
 for set in "$@"; do
   file=assets/language/paraphrases_$set.jsonl
   [ "$set" = dev ] && file=assets/language/paraphrases.jsonl
   "$old/read_clauses" --behavior "$folder" --commands "$file" --json "runs/read_old_$set.json" > /dev/null 2>&1
-  target/release/examples/read_clauses --behavior "$folder" --commands "$file" --json "runs/read_new_$set.json" > /dev/null 2>&1
+  "$new/read_clauses" --behavior "$folder" --commands "$file" --json "runs/read_new_$set.json" > /dev/null 2>&1
   lines=$(python3 -c "
 import json
 old = json.load(open('runs/read_old_$set.json'))['lines']
@@ -41,7 +42,7 @@ print(','.join(str(k + 1) for k, (a, b) in enumerate(zip(old, new))
     echo "$set: no reading changes"
     continue
   fi
-  target/release/examples/eval_generalization --behavior "$folder" --commands "$file" \
+  "$new/eval_generalization" --behavior "$folder" --commands "$file" \
     --trials 8 --read-clauses --lines "$lines" --json "runs/lines_${set}_$name.json" > /dev/null 2>&1
   python3 results/session53/merge_lines.py "$base" "runs/lines_${set}_$name.json" "$merged"
   echo "$set: lines $lines rerun"

@@ -71,9 +71,9 @@ const SUBORDINATORS: [&str; 8] = [
 
 /// Words after a one-word subject that make it a clause about someone else ("so grandma can
 /// see you", "so dad has room").
-const AUXILIARIES: [&str; 12] = [
+const AUXILIARIES: [&str; 14] = [
     "can", "could", "will", "would", "won't", "may", "might", "is", "isn't", "has", "gets",
-    "doesn't",
+    "doesn't", "wants", "needs",
 ];
 
 /// Starts of an aside to the robot that asks for no motion of this grammar: a warning ("mind the
@@ -147,15 +147,27 @@ fn starts_with_subject_or_negation(clause: &str, robot: bool) -> bool {
         .any(|w| starts_with_words(clause, w))
 }
 
+/// Whether `clause`, said after a comma, tells what someone else does or wants: it starts with
+/// a subject of its own ([`starts_with_subject_or_negation`], or a name with "'s" before an
+/// "-ing" verb: "dave's calling you") and asks nothing of the robot ("i want you to turn left"
+/// does). "The gate agent wants to scan your badge", "we need this lane clear".
+fn tells_of_others(clause: &str) -> bool {
+    let mut words = clause.split(' ');
+    let (first, second) = (words.next().unwrap_or(""), words.next().unwrap_or(""));
+    let named = first.ends_with("'s") && first != "let's" && second.ends_with("ing");
+    (named || starts_with_subject_or_negation(clause, false)) && !clause.contains(" you to ")
+}
+
 /// Whether the clause starting at `rest` (after a space; `before` is the text before it) says
-/// something besides the command: a statement, a negation, an aside ([`ASIDES`], after a comma
+/// something besides the command: a statement or what others do or want (after a comma), a
+/// negation, an aside ([`ASIDES`], after a comma
 /// or "and"), a purpose with another subject or a negation ("so the cart can pass", "so don't
 /// go any further"), a purpose of the robot's after a direction ("turn left so you're facing
 /// the barn"; after a bare "rotate", "so you face the door" says which way, and stays), or a
 /// subordinate clause about others ("while the geese cross").
 fn is_context(before: &str, rest: &str, after_comma: bool) -> bool {
     let starts = |words: &[&str]| words.iter().any(|w| starts_with_words(rest, w));
-    if after_comma && (starts(&STATEMENT_STARTS) || starts(&ASIDES)) {
+    if after_comma && (starts(&STATEMENT_STARTS) || starts(&ASIDES) || tells_of_others(rest)) {
         return true;
     }
     if starts(&NEGATIONS)
@@ -409,7 +421,23 @@ mod tests {
             ("walk forward because i said so", "walk forward"),
             (
                 "halt, the sensors are ahead, so don't go any further",
-                "halt, the sensors are ahead",
+                "halt",
+            ),
+            (
+                "please turn right in place, the gate agent wants to scan your badge",
+                "please turn right in place",
+            ),
+            (
+                "swing round to the right in place, dave's calling you from the paint booth",
+                "swing round to the right in place",
+            ),
+            (
+                "three steps to the left, we need this lane clear, thanks",
+                "three steps to the left, thanks",
+            ),
+            (
+                "walk up to the window, please, lorraine wants a word",
+                "walk up to the window, please",
             ),
             (
                 "turn in place to your left so you're facing the barn",
@@ -455,6 +483,8 @@ mod tests {
             "turn right until you face the door",
             "turn so you face more to the left",
             "rotate, so you're facing the barn",
+            "stop there, i want you to turn left",
+            "let's go, walking forward",
             "there's a wall",
             "",
         ] {
