@@ -44,10 +44,12 @@ pub const DEFAULT_POLICY: &str = "assets/policy/ppo_finetune_averaged";
 /// code (`distill_instructions --written-wordings --keep-wide-codes`, `assets/behavior/written52`);
 /// since session 56 taught 1,632 more written lines as well (commands in context and two-move
 /// commands, clause by clause) with every canonical composition of the grammar kept at its code
-/// (`--canonical-anchors`, `assets/behavior/written53ab`).
+/// (`--canonical-anchors`, `assets/behavior/written53ab`); since session 57 taught 795 more
+/// written lines too (how a move is to be done, two-move commands in context;
+/// `assets/behavior/written57`).
 /// The shipped detectors, trained on mean-pooled embeddings, read its embeddings' mean block
 /// ([`GateArgs::config`]).
-pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/written53ab";
+pub const DEFAULT_BEHAVIOR: &str = "assets/behavior/written57";
 
 /// The command-line options that pick the stack, shared by the protocol examples.
 #[derive(Debug, Clone, clap::Args)]

@@ -8,7 +8,7 @@
 //! costs in the batched evaluations.
 //!
 //! `default_stack/{as_trained,f32_kernel,f16_kernel,int8_kernel}` is the same full tick for the
-//! default stack as the robot runs it (`assets/behavior/written53ab`: one-tick attention, no
+//! default stack as the robot runs it (`assets/behavior/written57`: one-tick attention, no
 //! layer norms, the progress code, 768-d order-aware embeddings; `assets/policy/ppo_finetune_averaged`:
 //! the mirror-averaged GRU): the transformer as trained (candle), and its weights on the few-row
 //! kernel in f32, f16 and int8 (`BehaviorTransformer::rounded`).
@@ -167,7 +167,7 @@ fn policy_step(c: &mut Criterion) {
 /// The default stack's transformer, as shipped.
 fn default_transformer() -> TrainedBehavior {
     let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
-    TrainedBehavior::load(&assets.join("behavior/written53ab")).expect("default transformer")
+    TrainedBehavior::load(&assets.join("behavior/written57")).expect("default transformer")
 }
 
 fn new_command(c: &mut Criterion) {
