@@ -3,6 +3,8 @@
 # (eval_generalization --read-clauses), 8 trials, in two lanes.
 # Usage: [OUT=DIR] [EVAL=BINARY] results/session52/candidate.sh NAME FOLDER SET...
 # Output: DIR/generalization_SET_NAME.{json,log} (DIR: results/session52 unless OUT is set).
+# SET then_stop (since session 57) is the grammar's "walk forward then stop" and its paraphrases,
+# results/session53/walk_then_stop.jsonl.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 name=$1 folder=$2 out=${OUT:-results/session52}
@@ -12,6 +14,7 @@ run() {
   for set in "$@"; do
     file=assets/language/paraphrases_$set.jsonl
     [ "$set" = dev ] && file=assets/language/paraphrases.jsonl
+    [ "$set" = then_stop ] && file=results/session53/walk_then_stop.jsonl
     "$eval" --behavior "$folder" \
       --commands "$file" --trials 8 --read-clauses \
       --json "$out/generalization_${set}_$name.json" \

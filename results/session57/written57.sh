@@ -30,13 +30,7 @@ fi
 [ "$(tail -n +2 $folder/distillation.csv 2>/dev/null | wc -l)" -ge 5 ] ||
   { echo "training has not finished: $0 train" >&2; exit 1; }
 case $1 in
-  then_stop)
-    target/release/examples/eval_generalization --behavior $folder \
-      --commands results/session53/walk_then_stop.jsonl --trials 8 --read-clauses \
-      --json results/session57/walk_then_stop_written57.json \
-      > results/session57/walk_then_stop_written57.log 2>&1
-    tail -1 results/session57/walk_then_stop_written57.log
-    exit ;;
+  then_stop) sets=(then_stop) ;;
   rule) sets=(dev57 dev53 dev52) ;;
   unseen) sets=(fresh51 fresh48 fresh45 fresh43 fresh42 fresh41 heldout fresh34 fresh40 fresh46 fresh44 fresh52) ;;
   blind) sets=(fresh57 fresh52b fresh53 fresh53c) ;;
