@@ -508,8 +508,10 @@ pub fn split(text: &str) -> Option<ClauseSplit> {
         .iter()
         .all(|side| says_any(side, &lexicon::DIRECTIONS));
     let negated = says_any(before, &NEGATING_WORDS) || says_any(after, &NEGATING_WORDS);
-    (one_turn && directed && !negated)
-        .then(|| joined(before, after, Join::Parallel, Relation::And))?
+    if !one_turn || !directed || negated {
+        return None;
+    }
+    joined(before, after, Join::Parallel, Relation::And)
 }
 
 /// The verb alone where it names the primitive: the grammar says "run" for running forward,

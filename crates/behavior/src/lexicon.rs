@@ -160,8 +160,7 @@ fn tells_of_others(clause: &str) -> bool {
 
 /// Whether the clause starting at `rest` (after a space; `before` is the text before it) says
 /// something besides the command: a statement or what others do or want (after a comma), a
-/// negation, an aside ([`ASIDES`], after a comma
-/// or "and"), a purpose with another subject or a negation ("so the cart can pass", "so don't
+/// negation, an aside ([`ASIDES`], after a comma or "and"), a purpose with another subject or a negation ("so the cart can pass", "so don't
 /// go any further"), a purpose of the robot's after a direction ("turn left so you're facing
 /// the barn"; after a bare "rotate", "so you face the door" says which way, and stays), or a
 /// subordinate clause about others ("while the geese cross").
