@@ -35,19 +35,24 @@
 # With the argument 57 (session 57): written57, written53ab's recipe with written57's 800 lines
 # (written blind, how a move is to be done and commands in context) taught as well; its rule is
 # in results/session57/written57.sh, and its loss curve and unsplit lines go to results/session57.
-# Usage: [OUT_DIR=DIR] results/session53/written.sh [a|b|ab|57]   (output runs/written53_s40,
+# With the argument 58 (session 58): written58, written57's recipe with written58's 799 lines
+# (written blind: timed or counted moves in context, two-move commands with timed parts) taught
+# as well; its rule is in results/session58/written58.sh, its records go to results/session58.
+# Usage: [OUT_DIR=DIR] results/session53/written.sh [a|b|ab|57|58]   (output runs/written53_s40,
 # runs/written53a_s40, runs/written53b_s40 or runs/written53ab_s40 unless OUT_DIR is set; a second run to another DIR
 # checks that training is bit for bit the same: cmp the two behavior.safetensors)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-case ${1:-} in '' | a | b | ab | 57) ;; *) echo "usage: $0 [a|b|ab|57]" >&2; exit 1 ;; esac
+case ${1:-} in '' | a | b | ab | 57 | 58) ;; *) echo "usage: $0 [a|b|ab|57|58]" >&2; exit 1 ;; esac
 name=written53${1:-} record=results/session53
 [ "${1:-}" = 57 ] && name=written57 record=results/session57
+[ "${1:-}" = 58 ] && name=written58 record=results/session58
 out=${OUT_DIR:-runs/${name}_s40}
 options=(--written-wordings assets/language/written52.jsonl --written-wordings assets/language/written53.jsonl)
-[[ "${1:-}" = *b || "${1:-}" = 57 ]] && options+=(--written-wordings assets/language/written53b.jsonl)
-[[ "${1:-}" = a* || "${1:-}" = 57 ]] && options+=(--canonical-anchors)
-[ "${1:-}" = 57 ] && options+=(--written-wordings assets/language/written57.jsonl)
+[[ "${1:-}" = *b || "${1:-}" = 5[78] ]] && options+=(--written-wordings assets/language/written53b.jsonl)
+[[ "${1:-}" = a* || "${1:-}" = 5[78] ]] && options+=(--canonical-anchors)
+[[ "${1:-}" = 5[78] ]] && options+=(--written-wordings assets/language/written57.jsonl)
+[ "${1:-}" = 58 ] && options+=(--written-wordings assets/language/written58.jsonl)
 [ -e "$out/behavior.safetensors" ] && [ "$(tail -n +2 "$out/distillation.csv" | wc -l)" -ge 5 ] ||
   ./target/release/examples/distill_instructions \
     --behavior assets/behavior/ensemble45 --out "$out" \

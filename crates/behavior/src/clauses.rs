@@ -652,7 +652,7 @@ const BEFORE_VERB: [&str; 14] = [
 
 /// Clause starts (after [`BEFORE_VERB`] words) that say to stand still: "freeze for the
 /// blackout", "stop right on the line".
-const STOP_STARTS: [&str; 16] = [
+pub(crate) const STOP_STARTS: [&str; 16] = [
     "stop",
     "freeze",
     "halt",

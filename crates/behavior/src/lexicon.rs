@@ -10,7 +10,7 @@
 //! (`assets/language/paraphrases_dev52.jsonl` and the earlier development sets); words the
 //! wide banks already teach ("spin", "sidle", "clockwise") are not in it.
 
-use crate::clauses::{says_any, tidy};
+use crate::clauses::{STOP_STARTS, says_any, tidy};
 
 /// `text` in the form the stack reads a command in: [`tidy`], [`without_context`], then
 /// [`in_taught_words`] ("Slide over to port, please!" as "sidestep over to the left, please";
@@ -40,11 +40,17 @@ const STATEMENT_STARTS: [&str; 14] = [
 
 /// Subjects other than the robot: a clause after "while", "until", "as", "when", "because",
 /// "like" or "so" that has one says what others do or why ("while the geese cross").
-const OTHER_SUBJECTS: [&str; 20] = [
+const OTHER_SUBJECTS: [&str; 26] = [
     "the",
     "we",
+    "we've",
+    "we'll",
     "i",
+    "i've",
+    "i'll",
     "they",
+    "they've",
+    "they'll",
     "he",
     "she",
     "it",
@@ -135,7 +141,7 @@ fn starts_with_subject_or_negation(clause: &str, robot: bool) -> bool {
         return true;
     }
     let robot_words: &[&str] = if robot {
-        &["you", "you're", "you'll", "your", "that"]
+        &["you", "you're", "you'll", "you've", "your", "that"]
     } else {
         &[]
     };
@@ -147,15 +153,21 @@ fn starts_with_subject_or_negation(clause: &str, robot: bool) -> bool {
         .any(|w| starts_with_words(clause, w))
 }
 
-/// Whether `clause`, said after a comma, tells what someone else does or wants: it starts with
-/// a subject of its own ([`starts_with_subject_or_negation`], or a name with "'s" before an
-/// "-ing" verb: "dave's calling you") and asks nothing of the robot ("i want you to turn left"
-/// does). "The gate agent wants to scan your badge", "we need this lane clear".
+/// Whether `clause`, said after a comma, tells what someone else does or wants, or what the
+/// command does: it starts with a subject of its own ([`starts_with_subject_or_negation`], a
+/// name with "'s" before an "-ing" verb: "dave's calling you", "that" before a verb or a noun and
+/// an [`AUXILIARIES`] verb: "that puts you facing the desk", "that blade doesn't care", or
+/// "which") and asks nothing of the robot ("i want you to turn left" does). "The gate agent
+/// wants to scan your badge", "we need this lane clear", "we've got ninety seconds".
 fn tells_of_others(clause: &str) -> bool {
     let mut words = clause.split(' ');
     let (first, second) = (words.next().unwrap_or(""), words.next().unwrap_or(""));
+    let third = words.next().unwrap_or("");
     let named = first.ends_with("'s") && first != "let's" && second.ends_with("ing");
-    (named || starts_with_subject_or_negation(clause, false)) && !clause.contains(" you to ")
+    let relative = first == "which"
+        || first == "that" && (second.ends_with('s') || AUXILIARIES.contains(&third));
+    (named || relative || starts_with_subject_or_negation(clause, false))
+        && !clause.contains(" you to ")
 }
 
 /// Whether the clause starting at `rest` (after a space; `before` is the text before it) says
@@ -196,11 +208,26 @@ fn is_context(before: &str, rest: &str, after_comma: bool) -> bool {
     })
 }
 
+/// Whether `head`, said before ", so" and `so_clause`, is the command and `so_clause` how it is
+/// to be done ("turn left for two seconds, so do it gently", "walk backwards while turning
+/// right, so curve around it", "run ahead, so to speak"): `head` says a direction and has no
+/// subject of its own, and `so_clause` says no direction and is no stop ("too far left, so
+/// stop" is a stop).
+fn says_command_before_manner(head: &str, so_clause: &str) -> bool {
+    says_any(head, &DIRECTIONS)
+        && !starts_with_subject_or_negation(head, true)
+        && !says_any(so_clause, &DIRECTIONS)
+        && !STOP_STARTS
+            .iter()
+            .any(|stop| starts_with_words(so_clause, stop))
+}
+
 /// `text` (as [`tidy`] leaves it) without what it says besides the command: a label before a
 /// colon ("big exit: dash ahead"), a leading statement ("you're blocking the lift doors, back
-/// up") or reason before ", so" and a command
-/// ("the gate's swinging in, so shift right"), and every clause that [`is_context`] up to the
-/// next comma ("back up, there's a bike coming", "shift right, and don't turn round", "stand
+/// up"; the "so" it leaves, "there's a puddle, so reverse"), a reason before ", so" and a command
+/// ("the gate's swinging in, so shift right") or a manner after a command and ", so" ("turn left,
+/// so do it gently": [`says_command_before_manner`]), and every clause that [`is_context`] up to
+/// the next comma ("back up, there's a bike coming", "shift right, and don't turn round", "stand
 /// still while the geese cross, then walk on"). A text that would be left empty is kept whole.
 pub fn without_context(text: &str) -> String {
     let mut text = text.to_string();
@@ -217,9 +244,22 @@ pub fn without_context(text: &str) -> String {
     {
         text = command.to_string();
     }
+    if let Some(command) = text.strip_prefix("so ")
+        && !starts_with_subject_or_negation(command, true)
+    {
+        text = command.to_string();
+    }
     if let Some(at) = text.find(", so ") {
-        let command = &text[at + ", so ".len()..];
-        if !command.is_empty() && !starts_with_subject_or_negation(command, true) {
+        let (head, command) = (&text[..at], &text[at + ", so ".len()..]);
+        let (so_clause, beyond) = command.split_once(", ").unwrap_or((command, ""));
+        if says_command_before_manner(head, so_clause) {
+            text = [head, beyond]
+                .iter()
+                .filter(|part| !part.is_empty())
+                .copied()
+                .collect::<Vec<_>>()
+                .join(", ");
+        } else if !command.is_empty() && !starts_with_subject_or_negation(command, true) {
             text = command.to_string();
         }
     }
@@ -465,6 +505,36 @@ mod tests {
             (
                 "turn left for six steps during the monologue",
                 "turn left for six steps",
+            ),
+            (
+                "turn left for two seconds, the red light's on, so do it gently",
+                "turn left for two seconds",
+            ),
+            (
+                "walk backwards while turning right, there's a coffee table behind you, so curve around it",
+                "walk backwards while turning right",
+            ),
+            (
+                "run ahead, then stop for one second, so to speak",
+                "run ahead, then stop for one second",
+            ),
+            ("too far to the left, so stop", "stop"),
+            ("there's a puddle in front of you, so reverse", "reverse"),
+            (
+                "bear right while you run ahead, we've got ninety seconds to make the connection",
+                "bear right while you run ahead",
+            ),
+            (
+                "walk six steps forward, then turn left for two seconds, that puts you facing the desk",
+                "walk six steps forward, then turn left for two seconds",
+            ),
+            (
+                "take two steps back from the slicer, that blade doesn't care whose fingers they are",
+                "take two steps back from the slicer",
+            ),
+            (
+                "sidestep left, which gets you out of the shot",
+                "sidestep left",
             ),
         ] {
             assert_eq!(without_context(text), command, "'{text}'");
