@@ -70,9 +70,9 @@ const OTHER_SUBJECTS: [&str; 26] = [
 ];
 
 /// Conjunctions (and "during") that start a clause about something else when another subject
-/// follows ("during the monologue").
-const SUBORDINATORS: [&str; 8] = [
-    "while", "until", "as", "when", "because", "like", "since", "during",
+/// follows ("during the monologue", "before the scene change"; "before that" is a sequence).
+const SUBORDINATORS: [&str; 9] = [
+    "while", "until", "as", "when", "because", "like", "since", "during", "before",
 ];
 
 /// Words after a one-word subject that make it a clause about someone else ("so grandma can
@@ -122,6 +122,14 @@ pub(crate) const DIRECTIONS: [&str; 13] = [
 /// Words that start a clause saying what not to do ("and don't turn round"): a negation adds no
 /// motion to a command of this grammar.
 const NEGATIONS: [&str; 4] = ["don't", "dont", "do not", "never"];
+
+/// Whether `text` starts with "no" and an "-ing" word: a negation ("and no running near the
+/// horses").
+fn says_no_doing(text: &str) -> bool {
+    text.strip_prefix("no ")
+        .and_then(|rest| rest.split([' ', ',']).next())
+        .is_some_and(|word| word.ends_with("ing"))
+}
 
 /// Whether `text` starts with the word or words `start`.
 fn starts_with_words(text: &str, start: &str) -> bool {
@@ -182,14 +190,16 @@ fn is_context(before: &str, rest: &str, after_comma: bool) -> bool {
         return true;
     }
     if starts(&NEGATIONS)
+        || says_no_doing(rest)
         || ["and", "but"].iter().any(|conjunction| {
             rest.strip_prefix(conjunction)
                 .and_then(|r| r.strip_prefix(' '))
                 .is_some_and(|r| {
-                    NEGATIONS
-                        .iter()
-                        .chain(&ASIDES)
-                        .any(|n| starts_with_words(r, n))
+                    says_no_doing(r)
+                        || NEGATIONS
+                            .iter()
+                            .chain(&ASIDES)
+                            .any(|n| starts_with_words(r, n))
                 })
         })
     {
@@ -203,7 +213,11 @@ fn is_context(before: &str, rest: &str, after_comma: bool) -> bool {
         rest.strip_prefix(conjunction)
             .and_then(|r| r.strip_prefix(' '))
             .is_some_and(|r| {
-                *conjunction == "because" || OTHER_SUBJECTS.iter().any(|w| starts_with_words(r, w))
+                *conjunction == "because"
+                    || OTHER_SUBJECTS
+                        .iter()
+                        .filter(|w| *conjunction != "before" || !matches!(**w, "that" | "this"))
+                        .any(|w| starts_with_words(r, w))
             })
     })
 }
@@ -282,8 +296,9 @@ pub fn without_context(text: &str) -> String {
 }
 
 /// Word sequences and what they are said as, the longer of two that start alike first.
-const TAUGHT_WORDS: [(&[&str], &str); 64] = [
+const TAUGHT_WORDS: [(&[&str], &str); 65] = [
     (&["forward", "march"], "walk forward"),
+    (&["leg", "it"], "run"),
     (&["quick", "march"], "walk forward"),
     (&["left", "face"], "turn left"),
     (&["right", "face"], "turn right"),
@@ -421,6 +436,7 @@ mod tests {
             ("one pace forward, please", "one step forward, please"),
             ("spin counter-clockwise", "spin counterclockwise"),
             ("slide sideways to the right", "sidestep to the right"),
+            ("leg it forward four steps", "run forward four steps"),
         ] {
             assert_eq!(in_taught_words(text), said, "'{text}'");
         }
@@ -536,6 +552,15 @@ mod tests {
                 "sidestep left, which gets you out of the shot",
                 "sidestep left",
             ),
+            (
+                "just walk on ahead past the stalls, and no running near the horses",
+                "just walk on ahead past the stalls",
+            ),
+            ("step left, no turning", "step left"),
+            (
+                "three running steps forward before the scene change",
+                "three running steps forward",
+            ),
         ] {
             assert_eq!(without_context(text), command, "'{text}'");
         }
@@ -553,6 +578,9 @@ mod tests {
             "turn so you face more to the left",
             "rotate, so you're facing the barn",
             "stop there, i want you to turn left",
+            "walk forward, but before that, turn left",
+            "step left before you walk on",
+            "no, turn left",
             "let's go, walking forward",
             "there's a wall",
             "",
