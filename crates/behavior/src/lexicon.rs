@@ -178,15 +178,34 @@ fn tells_of_others(clause: &str) -> bool {
         && !clause.contains(" you to ")
 }
 
+/// Whether `clause`, said after a comma, tells what will come of the command or of not doing
+/// it ("you'll clear the coat rack", "you'll squash the tulips"); "you'll need to turn left"
+/// and "you'll have to" ask for a move.
+fn tells_what_follows(clause: &str) -> bool {
+    ["you'll ", "you will "].iter().any(|start| {
+        clause.strip_prefix(start).is_some_and(|rest| {
+            !["need", "have", "want"]
+                .iter()
+                .any(|w| starts_with_words(rest, w))
+        })
+    })
+}
+
 /// Whether the clause starting at `rest` (after a space; `before` is the text before it) says
-/// something besides the command: a statement or what others do or want (after a comma), a
-/// negation, an aside ([`ASIDES`], after a comma or "and"), a purpose with another subject or a negation ("so the cart can pass", "so don't
-/// go any further"), a purpose of the robot's after a direction ("turn left so you're facing
-/// the barn"; after a bare "rotate", "so you face the door" says which way, and stays), or a
-/// subordinate clause about others ("while the geese cross").
+/// something besides the command: a statement, what others do or want, or what will follow
+/// (after a comma), a negation ("don't", "no running"), an aside ([`ASIDES`], after a comma or
+/// "and"), a purpose with another subject or a negation ("so the cart can pass", "so don't go
+/// any further"), a purpose of the robot's after a direction ("turn left so you're facing the
+/// barn"; after a bare "rotate", "so you face the door" says which way, and stays), or a
+/// subordinate clause about others ("while the geese cross", "before the scene change").
 fn is_context(before: &str, rest: &str, after_comma: bool) -> bool {
     let starts = |words: &[&str]| words.iter().any(|w| starts_with_words(rest, w));
-    if after_comma && (starts(&STATEMENT_STARTS) || starts(&ASIDES) || tells_of_others(rest)) {
+    if after_comma
+        && (starts(&STATEMENT_STARTS)
+            || starts(&ASIDES)
+            || tells_of_others(rest)
+            || tells_what_follows(rest))
+    {
         return true;
     }
     if starts(&NEGATIONS)
@@ -558,6 +577,10 @@ mod tests {
             ),
             ("step left, no turning", "step left"),
             (
+                "swing round to the right as you reverse, you'll clear the coat rack",
+                "swing round to the right as you reverse",
+            ),
+            (
                 "three running steps forward before the scene change",
                 "three running steps forward",
             ),
@@ -581,6 +604,7 @@ mod tests {
             "walk forward, but before that, turn left",
             "step left before you walk on",
             "no, turn left",
+            "walk forward, you'll need to turn left",
             "let's go, walking forward",
             "there's a wall",
             "",
