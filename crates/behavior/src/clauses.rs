@@ -692,6 +692,19 @@ const SIDEWAYS_WORDS: [&str; 8] = [
     "sidling",
 ];
 
+/// Words that say going forward, and those that say going back ("back" only where no
+/// determiner comes before it: "the back of the set" is a place).
+const FORWARD_WORDS: [&str; 3] = ["forward", "forwards", "ahead"];
+const BACKWARD_WORDS: [&str; 6] = [
+    "backward",
+    "backwards",
+    "reverse",
+    "reversing",
+    "backing",
+    "retreat",
+];
+const DETERMINERS: [&str; 8] = ["the", "your", "my", "his", "her", "its", "their", "our"];
+
 /// Stems of the words that say running, and of those that say walking.
 const RUN_STEMS: [&str; 4] = ["run", "jog", "sprint", "dash"];
 const WALK_STEMS: [&str; 4] = ["walk", "stroll", "ambl", "march"];
@@ -714,6 +727,9 @@ struct WordCues {
     run: bool,
     /// It says walking ([`WALK_STEMS`]).
     walk: bool,
+    /// It says forward ([`FORWARD_WORDS`]) and nothing that says back ([`BACKWARD_WORDS`], or
+    /// "back" with no determiner before it).
+    forward: bool,
 }
 
 impl WordCues {
@@ -740,6 +756,11 @@ impl WordCues {
         let run = (0..words.len()).any(|k| said(&RUN_STEMS, k) && !negated(k));
         let walk = (0..words.len()).any(|k| said(&WALK_STEMS, k));
         let on_the_spot = !(sideways || run || walk || says_any(clause, &TRAVEL_WORDS));
+        let says_back = (0..words.len()).any(|k| {
+            BACKWARD_WORDS.contains(&words[k])
+                || words[k] == "back" && !(k > 0 && DETERMINERS.contains(&words[k - 1]))
+        });
+        let forward = says_any(clause, &FORWARD_WORDS) && !says_back;
         Self {
             stop: on_the_spot && STOP_STARTS.iter().any(starts),
             turn: on_the_spot
@@ -749,6 +770,7 @@ impl WordCues {
             sideways,
             run,
             walk,
+            forward,
         }
     }
 
@@ -756,14 +778,16 @@ impl WordCues {
     /// stand still, only a turn if it starts with a turning verb (either of them only when it
     /// says no travel, [`TRAVEL_WORDS`], walking, running or sideways), only a side-step if it says
     /// sideways, not a walk forward if it says running and no walking, not a run if it says
-    /// walking and no running.
+    /// walking and no running, not a walk backward if it says forward and not back ("walk
+    /// forward round the back of the set").
     fn admits(self, part: &Part) -> bool {
         let primitive = part.primitive;
         !(self.stop && primitive != Primitive::Stop
             || self.turn && !primitive.is_turn()
             || self.sideways && !matches!(primitive, Primitive::StepLeft | Primitive::StepRight)
             || self.run && !self.walk && primitive == Primitive::WalkForward
-            || self.walk && !self.run && primitive == Primitive::RunForward)
+            || self.walk && !self.run && primitive == Primitive::RunForward
+            || self.forward && primitive == Primitive::WalkBackward)
     }
 }
 
@@ -1325,6 +1349,7 @@ mod tests {
         let step_left = part(Primitive::StepLeft, None);
         let walk = part(Primitive::WalkForward, None);
         let run = part(Primitive::RunForward, None);
+        let back = part(Primitive::WalkBackward, None);
         let cases = [
             ("stop right on the line", stop, step_left),
             ("please freeze for the blackout", stop, walk),
@@ -1337,6 +1362,7 @@ mod tests {
             ("jog ahead along the path", run, walk),
             ("slow down to a normal walk", walk, run),
             ("walk on, no running", walk, run),
+            ("walk forward round the back of the set", walk, back),
         ];
         for (clause, admitted, refused) in cases {
             let cues = WordCues::of(clause);
@@ -1352,10 +1378,11 @@ mod tests {
         // Words that say nothing admit everything; running and walking said together, both.
         let nothing = WordCues::of("head over to the door");
         assert!(
-            [stop, turn_left, step_left, walk, run]
+            [stop, turn_left, step_left, walk, run, back]
                 .iter()
                 .all(|p| nothing.admits(p))
         );
+        assert!(WordCues::of("go ahead and back up").admits(&back));
         let both = WordCues::of("walk at a jogging pace");
         assert!(both.admits(&walk) && both.admits(&run));
     }
