@@ -20,20 +20,23 @@
 # It becomes the default only if all three pass. fresh57 (blind), fresh52b, fresh53 and fresh53c
 # are reported whatever the outcome and take no part in the rule.
 # Usage: results/session57/written57.sh train|then_stop|rule|unseen|blind
+# (session 58's results/session58/written58.sh runs this script with SESSION=58 and its own
+# RULE_SETS and BLIND_SETS: the same dispatch for written58)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-folder=runs/written57_s40
+session=${SESSION:-57}
+name=written$session folder=runs/written${session}_s40
 if [ "$1" = train ]; then
-  results/session53/written.sh 57
+  results/session53/written.sh "$session"
   exit
 fi
 [ "$(tail -n +2 $folder/distillation.csv 2>/dev/null | wc -l)" -ge 5 ] ||
   { echo "training has not finished: $0 train" >&2; exit 1; }
 case $1 in
   then_stop) sets=(then_stop) ;;
-  rule) sets=(dev57 dev53 dev52) ;;
+  rule) read -ra sets <<< "${RULE_SETS:-dev57 dev53 dev52}" ;;
   unseen) sets=(fresh51 fresh48 fresh45 fresh43 fresh42 fresh41 heldout fresh34 fresh40 fresh46 fresh44 fresh52) ;;
-  blind) sets=(fresh57 fresh52b fresh53 fresh53c) ;;
+  blind) read -ra sets <<< "${BLIND_SETS:-fresh57 fresh52b fresh53 fresh53c}" ;;
   *) echo "train, then_stop, rule, unseen or blind" >&2; exit 1 ;;
 esac
-OUT=results/session57 results/session52/candidate.sh written57 $folder "${sets[@]}"
+OUT=results/session$session results/session52/candidate.sh $name $folder "${sets[@]}"

@@ -21,20 +21,8 @@
 # It becomes the default only if all three pass. fresh58 (blind), fresh57, fresh52b, fresh53 and
 # fresh53c are reported whatever the outcome and take no part in the rule.
 # Usage: results/session58/written58.sh train|then_stop|rule|unseen|blind
+# (session 57's dispatch, results/session57/written57.sh, with this session's sets)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-folder=runs/written58_s40
-if [ "$1" = train ]; then
-  results/session53/written.sh 58
-  exit
-fi
-[ "$(tail -n +2 $folder/distillation.csv 2>/dev/null | wc -l)" -ge 5 ] ||
-  { echo "training has not finished: $0 train" >&2; exit 1; }
-case $1 in
-  then_stop) sets=(then_stop) ;;
-  rule) sets=(dev58 dev57 dev53 dev52) ;;
-  unseen) sets=(fresh51 fresh48 fresh45 fresh43 fresh42 fresh41 heldout fresh34 fresh40 fresh46 fresh44 fresh52) ;;
-  blind) sets=(fresh58 fresh57 fresh52b fresh53 fresh53c) ;;
-  *) echo "train, then_stop, rule, unseen or blind" >&2; exit 1 ;;
-esac
-OUT=results/session58 results/session52/candidate.sh written58 $folder "${sets[@]}"
+SESSION=58 RULE_SETS="dev58 dev57 dev53 dev52" BLIND_SETS="fresh58 fresh57 fresh52b fresh53 fresh53c" \
+  exec results/session57/written57.sh "$@"
