@@ -286,12 +286,11 @@ pub fn without_context(text: &str) -> String {
         let (head, command) = (&text[..at], &text[at + ", so ".len()..]);
         let (so_clause, beyond) = command.split_once(", ").unwrap_or((command, ""));
         if says_command_before_manner(head, so_clause) {
-            text = [head, beyond]
-                .iter()
-                .filter(|part| !part.is_empty())
-                .copied()
-                .collect::<Vec<_>>()
-                .join(", ");
+            text = if beyond.is_empty() {
+                head.to_string()
+            } else {
+                format!("{head}, {beyond}")
+            };
         } else if !command.is_empty() && !starts_with_subject_or_negation(command, true) {
             text = command.to_string();
         }
