@@ -10,7 +10,8 @@
 //! (`nearest_single_read`: its `reading_form`, or the composition it is read as). Per category it counts the lines read
 //! clause by clause and those read right; a single command read as a composition is a false
 //! split. `in_grammar_as_typed` / `in_grammar_read` say whether the text, as typed or in its
-//! reading form, is already an instruction of the grammar (a paraphrase set should have none).
+//! reading form, is already an instruction of the grammar (a paraphrase set should have none);
+//! `to_transformer` is the text whose embedding drives the transformer (`LoadedStack::read`).
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -118,12 +119,16 @@ fn main() -> anyhow::Result<()> {
             let nearest_single_read =
                 Shape::Single(reader.read(&loaded.behavior, &read_embedding)?.instruction)
                     .canonical();
+            let (to_transformer, _) = loaded
+                .read(&reader, said)
+                .with_context(|| format!("reading {}", where_()))?;
             let read_text = reading_form(said);
             let split = split(&read_text);
             lines.push(serde_json::json!({
                 "file": path,
                 "text": said,
                 "reading_form": read_text,
+                "to_transformer": to_transformer,
                 "in_grammar_as_typed": parse(said).is_ok(),
                 "in_grammar_read": parse(&read_text).is_ok(),
                 "canonical": canonical,

@@ -8,6 +8,7 @@ use anyhow::Context;
 use ilc_behavior::clauses::{ClauseReader, CompositionReading};
 use ilc_behavior::controller::GentleBounds;
 use ilc_behavior::lexicon::reading_form;
+use ilc_behavior::paraphrase::Shape;
 use ilc_behavior::training::TrainedBehavior;
 use ilc_behavior::transformer::Precision;
 use ilc_eval::grid::Stack;
@@ -226,8 +227,15 @@ impl LoadedStack {
 
     /// `text` as the stack reads it with `reader`: the text that drives the transformer (the
     /// canonical instruction a composition is read as clause by clause,
-    /// [`ClauseReader::read_instruction`], or else `text`'s [`reading_form`]) and the reading.
-    fn read(
+    /// [`ClauseReader::read_instruction`]; else, when `text`'s [`reading_form`] is an
+    /// instruction of the grammar, that instruction in the grammar's canonical wording
+    /// ([`Shape::canonical`]: the parser reads "side-step right while turning left" right, but
+    /// the transformer, given it as typed, got 1.5 % of its ticks right in session 59, and
+    /// 100 % without the hyphen); else the reading form) and the reading.
+    ///
+    /// # Errors
+    /// Embedder and candle errors.
+    pub fn read(
         &self,
         reader: &ClauseReader,
         text: &str,
@@ -236,10 +244,10 @@ impl LoadedStack {
         let reading = reader.read_instruction(&self.behavior, &read, |clause| {
             self.embedder.embed(clause).map_err(ReadFailure::from)
         })?;
-        let said = reading
-            .as_ref()
-            .and_then(|r| r.canonical.clone())
-            .unwrap_or(read);
+        let said = match reading.as_ref().and_then(|r| r.canonical.clone()) {
+            Some(canonical) => canonical,
+            None => Shape::of(&read).map_or(read, |shape| shape.canonical()),
+        };
         Ok((said, reading))
     }
 
@@ -285,9 +293,11 @@ impl LoadedStack {
 
 /// Why a text could not be read clause by clause.
 #[derive(Debug, thiserror::Error)]
-enum ReadFailure {
+pub enum ReadFailure {
+    /// The embedder failed on a clause.
     #[error(transparent)]
     Language(#[from] ilc_language::LanguageError),
+    /// The transformer's instruction encoder failed.
     #[error(transparent)]
     Behavior(#[from] ilc_behavior::training::BehaviorError),
 }

@@ -5,9 +5,9 @@ Per set and per group: accuracy per category, overall, and the paired gain per l
 standard error. The rule sets of results/session53/written.sh first (dev53, dev52, the twelve
 unseen sets of session 52), then the blind test sets (fresh52b, fresh53, fresh53c) and the rest.
 
-A run NAME of set S is results/session58/, session57/, session56/, session54/ or
+A run NAME of set S is results/session59/, session58/, session57/, session56/, session54/ or
 session53/generalization_S_NAME.json, else session 52's. Session 57 added its development set
-dev57 and its blind test set fresh57; session 58 dev58 and fresh58.
+dev57 and its blind test set fresh57; session 58 dev58 and fresh58; session 59 dev59 and fresh59.
 
 Usage: results/session53/compare.py BEFORE AFTER   (e.g. written52 written53)
 """
@@ -25,7 +25,7 @@ CATEGORIES = ["Primitive", "Constrained", "Composition"]
 
 
 def load(s, name):
-    for session in ("session58", "session57", "session56", "session54", "session53", "session52"):
+    for session in ("session59", "session58", "session57", "session56", "session54", "session53", "session52"):
         path = f"results/{session}/generalization_{s}_{name}.json"
         if os.path.exists(path):
             return json.load(open(path))["lines"]
@@ -70,7 +70,7 @@ def compare(name, sets):
 
 
 print(f"{BEFORE} -> {AFTER}")
-for s in ["dev58", "dev57", "dev53", "dev52"] + UNSEEN + TEST + ["fresh57", "fresh58"] + DEV:
+for s in ["dev59", "dev58", "dev57", "dev53", "dev52"] + UNSEEN + TEST + ["fresh57", "fresh58", "fresh59"] + DEV:
     compare(f"{s:8s}", [s])
 compare("the twelve unseen sets", UNSEEN)
 run = [s for s in UNSEEN if load(s, BEFORE) is not None and load(s, AFTER) is not None]
@@ -80,5 +80,7 @@ compare("the blind test sets", TEST)
 compare("the fifteen unseen sets", UNSEEN + TEST)
 compare("the four test sets (fresh57 and the three above)", TEST + ["fresh57"])
 compare("the five test sets (fresh58 and the four above)", TEST + ["fresh57", "fresh58"])
+compare("the six test sets (fresh59 and the five above)", TEST + ["fresh57", "fresh58", "fresh59"])
 compare("the development sets of sessions 52-58", ["dev52", "dev53", "dev57", "dev58"])
+compare("the development sets of sessions 52-59", ["dev52", "dev53", "dev57", "dev58", "dev59"])
 compare("all twenty-one sets", UNSEEN + TEST + DEV + ["dev52", "dev53"])

@@ -6,7 +6,9 @@
 # paraphrase set: the lines whose reading changes (read_clauses with both binaries) are rerun with
 # this session's eval_generalization --lines (the seeds of a run of the whole set) and merged
 # into that transformer's runs by session 53's reader (NAME_r, or BASE) as NAME_w. A line whose reading
-# does not change scores the same under both readers (the same embedding, the same seeds).
+# does not change scores the same under both readers (the same embedding, the same seeds). The
+# reading compared is the text that drives the transformer (read_clauses' to_transformer since
+# session 59; before, the composition read, read_as, or else the reading form).
 # Usage: [BASE=RUN] [OUT=DIR] results/session56/reader.sh NAME FOLDER OLD_BIN_DIR SET...
 #   (output DIR/generalization_SET_NAME_w.json, DIR results/session56 unless OUT is set; session
 #   57 reused this script with OUT=results/session57 for its readers, and NEW=DIR for binaries
@@ -33,8 +35,8 @@ for set in "$@"; do
 import json
 old = json.load(open('runs/read_old_$set.json'))['lines']
 new = json.load(open('runs/read_new_$set.json'))['lines']
-print(','.join(str(k + 1) for k, (a, b) in enumerate(zip(old, new))
-               if (a['reading_form'], a['read_as']) != (b['reading_form'], b['read_as'])))")
+said = lambda x: x.get('to_transformer') or x['read_as'] or x['reading_form']
+print(','.join(str(k + 1) for k, (a, b) in enumerate(zip(old, new)) if said(a) != said(b)))")
   base=$(ls results/session5[3-9]/generalization_${set}_${BASE:-${name}_r}.json | tail -1)
   merged=$out/generalization_${set}_${name}_w.json
   if [ -z "$lines" ]; then

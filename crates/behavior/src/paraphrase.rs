@@ -672,13 +672,15 @@ pub enum Shape {
 }
 
 impl Shape {
-    /// Reads a grammar instruction (as [`crate::generator`] writes them) into its parts.
+    /// Reads an instruction of the grammar into its parts, in any spelling the parser accepts
+    /// (case, punctuation, "side-step", counts in words: "Side-step right for two steps.").
     ///
     /// # Errors
-    /// The parser's error when `instruction` is not in the grammar; [`ParseError::UnknownBehavior`]
-    /// for a phrasing the grammar accepts in another spelling than its own lists'.
+    /// The parser's error when `instruction` is not in the grammar.
     pub fn of(instruction: &str) -> Result<Self, ParseError> {
         crate::parse(instruction)?;
+        let normalized = crate::parser::normalize(instruction);
+        let instruction = normalized.as_str();
         if let Some((first, second)) = instruction.split_once(" then ") {
             return Ok(Self::Sequence(part(first)?, part(second)?));
         }
@@ -733,11 +735,15 @@ fn unknown(phrase: &str) -> ParseError {
     }
 }
 
-/// One part of a grammar instruction: a phrasing of a primitive, then maybe "for N unit".
+/// One part of a normalized grammar instruction: a phrasing of a primitive, then maybe "for N
+/// unit" (N in digits or words).
 fn part(text: &str) -> Result<Part, ParseError> {
     let constrained = text.rsplit_once(" for ").and_then(|(phrase, tail)| {
         let (count, unit) = tail.split_once(' ')?;
-        let n: u32 = count.parse().ok()?;
+        let n: u32 = count.parse().ok().or_else(|| {
+            let at = NUMBER_WORDS.iter().position(|word| *word == count)?;
+            u32::try_from(at + 1).ok()
+        })?;
         let constraint = match unit {
             "second" | "seconds" => Constraint::Seconds(n),
             "step" | "steps" => Constraint::Steps(n),
@@ -1360,6 +1366,12 @@ mod tests {
                 }
             ))
         ));
+        assert_eq!(
+            Shape::of("Side-step right for two steps, then turn left.")
+                .ok()
+                .map(|shape| shape.canonical()),
+            Some("step right for 2 steps then turn left".to_string())
+        );
         assert!(Shape::of("do a backflip").is_err());
     }
 
