@@ -11,6 +11,7 @@
 //! wide banks already teach ("spin", "sidle", "clockwise") are not in it.
 
 use crate::clauses::{STOP_STARTS, says_any, tidy};
+use crate::grammar::Primitive;
 
 /// `text` in the form the stack reads a command in: [`tidy`], [`without_context`], then
 /// [`in_taught_words`] ("Slide over to port, please!" as "sidestep over to the left, please";
@@ -40,8 +41,10 @@ const STATEMENT_STARTS: [&str; 14] = [
 
 /// Subjects other than the robot: a clause after "while", "until", "as", "when", "because",
 /// "like" or "so" that has one says what others do or why ("while the geese cross").
-const OTHER_SUBJECTS: [&str; 26] = [
+const OTHER_SUBJECTS: [&str; 28] = [
     "the",
+    "those",
+    "these",
     "we",
     "we've",
     "we'll",
@@ -99,6 +102,20 @@ const ASIDES: [&str; 13] = [
     "let him",
     "let her",
     "let me",
+];
+
+/// Words that open a command and ask for nothing ("shh, ...", "okay buddy, ...").
+const INTERJECTIONS: [&str; 18] = [
+    "shh", "sh", "psst", "oi", "hey", "oh", "ooh", "ah", "oops", "okay", "ok", "alright", "um",
+    "erm", "hmm", "yo", "look", "listen",
+];
+
+/// Verbs that, after "to" and a command (the clause since the last comma) that says its
+/// direction or a stop, say what the move is for ("sidestep right for two seconds to get clear of the lorry", "stop to let the cart
+/// pass").
+const PURPOSE_VERBS: [&str; 16] = [
+    "get", "let", "make", "avoid", "keep", "give", "clear", "reach", "catch", "help", "check",
+    "show", "allow", "see", "dodge", "save",
 ];
 
 /// Words that say which way to move or turn: a purpose said after one ("turn left so you're
@@ -163,7 +180,8 @@ fn starts_with_subject_or_negation(clause: &str, robot: bool) -> bool {
 
 /// Whether `clause`, said after a comma, tells what someone else does or wants, or what the
 /// command does: it starts with a subject of its own ([`starts_with_subject_or_negation`], a
-/// name with "'s" before an "-ing" verb: "dave's calling you", "that" before a verb or a noun and
+/// name with "'s" before an "-ing" verb or before a noun and an [`AUXILIARIES`] verb: "dave's
+/// calling you", "jamal's ball has rolled behind you", "that" before a verb or a noun and
 /// an [`AUXILIARIES`] verb: "that puts you facing the desk", "that blade doesn't care", or
 /// "which") and asks nothing of the robot ("i want you to turn left" does). "The gate agent
 /// wants to scan your badge", "we need this lane clear", "we've got ninety seconds".
@@ -171,7 +189,9 @@ fn tells_of_others(clause: &str) -> bool {
     let mut words = clause.split(' ');
     let (first, second) = (words.next().unwrap_or(""), words.next().unwrap_or(""));
     let third = words.next().unwrap_or("");
-    let named = first.ends_with("'s") && first != "let's" && second.ends_with("ing");
+    let named = first.ends_with("'s")
+        && first != "let's"
+        && (second.ends_with("ing") || AUXILIARIES.contains(&third));
     let relative = first == "which"
         || first == "that" && (second.ends_with('s') || AUXILIARIES.contains(&third));
     (named || relative || starts_with_subject_or_negation(clause, false))
@@ -194,7 +214,8 @@ fn tells_what_follows(clause: &str) -> bool {
 /// Whether the clause starting at `rest` (after a space; `before` is the text before it) says
 /// something besides the command: a statement, what others do or want, or what will follow
 /// (after a comma), a negation ("don't", "no running"), an aside ([`ASIDES`], after a comma or
-/// "and"), a purpose with another subject or a negation ("so the cart can pass", "so don't go
+/// "and"), what the move is for after a direction or a stop ([`PURPOSE_VERBS`]: "to get clear
+/// of the lorry"), a purpose with another subject or a negation ("so the cart can pass", "so don't go
 /// any further"), a purpose of the robot's after a direction ("turn left so you're facing the
 /// barn"; after a bare "rotate", "so you face the door" says which way, and stays), or a
 /// subordinate clause about others ("while the geese cross", "before the scene change").
@@ -223,6 +244,19 @@ fn is_context(before: &str, rest: &str, after_comma: bool) -> bool {
         })
     {
         return true;
+    }
+    if let Some(purpose) = rest
+        .strip_prefix("to ")
+        .or_else(|| rest.strip_prefix("in order to "))
+        && PURPOSE_VERBS
+            .iter()
+            .any(|verb| starts_with_words(purpose, verb))
+    {
+        let command = before
+            .rsplit_once(", ")
+            .map_or(before, |(_, clause)| clause);
+        return says_any(command, &DIRECTIONS)
+            || STOP_STARTS.iter().any(|s| starts_with_words(command, s));
     }
     if let Some(purpose) = rest.strip_prefix("so ") {
         return starts_with_subject_or_negation(purpose, false)
@@ -255,9 +289,25 @@ fn says_command_before_manner(head: &str, so_clause: &str) -> bool {
             .any(|stop| starts_with_words(so_clause, stop))
 }
 
+/// Whether `head`, said before a comma at the start, asks for nothing: an interjection with at
+/// most one word after it ("shh", "okay buddy") or a short statement about a named thing
+/// ("curtain's up"), saying no direction and no word of a primitive's phrasings.
+fn is_leading_aside(head: &str) -> bool {
+    let words: Vec<&str> = head.split(' ').collect();
+    let interjection = INTERJECTIONS.contains(&words[0]) && words.len() <= 2;
+    let named = words[0].ends_with("'s") && words[0] != "let's" && words.len() <= 3;
+    let motion = Primitive::ALL
+        .iter()
+        .flat_map(|primitive| primitive.phrasings())
+        .flat_map(|phrasing| phrasing.split(' '))
+        .filter(|word| !["to", "the", "in", "up"].contains(word))
+        .any(|word| words.contains(&word));
+    (interjection || named) && !motion && !says_any(head, &DIRECTIONS)
+}
+
 /// `text` (as [`tidy`] leaves it) without what it says besides the command: a label before a
-/// colon ("big exit: dash ahead"), a leading statement ("you're blocking the lift doors, back
-/// up"; the "so" it leaves, "there's a puddle, so reverse"), a reason before ", so" and a command
+/// colon ("big exit: dash ahead"), a leading statement or aside ("you're blocking the lift
+/// doors, back up", "shh, curtain's up, turn to your left": [`is_leading_aside`]; the "so" it leaves, "there's a puddle, so reverse"), a reason before ", so" and a command
 /// ("the gate's swinging in, so shift right") or a manner after a command and ", so" ("turn left,
 /// so do it gently": [`says_command_before_manner`]), and every clause that [`is_context`] up to
 /// the next comma ("back up, there's a bike coming", "shift right, and don't turn round", "stand
@@ -267,7 +317,7 @@ pub fn without_context(text: &str) -> String {
     while let Some((head, tail)) = text.split_once(", ") {
         let statement = STATEMENT_STARTS.iter().any(|w| starts_with_words(head, w))
             && !head.contains(" going to ");
-        if !statement || tail.is_empty() {
+        if !(statement || is_leading_aside(head)) || tail.is_empty() {
             break;
         }
         text = tail.to_string();
@@ -583,6 +633,30 @@ mod tests {
                 "three running steps forward before the scene change",
                 "three running steps forward",
             ),
+            (
+                "back away from the table for one second, those spines will scratch your paint",
+                "back away from the table for one second",
+            ),
+            (
+                "three little side-steps to your right, jamal's ball has rolled behind you",
+                "three little side-steps to your right",
+            ),
+            (
+                "sidestep right for two seconds to get clear of the skip lorry",
+                "sidestep right for two seconds",
+            ),
+            (
+                "stop to let the cart pass, then walk on",
+                "stop, then walk on",
+            ),
+            (
+                "shh, curtain's up, turn to your left, quietly",
+                "turn to your left, quietly",
+            ),
+            (
+                "okay buddy, twist around to your right",
+                "twist around to your right",
+            ),
         ] {
             assert_eq!(without_context(text), command, "'{text}'");
         }
@@ -606,6 +680,8 @@ mod tests {
             "walk forward, you'll need to turn left",
             "let's go, walking forward",
             "there's a wall",
+            "run to catch the bus",
+            "okay stop, then turn left",
             "",
         ] {
             assert_eq!(without_context(text), text, "'{text}'");
