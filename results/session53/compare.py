@@ -7,7 +7,7 @@ unseen sets of session 52), then the blind test sets (fresh52b, fresh53, fresh53
 
 A run NAME of set S is results/session59/, session58/, session57/, session56/, session54/ or
 session53/generalization_S_NAME.json, else session 52's. Session 57 added its development set
-dev57 and its blind test set fresh57; session 58 dev58 and fresh58; session 59 dev59 and fresh59.
+dev57 and its blind test set fresh57; session 58 dev58 and fresh58; session 59 dev59, dev59b and fresh59.
 
 Usage: results/session53/compare.py BEFORE AFTER   (e.g. written52 written53)
 """
@@ -70,7 +70,7 @@ def compare(name, sets):
 
 
 print(f"{BEFORE} -> {AFTER}")
-for s in ["dev59", "dev58", "dev57", "dev53", "dev52"] + UNSEEN + TEST + ["fresh57", "fresh58", "fresh59"] + DEV:
+for s in ["dev59b", "dev59", "dev58", "dev57", "dev53", "dev52"] + UNSEEN + TEST + ["fresh57", "fresh58", "fresh59"] + DEV:
     compare(f"{s:8s}", [s])
 compare("the twelve unseen sets", UNSEEN)
 run = [s for s in UNSEEN if load(s, BEFORE) is not None and load(s, AFTER) is not None]
@@ -83,4 +83,5 @@ compare("the five test sets (fresh58 and the four above)", TEST + ["fresh57", "f
 compare("the six test sets (fresh59 and the five above)", TEST + ["fresh57", "fresh58", "fresh59"])
 compare("the development sets of sessions 52-58", ["dev52", "dev53", "dev57", "dev58"])
 compare("the development sets of sessions 52-59", ["dev52", "dev53", "dev57", "dev58", "dev59"])
+compare("the development sets of sessions 52-59 and dev59b", ["dev52", "dev53", "dev57", "dev58", "dev59", "dev59b"])
 compare("all twenty-one sets", UNSEEN + TEST + DEV + ["dev52", "dev53"])

@@ -575,6 +575,29 @@ pub fn compose(first: Part, second: Part, relation: Relation) -> Option<String> 
     parse(&text).ok().map(|_| text)
 }
 
+/// `clause` with the unit of `other` when it ends in a count with no unit ("walk forward for
+/// two" after "three seconds turning left" as "walk forward for two seconds"); else as it is.
+fn with_unit_of(clause: &str, other: &str) -> String {
+    let Some((_, count)) = clause.rsplit_once(" for ") else {
+        return clause.to_string();
+    };
+    let is_count = count.parse::<u32>().is_ok() || augment::NUMBER_WORDS.contains(&count);
+    let unit = [("second", "seconds"), ("step", "steps")]
+        .into_iter()
+        .find(|(one, many)| says_any(other, &[one, many]));
+    match unit {
+        Some((one, many)) if is_count => {
+            let unit = if matches!(count, "1" | "one") {
+                one
+            } else {
+                many
+            };
+            format!("{clause} {unit}")
+        }
+        _ => clause.to_string(),
+    }
+}
+
 /// Word beginnings of verbs and nouns that say a turn ("turning", "rotate", "spin", "veer"): of
 /// the two clauses of a parallel composition, the turn is the one with such a word.
 const TURN_WORDS: [&str; 16] = [
@@ -712,6 +735,45 @@ const WALK_STEMS: [&str; 4] = ["walk", "stroll", "ambl", "march"];
 /// Words that say not to ("no running", "don't jog", "but don't turn"): just before a running
 /// word they say not to run, and a "but" with one in either side joins no two moves.
 const NEGATING_WORDS: [&str; 5] = ["no", "not", "t", "without", "never"];
+
+/// Word beginnings that say a motion or standing still besides the primitives' own phrasings,
+/// turning ([`TURN_WORDS`]), sideways ([`SIDEWAYS_WORDS`]), directions, running and walking
+/// ("waiting", "stopping", "holding"); and short words that say one only whole ("go", "come").
+const MOTION_STEMS: [&str; 22] = [
+    "stop", "wait", "paus", "halt", "freez", "stand", "hold", "stay", "keep", "carry", "continu",
+    "head", "step", "pace", "stride", "mov", "revers", "back", "advanc", "retreat", "shuffl",
+    "shift",
+];
+const MOTION_WORDS: [&str; 6] = ["go", "going", "goes", "come", "coming", "still"];
+
+/// Whether `clause` says any motion or standing still ([`MOTION_STEMS`], [`MOTION_WORDS`], a
+/// word of a primitive's phrasings or gerunds, a turn, sideways, a direction, running or
+/// walking): "prove him wrong" and "you're at the mackerel" say none.
+pub(crate) fn says_motion(clause: &str) -> bool {
+    let words: Vec<&str> = clause
+        .split(|c: char| !c.is_alphanumeric())
+        .filter(|word| !word.is_empty())
+        .collect();
+    let phrasing = Primitive::ALL
+        .iter()
+        .flat_map(|primitive| primitive.phrasings().iter().chain(primitive.gerunds()))
+        .flat_map(|phrasing| phrasing.split(' '))
+        .filter(|word| !["to", "the", "in", "up"].contains(word))
+        .any(|word| words.contains(&word));
+    let stem = words.iter().any(|word| {
+        RUN_STEMS
+            .iter()
+            .chain(&WALK_STEMS)
+            .chain(&MOTION_STEMS)
+            .any(|stem| word.starts_with(stem))
+    });
+    phrasing
+        || stem
+        || says_turn(clause)
+        || says_any(clause, &SIDEWAYS_WORDS)
+        || says_any(clause, &MOTION_WORDS)
+        || says_any(clause, &lexicon::DIRECTIONS)
+}
 
 /// What a clause's own words say it is, beside its code: a clause of a composition is read as
 /// the nearest single instruction its words admit ([`WordCues::admits`]).
@@ -977,10 +1039,16 @@ impl ClauseReader {
     }
 
     /// `text` read clause by clause, or `None` when it is an instruction of the grammar (the
-    /// transformer reads those as they are) or does not split into two clauses. `embed` embeds
+    /// transformer reads those as they are) or does not split into two clauses that each say a
+    /// motion ([`says_motion`]: "turn to your left in place, darling" is no composition). `embed` embeds
     /// one clause with the transformer's embedder. The clauses of a sequence or a plain "and"
-    /// are each read as their nearest single instruction; those of a parallel composition as
-    /// the nearest translation and turn.
+    /// are each read as their nearest single instruction; those of a parallel composition, and
+    /// of an "and" where one clause says a turn ([`TURN_WORDS`]: "walk forward and arc gently
+    /// to your left") and the other not, as the nearest translation and turn. An "and" whose
+    /// second clause says to stand still is a sequence ("walk six steps forward and stop"); one
+    /// with a clause read as a turn that says no direction ("... and prove him wrong") is no
+    /// composition. A second clause with a bare count ("... then walk forward for two") takes
+    /// the first's unit ([`with_unit_of`]).
     ///
     /// # Errors
     /// `embed`'s errors, and the reader's as [`BehaviorError`].
@@ -993,8 +1061,13 @@ impl ClauseReader {
         if parse(text).is_ok() {
             return Ok(None);
         }
-        let Some(split) = split(text) else {
+        let Some(split) = split(text).filter(|s| says_motion(&s.first) && says_motion(&s.second))
+        else {
             return Ok(None);
+        };
+        let split = ClauseSplit {
+            second: with_unit_of(&split.second, &split.first),
+            ..split
         };
         let embeddings = [embed(&split.first)?, embed(&split.second)?];
         let [first, second]: [Vec<f32>; 2] =
@@ -1008,6 +1081,9 @@ impl ClauseReader {
             Relation::Parallel => {
                 self.read_parallel((&split.first, &first), (&split.second, &second))
             }
+            Relation::And if says_turn(&split.first) != says_turn(&split.second) => {
+                self.read_parallel((&split.first, &first), (&split.second, &second))
+            }
             Relation::Sequence | Relation::And => self
                 .nearest_said(&split.first, &first, |_| true)
                 .zip(self.nearest_said(&split.second, &second, |_| true)),
@@ -1015,8 +1091,21 @@ impl ClauseReader {
         let Some((first, second)) = readings else {
             return Ok(None);
         };
+        let relation = match split.relation {
+            Relation::And if WordCues::of(&split.second).stop => Relation::Sequence,
+            Relation::And
+                if [(&split.first, first), (&split.second, second)].iter().any(
+                    |(clause, reading)| {
+                        reading.instruction.primitive.is_turn() && !says_turn_direction(clause)
+                    },
+                ) =>
+            {
+                return Ok(None);
+            }
+            relation => relation,
+        };
         Ok(Some(CompositionReading {
-            canonical: compose(first.instruction, second.instruction, split.relation),
+            canonical: compose(first.instruction, second.instruction, relation),
             first: (split.first, first),
             second: (split.second, second),
         }))
@@ -1027,6 +1116,56 @@ impl ClauseReader {
 mod tests {
     use super::*;
     use crate::paraphrase::Constraint;
+
+    #[test]
+    fn a_bare_count_takes_the_other_clause_s_unit() {
+        for (clause, other, said) in [
+            (
+                "walk forward for two",
+                "three seconds turning left",
+                "walk forward for two seconds",
+            ),
+            (
+                "back up for 1",
+                "turn left for 2 steps",
+                "back up for 1 step",
+            ),
+            ("walk forward for two", "turn left", "walk forward for two"),
+            (
+                "walk forward for 2 seconds",
+                "turn left for 3 steps",
+                "walk forward for 2 seconds",
+            ),
+            ("wait for me", "turn left for 3 steps", "wait for me"),
+        ] {
+            assert_eq!(with_unit_of(clause, other), said, "'{clause}'");
+        }
+    }
+
+    #[test]
+    fn clauses_that_say_no_motion_are_told_apart() {
+        for clause in [
+            "prove him wrong",
+            "you're at the mackerel",
+            "darling",
+            "melt your feet",
+        ] {
+            assert!(!says_motion(clause), "'{clause}'");
+        }
+        for clause in [
+            "arc gently to your left",
+            "hold it there",
+            "jogging",
+            "keep going",
+            "sidle over",
+            "back up",
+            "three paces",
+            "after two seconds of waiting",
+            "before stopping",
+        ] {
+            assert!(says_motion(clause), "'{clause}'");
+        }
+    }
 
     fn split_of(text: &str) -> (String, String, Relation) {
         let split = split(text).unwrap_or_else(|| panic!("'{text}' should split"));

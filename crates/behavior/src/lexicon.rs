@@ -10,8 +10,7 @@
 //! (`assets/language/paraphrases_dev52.jsonl` and the earlier development sets); words the
 //! wide banks already teach ("spin", "sidle", "clockwise") are not in it.
 
-use crate::clauses::{STOP_STARTS, says_any, tidy};
-use crate::grammar::Primitive;
+use crate::clauses::{STOP_STARTS, says_any, says_motion, tidy};
 
 /// `text` in the form the stack reads a command in: [`tidy`], [`without_context`], then
 /// [`in_taught_words`] ("Slide over to port, please!" as "sidestep over to the left, please";
@@ -181,7 +180,8 @@ fn starts_with_subject_or_negation(clause: &str, robot: bool) -> bool {
 /// Whether `clause`, said after a comma, tells what someone else does or wants, or what the
 /// command does: it starts with a subject of its own ([`starts_with_subject_or_negation`], a
 /// name with "'s" before an "-ing" verb or before a noun and an [`AUXILIARIES`] verb: "dave's
-/// calling you", "jamal's ball has rolled behind you", "that" before a verb or a noun and
+/// calling you", "jamal's ball has rolled behind you", the same after "your": "your sensor's
+/// pointed at the wrong pigeonhole", "that" before a verb or a noun and
 /// an [`AUXILIARIES`] verb: "that puts you facing the desk", "that blade doesn't care", or
 /// "which") and asks nothing of the robot ("i want you to turn left" does). "The gate agent
 /// wants to scan your badge", "we need this lane clear", "we've got ninety seconds".
@@ -192,9 +192,10 @@ fn tells_of_others(clause: &str) -> bool {
     let named = first.ends_with("'s")
         && first != "let's"
         && (second.ends_with("ing") || AUXILIARIES.contains(&third));
+    let yours = first == "your" && (second.ends_with("'s") || AUXILIARIES.contains(&third));
     let relative = first == "which"
         || first == "that" && (second.ends_with('s') || AUXILIARIES.contains(&third));
-    (named || relative || starts_with_subject_or_negation(clause, false))
+    (named || yours || relative || starts_with_subject_or_negation(clause, false))
         && !clause.contains(" you to ")
 }
 
@@ -212,20 +213,45 @@ fn tells_what_follows(clause: &str) -> bool {
 }
 
 /// Whether the clause starting at `rest` (after a space; `before` is the text before it) says
-/// something besides the command: a statement, what others do or want, or what will follow
-/// (after a comma), a negation ("don't", "no running"), an aside ([`ASIDES`], after a comma or
-/// "and"), what the move is for after a direction or a stop ([`PURPOSE_VERBS`]: "to get clear
-/// of the lorry"), a purpose with another subject or a negation ("so the cart can pass", "so don't go
-/// any further"), a purpose of the robot's after a direction ("turn left so you're facing the
+/// something besides the command: a statement (also after "now"), what others do or want, what
+/// will follow, or a simile after a direction ("like a bourree") (after a comma); after "and" a
+/// statement or what will follow ("and you're at the mackerel"), and after "and" or "before
+/// you" a clause of two words or more that says no motion ("and prove him wrong", "before you
+/// melt your feet"; "nice and easy" stays), when it ends the text (no connective's comma
+/// follows: "and once that's done, stop"); a negation
+/// ("don't", "no running"), an aside ([`ASIDES`], after a comma or "and"), what the move is for
+/// after a direction or a stop ([`PURPOSE_VERBS`]: "to get clear of the lorry"), a purpose
+/// with another subject or a negation ("so the cart can pass", "so don't go any further"), a
+/// purpose of the robot's after a direction ("turn left so you're facing the
 /// barn"; after a bare "rotate", "so you face the door" says which way, and stays), or a
 /// subordinate clause about others ("while the geese cross", "before the scene change").
 fn is_context(before: &str, rest: &str, after_comma: bool) -> bool {
     let starts = |words: &[&str]| words.iter().any(|w| starts_with_words(rest, w));
+    let after_now = rest.strip_prefix("now ").unwrap_or(rest);
+    let simile = ["like a", "like an"]
+        .iter()
+        .any(|w| starts_with_words(rest, w));
     if after_comma
-        && (starts(&STATEMENT_STARTS)
+        && (STATEMENT_STARTS
+            .iter()
+            .any(|w| starts_with_words(after_now, w))
             || starts(&ASIDES)
             || tells_of_others(rest)
-            || tells_what_follows(rest))
+            || tells_what_follows(rest)
+            || simile && says_any(before, &DIRECTIONS))
+    {
+        return true;
+    }
+    if let Some(clause) = rest
+        .strip_prefix("and ")
+        .or_else(|| rest.strip_prefix("before you "))
+        && !clause.contains(", ")
+        && (!says_motion(clause) && clause.contains(' ')
+            || rest.starts_with("and ")
+                && (STATEMENT_STARTS
+                    .iter()
+                    .any(|w| starts_with_words(clause, w))
+                    || tells_what_follows(clause)))
     {
         return true;
     }
@@ -291,18 +317,12 @@ fn says_command_before_manner(head: &str, so_clause: &str) -> bool {
 
 /// Whether `head`, said before a comma at the start, asks for nothing: an interjection with at
 /// most one word after it ("shh", "okay buddy") or a short statement about a named thing
-/// ("curtain's up"), saying no direction and no word of a primitive's phrasings.
+/// ("curtain's up"), saying no motion ([`says_motion`]).
 fn is_leading_aside(head: &str) -> bool {
     let words: Vec<&str> = head.split(' ').collect();
     let interjection = INTERJECTIONS.contains(&words[0]) && words.len() <= 2;
     let named = words[0].ends_with("'s") && words[0] != "let's" && words.len() <= 3;
-    let motion = Primitive::ALL
-        .iter()
-        .flat_map(|primitive| primitive.phrasings())
-        .flat_map(|phrasing| phrasing.split(' '))
-        .filter(|word| !["to", "the", "in", "up"].contains(word))
-        .any(|word| words.contains(&word));
-    (interjection || named) && !motion && !says_any(head, &DIRECTIONS)
+    (interjection || named) && !says_motion(head)
 }
 
 /// `text` (as [`tidy`] leaves it) without what it says besides the command: a label before a
@@ -657,6 +677,34 @@ mod tests {
                 "okay buddy, twist around to your right",
                 "twist around to your right",
             ),
+            (
+                "so run forward for 3 seconds and prove him wrong",
+                "run forward for 3 seconds",
+            ),
+            (
+                "two steps forward and you're at the mackerel",
+                "two steps forward",
+            ),
+            (
+                "four side-steps to your right and you'll be at the tray",
+                "four side-steps to your right",
+            ),
+            (
+                "take three steps back from the campfire before you melt your feet",
+                "take three steps back from the campfire",
+            ),
+            (
+                "just one side-step to the right, now you're in the photo",
+                "just one side-step to the right",
+            ),
+            (
+                "turn right in place for one second, your sensor's pointed at the wrong shelf",
+                "turn right in place for one second",
+            ),
+            (
+                "turn left in place in four little steps, like a bourree",
+                "turn left in place in four little steps",
+            ),
         ] {
             assert_eq!(without_context(text), command, "'{text}'");
         }
@@ -682,6 +730,10 @@ mod tests {
             "there's a wall",
             "run to catch the bus",
             "okay stop, then turn left",
+            "walk forward, and once that's done, stop",
+            "walk forward and turn left",
+            "sidle, like a crab",
+            "turn left, nice and easy",
             "",
         ] {
             assert_eq!(without_context(text), text, "'{text}'");
