@@ -189,10 +189,16 @@ fn the_shipped_transformer_reads_commands_in_their_reading_form_and_compositions
         assert_eq!(reading.canonical.as_deref(), Some(canonical), "{text}");
         assert_eq!(embedding, stack.embedder.embed(canonical)?, "{text}");
     }
-    // The grammar's own instructions and single commands are read whole, in their reading
-    // form: tidy, and untaught motion words in taught ones.
+    // The grammar's own instructions, in any spelling the parser accepts, drive the transformer
+    // in the grammar's canonical wording; other single commands are read whole, in their
+    // reading form: tidy, and untaught motion words in taught ones.
     for (text, read) in [
         ("walk forward then turn left", "walk forward then turn left"),
+        (
+            "Side-step right while turning left!",
+            "step right while turning left",
+        ),
+        ("back up for three seconds", "walk backward for 3 seconds"),
         ("shuffle over to the left", "shuffle over to the left"),
         (
             "Slide over to port, please!",
@@ -217,7 +223,7 @@ fn the_shipped_transformer_reads_commands_in_their_reading_form_and_compositions
     );
     assert_eq!(
         demo_embedder.embed("Scoot to starboard.")?,
-        stack.embedder.embed("sidestep to the right")?
+        stack.embedder.embed("step right")?
     );
     assert_eq!(
         demo_embedder.readings(),
@@ -226,10 +232,7 @@ fn the_shipped_transformer_reads_commands_in_their_reading_form_and_compositions
                 typed.to_string(),
                 "step right while turning left".to_string()
             ),
-            (
-                "Scoot to starboard.".to_string(),
-                "sidestep to the right".to_string()
-            )
+            ("Scoot to starboard.".to_string(), "step right".to_string())
         ]
     );
     // Misshapen inputs are typed errors.
