@@ -384,7 +384,16 @@ pub fn without_context(text: &str) -> String {
 }
 
 /// Word sequences and what they are said as, the longer of two that start alike first.
-const TAUGHT_WORDS: [(&[&str], &str); 65] = [
+const TAUGHT_WORDS: [(&[&str], &str); 74] = [
+    (&["stop", "walking"], "stop"),
+    (&["stop", "moving"], "stop"),
+    (&["stop", "running"], "stop"),
+    (&["stop", "jogging"], "stop"),
+    (&["stop", "turning"], "stop"),
+    (&["stop", "spinning"], "stop"),
+    (&["stop", "rotating"], "stop"),
+    (&["stop", "stepping"], "stop"),
+    (&["stop", "going"], "stop"),
     (&["forward", "march"], "walk forward"),
     (&["leg", "it"], "run"),
     (&["quick", "march"], "walk forward"),
@@ -525,6 +534,8 @@ mod tests {
             ("spin counter-clockwise", "spin counterclockwise"),
             ("slide sideways to the right", "sidestep to the right"),
             ("leg it forward four steps", "run forward four steps"),
+            ("stop walking, please", "stop, please"),
+            ("stop turning and walk on", "stop and walk on"),
         ] {
             assert_eq!(in_taught_words(text), said, "'{text}'");
         }
