@@ -581,7 +581,7 @@ fn with_unit_of(clause: &str, other: &str) -> String {
     let Some((_, count)) = clause.rsplit_once(" for ") else {
         return clause.to_string();
     };
-    let is_count = count.parse::<u32>().is_ok() || augment::NUMBER_WORDS.contains(&count);
+    let is_count = crate::parser::parse_count(clause, count).is_ok();
     let unit = [("second", "seconds"), ("step", "steps")]
         .into_iter()
         .find(|(one, many)| says_any(other, &[one, many]));
@@ -1040,8 +1040,8 @@ impl ClauseReader {
 
     /// `text` read clause by clause, or `None` when it is an instruction of the grammar (the
     /// transformer reads those as they are) or does not split into two clauses that each say a
-    /// motion ([`says_motion`]: "turn to your left in place, darling" is no composition). `embed` embeds
-    /// one clause with the transformer's embedder. The clauses of a sequence or a plain "and"
+    /// motion ([`says_motion`]: "turn to your left in place, darling" is no composition).
+    /// `embed` embeds one clause with the transformer's embedder. The clauses of a sequence or a plain "and"
     /// are each read as their nearest single instruction; those of a parallel composition, and
     /// of an "and" where one clause says a turn ([`TURN_WORDS`]: "walk forward and arc gently
     /// to your left") and the other not, as the nearest translation and turn. An "and" whose

@@ -110,8 +110,8 @@ const INTERJECTIONS: [&str; 18] = [
 ];
 
 /// Verbs that, after "to" and a command (the clause since the last comma) that says its
-/// direction or a stop, say what the move is for ("sidestep right for two seconds to get clear of the lorry", "stop to let the cart
-/// pass").
+/// direction or a stop, say what the move is for ("sidestep right for two seconds to get clear
+/// of the lorry", "stop to let the cart pass").
 const PURPOSE_VERBS: [&str; 16] = [
     "get", "let", "make", "avoid", "keep", "give", "clear", "reach", "catch", "help", "check",
     "show", "allow", "see", "dodge", "save",
@@ -327,7 +327,8 @@ fn is_leading_aside(head: &str) -> bool {
 
 /// `text` (as [`tidy`] leaves it) without what it says besides the command: a label before a
 /// colon ("big exit: dash ahead"), a leading statement or aside ("you're blocking the lift
-/// doors, back up", "shh, curtain's up, turn to your left": [`is_leading_aside`]; the "so" it leaves, "there's a puddle, so reverse"), a reason before ", so" and a command
+/// doors, back up", "shh, curtain's up, turn to your left": [`is_leading_aside`]; the "so" it
+/// leaves, "there's a puddle, so reverse"), a reason before ", so" and a command
 /// ("the gate's swinging in, so shift right") or a manner after a command and ", so" ("turn left,
 /// so do it gently": [`says_command_before_manner`]), and every clause that [`is_context`] up to
 /// the next comma ("back up, there's a bike coming", "shift right, and don't turn round", "stand

@@ -740,10 +740,7 @@ fn unknown(phrase: &str) -> ParseError {
 fn part(text: &str) -> Result<Part, ParseError> {
     let constrained = text.rsplit_once(" for ").and_then(|(phrase, tail)| {
         let (count, unit) = tail.split_once(' ')?;
-        let n: u32 = count.parse().ok().or_else(|| {
-            let at = NUMBER_WORDS.iter().position(|word| *word == count)?;
-            u32::try_from(at + 1).ok()
-        })?;
+        let n = crate::parser::parse_count(text, count).ok()?;
         let constraint = match unit {
             "second" | "seconds" => Constraint::Seconds(n),
             "step" | "steps" => Constraint::Steps(n),

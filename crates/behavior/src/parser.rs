@@ -53,7 +53,8 @@ struct Part {
     until: Option<Until>,
 }
 
-fn parse_count(phrase: &str, word: &str) -> Result<u32, ParseError> {
+/// The count `word` of `phrase` (digits or a number word), 1 to 6.
+pub(crate) fn parse_count(phrase: &str, word: &str) -> Result<u32, ParseError> {
     let n = word.parse::<u32>().ok().or_else(|| {
         NUMBER_WORDS
             .iter()
